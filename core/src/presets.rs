@@ -9,7 +9,9 @@
 //! | `smoke` | a 10 × 10 mm notched corner hit at 60 m/s for 3 µs: every code path, in well under a second | — |
 
 use crate::material::Material;
-use crate::scene::{After, Boundary, Face, KernelParams, Refine, SceneSpec, Shape, Slot};
+use crate::scene::{
+    After, Boundary, Face, KernelParams, Refine, SceneSpec, Shape, Slot, MAX_LEVELS,
+};
 
 /// Names of the presets, for help texts.
 pub const NAMES: [&str; 5] = ["zrr", "zrr-fatigue", "kalthoff", "plane-wave", "smoke"];
@@ -25,11 +27,16 @@ pub struct PresetOptions {
     pub dim: u8,
     /// End time (s); `None` keeps the preset's.
     pub end_time: Option<f64>,
-    /// Refine the band-path strip of `zrr`/`zrr-fatigue`/`kalthoff` by this factor
-    /// (2D; x from 5 mm behind the notch tip to the far edge, ±6 mm about the notch line).
-    /// Factors above 4 produce a spurious crack where the strip edge crosses the notch flank
-    /// (docs/validation.md): the refinement is one jump, not graded.
+    /// Refine the band-path strip of `zrr`/`zrr-fatigue`/`kalthoff` by this total factor
+    /// (the innermost level of `zrr`: x from 5 mm behind the notch tip to the far edge, y from
+    /// 8 mm below to 7 mm above the notch line, as the band curves toward the impacted side;
+    /// `kalthoff`: ±6 mm). A power of two is graded, `log2(factor)` nested levels of factor 2,
+    /// each outer level 3 mm wider on every side but the far edge; any other factor is one
+    /// jump (a single jump of 8 makes a spurious crack at the interface, docs/validation.md).
+    /// In 3D every level is refined through the thickness too.
     pub refine: Option<u32>,
+    /// Particle layers through the thickness of the coarse plate in 3D (`None`: the spacing).
+    pub layers: Option<u32>,
 }
 
 impl Default for PresetOptions {
@@ -40,6 +47,7 @@ impl Default for PresetOptions {
             dim: 2,
             end_time: None,
             refine: None,
+            layers: None,
         }
     }
 }
@@ -66,7 +74,8 @@ fn base(dim: u8, size: [f64; 3], spacing: f64, material: Material, end: f64) -> 
         origin: [0.0; 3],
         size,
         spacing,
-        refine: None,
+        layers: 0,
+        refine: heapless::Vec::new(),
         jitter: 0.0,
         seed: 1,
         slots: heapless::Vec::new(),
@@ -148,11 +157,7 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
                 .boundaries
                 .push(zrr_impact(o.velocity.unwrap_or(33.0), 50.0 * MM));
             if let Some(f) = o.refine {
-                s.refine = Some(Refine {
-                    lo: [45.0 * MM, 44.0 * MM],
-                    hi: [100.0 * MM, 56.0 * MM],
-                    factor: f,
-                });
+                s.refine = strip_levels(f, [45.0 * MM, 42.0 * MM], [100.0 * MM, 57.0 * MM]);
             }
             s
         }
@@ -175,11 +180,7 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
             imp.hold_until = f64::INFINITY;
             let _ = s.boundaries.push(imp);
             if let Some(f) = o.refine {
-                s.refine = Some(Refine {
-                    lo: [45.0 * MM, 19.0 * MM],
-                    hi: [100.0 * MM, 31.0 * MM],
-                    factor: f,
-                });
+                s.refine = strip_levels(f, [45.0 * MM, 19.0 * MM], [100.0 * MM, 31.0 * MM]);
             }
             let _ = s.boundaries.push(Boundary {
                 face: Face::YMin,
@@ -217,5 +218,33 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
     if let Some(e) = o.end_time {
         s.end_time = e;
     }
+    if let Some(l) = o.layers {
+        s.layers = l;
+    }
     Some(s)
+}
+
+/// Nested refinement levels of total factor `f` whose innermost rectangle is `lo`-`hi`
+/// (see [`PresetOptions::refine`]). The far edge (`hi[0]`) is shared by all levels.
+/// A factor of 0 or 1 gives no refinement (validation of a bad factor happens in the scene).
+pub fn strip_levels(f: u32, lo: [f64; 2], hi: [f64; 2]) -> heapless::Vec<Refine, MAX_LEVELS> {
+    let mut v = heapless::Vec::new();
+    if f == 1 {
+        return v;
+    }
+    let graded = f.is_power_of_two() && f.trailing_zeros() as usize <= MAX_LEVELS;
+    let (levels, step) = if graded {
+        (f.trailing_zeros(), 2)
+    } else {
+        (1, f)
+    };
+    for i in 0..levels {
+        let grow = 3.0 * MM * (levels - 1 - i) as f64;
+        let _ = v.push(Refine::new(
+            [lo[0] - grow, lo[1] - grow],
+            [hi[0], hi[1] + grow],
+            step,
+        ));
+    }
+    v
 }

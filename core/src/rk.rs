@@ -57,15 +57,16 @@ pub fn bspline3(z: f64) -> (f64, f64) {
     }
 }
 
-/// Tensor-product kernel value and gradient at offset `dx = x − X_I` with dilation `a`.
+/// Tensor-product kernel value and gradient at offset `dx = x − X_I` with per-axis
+/// dilation `a`: `w = Π_d φ(dx_d / a_d)`.
 #[inline]
-pub fn kernel(dx: &[f64; 3], a: f64, dim: usize) -> (f64, [f64; 3]) {
+pub fn kernel(dx: &[f64; 3], a: &[f64; 3], dim: usize) -> (f64, [f64; 3]) {
     let mut v = [1.0f64; 3];
     let mut g = [0.0f64; 3];
     for d in 0..dim {
-        let (f, df) = bspline3(dx[d] / a);
+        let (f, df) = bspline3(dx[d] / a[d]);
         v[d] = f;
-        g[d] = df / a;
+        g[d] = df / a[d];
     }
     let w = v[0] * v[1] * v[2];
     let grad = [g[0] * v[1] * v[2], v[0] * g[1] * v[2], v[0] * v[1] * g[2]];
@@ -120,7 +121,7 @@ pub enum RkError {
 
 /// Evaluate `Φ_J(x)` and `∇Φ_J(x)` for the given neighbours.
 ///
-/// `pos(j)` gives the position and dilation of neighbour `j` (0-based within the list of
+/// `pos(j)` gives the position and per-axis dilation of neighbour `j` (0-based within the list of
 /// `n` neighbours); `h` scales the basis for conditioning (the local spacing is a good choice).
 /// Writes `phi[j]` and `grad[j*dim + d]`. Work is `O(n · len²)` with no allocation.
 #[allow(clippy::too_many_arguments)]
@@ -130,7 +131,7 @@ pub fn shape_functions(
     basis: Basis,
     h: f64,
     n: usize,
-    pos: impl Fn(usize) -> ([f64; 3], f64),
+    pos: impl Fn(usize) -> ([f64; 3], [f64; 3]),
     phi: &mut [f64],
     grad: &mut [f64],
 ) -> Result<(), RkError> {
@@ -146,7 +147,7 @@ pub fn shape_functions(
     for j in 0..n {
         let (xj, a) = pos(j);
         let dx = [x[0] - xj[0], x[1] - xj[1], x[2] - xj[2]];
-        let (w, gw) = kernel(&dx, a, dim);
+        let (w, gw) = kernel(&dx, &a, dim);
         let z = [dx[0] / h, dx[1] / h, dx[2] / h];
         basis_eval(basis, dim, &z, &mut p, &mut dp);
         for r in 0..nb {
@@ -181,7 +182,7 @@ pub fn shape_functions(
     for j in 0..n {
         let (xj, a) = pos(j);
         let dx = [x[0] - xj[0], x[1] - xj[1], x[2] - xj[2]];
-        let (w, gw) = kernel(&dx, a, dim);
+        let (w, gw) = kernel(&dx, &a, dim);
         let z = [dx[0] / h, dx[1] / h, dx[2] / h];
         basis_eval(basis, dim, &z, &mut p, &mut dp);
         let mut bp = 0.0;

@@ -18,6 +18,8 @@ use crate::rk::Basis;
 pub const MAX_SLOTS: usize = 4;
 /// Maximum number of boundary-condition groups in a scene.
 pub const MAX_BOUNDARIES: usize = 8;
+/// Maximum number of nested refinement levels beyond the coarse plate.
+pub const MAX_LEVELS: usize = 3;
 
 /// A notch slot or a pre-crack in the x-y plane.
 ///
@@ -186,16 +188,35 @@ impl Default for KernelParams {
     }
 }
 
-/// A rectangle of finer particles (2D): the coarse cells it covers are replaced by cells of
-/// `spacing / factor`. The rectangle is snapped outward to coarse cell boundaries.
+/// One level of refinement: a rectangle (in 3D a box through the whole thickness) whose
+/// cells of the previous level are replaced by cells `factor` times smaller in-plane and
+/// `factor_z` times smaller through the thickness (3D). The rectangle is snapped outward to
+/// the previous level's cell boundaries and must lie inside that level's block, so levels nest:
+/// a graded layout is several levels of factor 2 (physics.md §8.3: "refined along the band
+/// path"; a single large jump makes a stress raiser where the interface meets the notch,
+/// docs/validation.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Refine {
     /// Lower corner (m).
     pub lo: [f64; 2],
     /// Upper corner (m).
     pub hi: [f64; 2],
-    /// Coarse spacing / fine spacing, 2..=8.
+    /// Previous spacing / this level's in-plane spacing, 2..=8.
     pub factor: u32,
+    /// Previous / this level's through-thickness spacing (3D), 1..=8; ignored in 2D.
+    pub factor_z: u32,
+}
+
+impl Refine {
+    /// A level refined by `factor` on every axis.
+    pub const fn new(lo: [f64; 2], hi: [f64; 2], factor: u32) -> Self {
+        Self {
+            lo,
+            hi,
+            factor,
+            factor_z: factor,
+        }
+    }
 }
 
 /// A plate case, as a case file states it. Validate with [`Scene::new_checked`].
@@ -209,8 +230,12 @@ pub struct SceneSpec {
     pub size: [f64; 3],
     /// Particle spacing (m).
     pub spacing: f64,
-    /// Optional refined rectangle (2D only).
-    pub refine: Option<Refine>,
+    /// Particle layers through the thickness of the coarse plate (3D); 0 means
+    /// `round(thickness / spacing)`. Fewer layers than that give a coarse-through-thickness
+    /// layout (the kernel support is set per axis).
+    pub layers: u32,
+    /// Nested refinement levels, coarse to fine (each inside the previous).
+    pub refine: heapless::Vec<Refine, MAX_LEVELS>,
     /// Random displacement of interior particles, as a fraction of the spacing (0..0.45).
     pub jitter: f64,
     /// Seed of the jitter.
@@ -257,10 +282,11 @@ pub enum SpecError {
     TooMany,
     /// Material constant invalid (`field`).
     Material(&'static str),
-    /// The refined rectangle is invalid: outside the plate, empty, a factor outside 2..=8,
-    /// used in 3D, or covering constrained particles of boundary `i` (`usize::MAX`: not a
-    /// boundary problem).
+    /// Refinement level `i` is invalid: outside the previous level's block, empty, or a
+    /// factor outside its range.
     Refine(usize),
+    /// Refinement level 0 covers particles constrained by boundary `i`.
+    RefineBoundary(usize),
 }
 
 impl core::fmt::Display for SpecError {
@@ -290,12 +316,13 @@ impl core::fmt::Display for SpecError {
             ),
             SpecError::TooMany => write!(f, "spacing: more than 4e9 lattice sites"),
             SpecError::Material(n) => write!(f, "material.{n}: invalid value"),
-            SpecError::Refine(i) if i == usize::MAX => write!(
+            SpecError::Refine(i) => write!(
                 f,
-                "refine: the rectangle must lie inside the plate with lo < hi, factor 2..=8, and 2D only"
+                "refine[{i}]: the rectangle must lie inside the plate (and inside refine[{}] when nested) with lo < hi, factor 2..=8, factor_z 1..=8",
+                i.saturating_sub(1)
             ),
-            SpecError::Refine(i) => {
-                write!(f, "refine: the rectangle must not cover the particles constrained by boundaries[{i}]")
+            SpecError::RefineBoundary(i) => {
+                write!(f, "refine[0]: the rectangle must not cover the particles constrained by boundaries[{i}]")
             }
         }
     }
@@ -311,9 +338,10 @@ pub struct Scene {
     pub cells: [u32; 3],
     /// Coarse cell size per axis (m).
     pub h: [f64; 3],
-    blocks: heapless::Vec<Block, 2>,
-    /// Coarse cell index ranges `[i0, i1) × [j0, j1)` replaced by the fine block.
-    hole: Option<[u32; 4]>,
+    blocks: heapless::Vec<Block, { MAX_LEVELS + 1 }>,
+    /// Cell index ranges `[i0, i1) × [j0, j1) × [k0, k1)` of block `b` replaced by block
+    /// `b + 1` (for `b + 1 < blocks.len()`).
+    holes: [[u32; 6]; MAX_LEVELS],
 }
 
 /// One regular lattice of cells (the coarse plate, or the refined rectangle).
@@ -386,8 +414,20 @@ impl Scene {
         let mut cells = [1u32; 3];
         let mut h = [spec.spacing; 3];
         let mut sites: u64 = 1;
+        if dim == 3 && spec.layers > 100_000 {
+            return Err(SpecError::OutOfRange(
+                "layers",
+                spec.layers as f64,
+                0.0,
+                1e5,
+            ));
+        }
         for d in 0..dim {
-            let n = libm::round(spec.size[d] / spec.spacing);
+            let n = if d == 2 && spec.layers > 0 {
+                spec.layers as f64
+            } else {
+                libm::round(spec.size[d] / spec.spacing)
+            };
             if !(1.0..=4.0e9).contains(&n) {
                 return Err(SpecError::TooMany);
             }
@@ -444,51 +484,64 @@ impl Scene {
             h,
             first: 0,
         });
-        let mut hole = None;
-        if let Some(r) = spec.refine {
-            let bad = SpecError::Refine(usize::MAX);
-            if dim != 2 || !(2..=8).contains(&r.factor) {
+        let mut holes = [[0u32; 6]; MAX_LEVELS];
+        for (li, r) in spec.refine.iter().enumerate() {
+            let bad = SpecError::Refine(li);
+            let fz = if dim == 3 { r.factor_z } else { 1 };
+            if !(2..=8).contains(&r.factor) || !(1..=8).contains(&fz) {
                 return Err(bad);
             }
-            let mut idx = [0u32; 4];
+            let prev = blocks[li];
+            let mut idx = [0u32; 6];
             for d in 0..2 {
                 if !(r.lo[d].is_finite() && r.hi[d].is_finite() && r.lo[d] < r.hi[d]) {
                     return Err(bad);
                 }
-                let a = libm::floor((r.lo[d] - spec.origin[d]) / h[d] + 1e-9);
-                let b = libm::ceil((r.hi[d] - spec.origin[d]) / h[d] - 1e-9);
-                if a < 0.0 || b > cells[d] as f64 || b <= a {
+                let a = libm::floor((r.lo[d] - prev.origin[d]) / prev.h[d] + 1e-9);
+                let b = libm::ceil((r.hi[d] - prev.origin[d]) / prev.h[d] - 1e-9);
+                if a < 0.0 || b > prev.cells[d] as f64 || b <= a {
                     return Err(bad);
                 }
                 idx[2 * d] = a as u32;
                 idx[2 * d + 1] = b as u32;
             }
+            idx[4] = 0;
+            idx[5] = prev.cells[2];
             let f = r.factor;
             let fine = Block {
                 origin: [
-                    spec.origin[0] + idx[0] as f64 * h[0],
-                    spec.origin[1] + idx[2] as f64 * h[1],
-                    spec.origin[2],
+                    prev.origin[0] + idx[0] as f64 * prev.h[0],
+                    prev.origin[1] + idx[2] as f64 * prev.h[1],
+                    prev.origin[2],
                 ],
-                cells: [(idx[1] - idx[0]) * f, (idx[3] - idx[2]) * f, 1],
-                h: [h[0] / f as f64, h[1] / f as f64, h[2]],
-                first: cells[0] * cells[1] * cells[2],
+                cells: [
+                    (idx[1] - idx[0]) * f,
+                    (idx[3] - idx[2]) * f,
+                    prev.cells[2] * fz,
+                ],
+                h: [
+                    prev.h[0] / f as f64,
+                    prev.h[1] / f as f64,
+                    prev.h[2] / fz as f64,
+                ],
+                first: prev.first + prev.sites(),
             };
-            if (fine.sites() as u64 + sites) > u32::MAX as u64 / 8 {
+            if fine.first as u64 + fine.sites() as u64 > u32::MAX as u64 / 8 {
                 return Err(SpecError::TooMany);
             }
             let _ = blocks.push(fine);
-            hole = Some(idx);
+            holes[li] = idx;
         }
         let scene = Scene {
             spec,
             cells,
             h,
             blocks,
-            hole,
+            holes,
         };
         for (i, b) in scene.spec.boundaries.iter().enumerate() {
-            if let Some(hl) = scene.hole {
+            if scene.blocks.len() > 1 {
+                let hl = scene.holes[0];
                 let n = b.face.normal_axis();
                 if n < 2 {
                     let layer = if b.face.is_max() {
@@ -506,7 +559,7 @@ impl Scene {
                         && lo_t < b.range[0].max(b.range[1])
                         && b.range[0].min(b.range[1]) < hi_t
                     {
-                        return Err(SpecError::Refine(i));
+                        return Err(SpecError::RefineBoundary(i));
                     }
                 }
             }
@@ -591,11 +644,10 @@ impl Scene {
     /// Block index and cell coordinates of a site.
     #[inline]
     pub fn locate(&self, s: u32) -> (usize, [u32; 3]) {
-        let bi = if self.blocks.len() > 1 && s >= self.blocks[1].first {
-            1
-        } else {
-            0
-        };
+        let mut bi = self.blocks.len() - 1;
+        while bi > 0 && s < self.blocks[bi].first {
+            bi -= 1;
+        }
         let b = &self.blocks[bi];
         let l = s - b.first;
         let i = l % b.cells[0];
@@ -603,15 +655,14 @@ impl Scene {
         (bi, [i, r % b.cells[1], r / b.cells[1]])
     }
 
-    /// Whether a coarse site is replaced by the refined block.
+    /// Whether a site of block `bi` is replaced by the next finer block.
     #[inline]
     fn in_hole(&self, bi: usize, ijk: [u32; 3]) -> bool {
-        match self.hole {
-            Some(h) if bi == 0 => {
-                ijk[0] >= h[0] && ijk[0] < h[1] && ijk[1] >= h[2] && ijk[1] < h[3]
-            }
-            _ => false,
+        if bi + 1 >= self.blocks.len() {
+            return false;
         }
+        let h = &self.holes[bi];
+        (0..3).all(|d| ijk[d] >= h[2 * d] && ijk[d] < h[2 * d + 1])
     }
 
     /// Centre of the cell of site `s`.
@@ -767,30 +818,33 @@ impl Scene {
         (reach + 1) * n_in + reach
     }
 
-    fn block_dilation(&self, bi: usize) -> f64 {
+    /// Per-axis dilation of block `bi`: `dilation × max(h_x, h_y)` in-plane (an isotropic
+    /// in-plane kernel) and `dilation × h_z` through the thickness.
+    fn block_dilation(&self, bi: usize) -> [f64; 3] {
         let h = self.blocks[bi].h;
-        let mut m = h[0].max(h[1]);
-        if self.dim() == 3 {
-            m = m.max(h[2]);
-        }
-        self.spec.kernel.dilation * m
+        let a = self.spec.kernel.dilation * h[0].max(h[1]);
+        let az = if self.dim() == 3 {
+            self.spec.kernel.dilation * h[2]
+        } else {
+            a
+        };
+        [a, a, az]
     }
 
-    /// Kernel dilation `a` (support radius `2a`) of the coarse particles (the largest).
+    /// In-plane kernel dilation `a` (support radius `2a`) of the coarse particles (the largest).
     pub fn dilation(&self) -> f64 {
-        self.block_dilation(0)
+        self.block_dilation(0)[0]
     }
 
-    /// Kernel dilation of the particle at site `s`: `dilation × its cell size`.
-    pub fn dilation_of(&self, s: u32) -> f64 {
+    /// Per-axis kernel dilation of the particle at site `s` (`dilation ×` its cell size).
+    pub fn dilation_of(&self, s: u32) -> [f64; 3] {
         self.block_dilation(self.locate(s).0)
     }
 
-    /// The cell size at a point (the fine one inside the refined rectangle): the length that
-    /// scales the reproducing basis there.
+    /// The in-plane cell size at a point (that of the finest block containing it): the length
+    /// that scales the reproducing basis there.
     pub fn h_at(&self, x: &[f64; 3]) -> f64 {
-        if self.blocks.len() > 1 {
-            let b = &self.blocks[1];
+        for b in self.blocks.iter().skip(1).rev() {
             let inside = (0..2)
                 .all(|d| x[d] >= b.origin[d] && x[d] <= b.origin[d] + b.cells[d] as f64 * b.h[d]);
             if inside {
@@ -829,8 +883,9 @@ impl Scene {
     pub fn for_neighbours(&self, x: &[f64; 3], mut f: impl FnMut(u32, [f64; 3])) {
         let dim = self.dim();
         for (bi, b) in self.blocks.iter().enumerate() {
-            let r = 2.0 * self.block_dilation(bi);
-            let Some((lo, hi)) = self.cell_range(b, x, |d| r + self.spec.jitter * b.h[d]) else {
+            let a = self.block_dilation(bi);
+            let r = [2.0 * a[0], 2.0 * a[1], 2.0 * a[2]];
+            let Some((lo, hi)) = self.cell_range(b, x, |d| r[d] + self.spec.jitter * b.h[d]) else {
                 continue;
             };
             for k in lo[2]..=hi[2] {
@@ -838,7 +893,7 @@ impl Scene {
                     for i in lo[0]..=hi[0] {
                         let s = b.first + (k * b.cells[1] + j) * b.cells[0] + i;
                         if let Some(p) = self.particle_at(s) {
-                            let inside = (0..dim).all(|d| libm::fabs(x[d] - p[d]) < r);
+                            let inside = (0..dim).all(|d| libm::fabs(x[d] - p[d]) < r[d]);
                             if inside && !self.blocked(x, &p) {
                                 f(s, p);
                             }

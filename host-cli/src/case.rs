@@ -20,9 +20,12 @@ pub struct CaseFile {
     pub size_mm: [f64; 3],
     /// Particle spacing (mm).
     pub spacing_mm: f64,
-    /// Refined rectangle (2D).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub refine: Option<RefineFile>,
+    /// Particle layers through the thickness (3D); 0 = thickness / spacing.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub layers: u32,
+    /// Nested refinement levels, coarse to fine (`[[refine]]` tables).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub refine: Vec<RefineFile>,
     /// Random particle displacement, fraction of the spacing.
     #[serde(default)]
     pub jitter: f64,
@@ -105,8 +108,15 @@ pub struct RefineFile {
     pub lo_mm: [f64; 2],
     /// Upper corner (mm).
     pub hi_mm: [f64; 2],
-    /// Coarse / fine spacing.
+    /// Previous level's spacing / this level's, in-plane.
     pub factor: u32,
+    /// Previous / this level's spacing through the thickness (3D); defaults to `factor`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub factor_z: Option<u32>,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 /// A slot.
@@ -275,11 +285,17 @@ impl From<&SceneSpec> for CaseFile {
             origin_mm: s.origin.map(|v| v / MM),
             size_mm: s.size.map(|v| v / MM),
             spacing_mm: s.spacing / MM,
-            refine: s.refine.map(|r| RefineFile {
-                lo_mm: r.lo.map(|v| v / MM),
-                hi_mm: r.hi.map(|v| v / MM),
-                factor: r.factor,
-            }),
+            layers: s.layers,
+            refine: s
+                .refine
+                .iter()
+                .map(|r| RefineFile {
+                    lo_mm: r.lo.map(|v| v / MM),
+                    hi_mm: r.hi.map(|v| v / MM),
+                    factor: r.factor,
+                    factor_z: (r.factor_z != r.factor).then_some(r.factor_z),
+                })
+                .collect(),
             jitter: s.jitter,
             seed: s.seed,
             end_time_us: s.end_time / US,
@@ -335,6 +351,22 @@ impl CaseFile {
     /// Convert to a spec (field-level errors; the physics checks come from
     /// [`shearband_core::Scene::new_checked`]).
     pub fn to_spec(&self) -> Result<SceneSpec, String> {
+        let mut refine = heapless::Vec::new();
+        for (i, r) in self.refine.iter().enumerate() {
+            refine
+                .push(shearband_core::Refine {
+                    lo: r.lo_mm.map(|v| v * MM),
+                    hi: r.hi_mm.map(|v| v * MM),
+                    factor: r.factor,
+                    factor_z: r.factor_z.unwrap_or(r.factor),
+                })
+                .map_err(|_| {
+                    format!(
+                        "refine[{i}]: at most {} refinement levels",
+                        shearband_core::scene::MAX_LEVELS
+                    )
+                })?;
+        }
         let mut slots = heapless::Vec::new();
         for (i, t) in self.slots.iter().enumerate() {
             slots
@@ -465,11 +497,8 @@ impl CaseFile {
             origin: self.origin_mm.map(|v| v * MM),
             size: self.size_mm.map(|v| v * MM),
             spacing: self.spacing_mm * MM,
-            refine: self.refine.as_ref().map(|r| shearband_core::Refine {
-                lo: r.lo_mm.map(|v| v * MM),
-                hi: r.hi_mm.map(|v| v * MM),
-                factor: r.factor,
-            }),
+            layers: self.layers,
+            refine,
             jitter: self.jitter,
             seed: self.seed,
             slots,

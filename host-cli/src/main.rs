@@ -41,9 +41,13 @@ struct CaseArgs {
     /// 2 (plane strain) or 3.
     #[arg(long, default_value_t = 2)]
     dim: u8,
-    /// Refine the band-path strip of the notched presets by this factor (2D).
+    /// Refine the band-path strip of the notched presets by this total factor; a power of
+    /// two is graded (nested levels of 2), any other factor is one jump.
     #[arg(long)]
     refine: Option<u32>,
+    /// Particle layers through the thickness of the coarse plate (3D presets).
+    #[arg(long)]
+    layers: Option<u32>,
     /// Prescribe V/2 on the impact face (the elastic equal-impedance estimate, physics.md §6)
     /// instead of V.
     #[arg(long)]
@@ -201,6 +205,7 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
                 dim: c.dim,
                 end_time: end,
                 refine: c.refine,
+                layers: c.layers,
             },
         )
         .ok_or_else(|| {

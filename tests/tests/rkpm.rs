@@ -12,10 +12,10 @@
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::rk::{shape_functions, Basis};
 use shearband_core::scene::hash_unit;
-use shearband_core::{Scene, SceneSpec, Sim, Slot};
+use shearband_core::{Refine, Scene, SceneSpec, Sim, Slot};
 use shearband_host::Buffers;
 
-fn check_point(x: &[f64; 3], pts: &[([f64; 3], f64)], dim: usize, basis: Basis, h: f64) {
+fn check_point(x: &[f64; 3], pts: &[([f64; 3], [f64; 3])], dim: usize, basis: Basis, h: f64) {
     let n = pts.len();
     let mut phi = vec![0.0; n];
     let mut grad = vec![0.0; n * dim];
@@ -54,7 +54,14 @@ fn consistency_on_random_clouds() {
         let h = 1.0e-3;
         let side = 6usize;
         let npts = side.pow(dim as u32);
-        let a = 1.6 * h; // generous support for random (non-lattice) clouds
+        // generous support for random (non-lattice) clouds; every other 3D cloud has a
+        // longer support through the thickness (the coarse-through-thickness kernel)
+        let az = if dim == 3 && seed % 2 == 0 {
+            2.2 * h
+        } else {
+            1.6 * h
+        };
+        let a = [1.6 * h, 1.6 * h, az];
         let mut pts = Vec::with_capacity(npts);
         for i in 0..npts {
             let mut p = [0.0; 3];
@@ -72,7 +79,7 @@ fn consistency_on_random_clouds() {
             let near: Vec<_> = pts
                 .iter()
                 .copied()
-                .filter(|(p, a)| (0..dim).all(|d| (x[d] - p[d]).abs() < 2.0 * a))
+                .filter(|(p, a)| (0..dim).all(|d| (x[d] - p[d]).abs() < 2.0 * a[d]))
                 .collect();
             // Skip the rare draw with too few neighbours to span the basis.
             if near.len() < 3 * basis.len(dim) {
@@ -105,18 +112,49 @@ fn notched_scene(dim: u8, jitter: f64, seed: u32) -> SceneSpec {
     s
 }
 
+/// `notched_scene` with nested refinement: in 2D two graded levels of factor 2 around the
+/// notch tip (interfaces crossing the notch flank and the crack); in 3D one level refined
+/// in-plane only, on a coarse plate with fewer layers than the spacing gives (h_z = 1.5 h).
+fn refined_scene(dim: u8, jitter: f64, seed: u32) -> SceneSpec {
+    let mut s = notched_scene(dim, jitter, seed);
+    let mm = 1e-3;
+    if dim == 2 {
+        let _ = s
+            .refine
+            .push(Refine::new([3.0 * mm, 2.0 * mm], [10.0 * mm, 8.0 * mm], 2));
+        let _ = s
+            .refine
+            .push(Refine::new([4.0 * mm, 3.5 * mm], [10.0 * mm, 6.5 * mm], 2));
+    } else {
+        s.layers = 2;
+        let mut r = Refine::new([3.0 * mm, 2.0 * mm], [10.0 * mm, 8.0 * mm], 2);
+        r.factor_z = 1;
+        let _ = s.refine.push(r);
+    }
+    s
+}
+
 /// The tables the solver uses (regular and jittered layouts, free edges, corners, a notch
 /// slot and a sharp crack): Σ ∇N = 0 and Σ ∇N ⊗ X = 1 at every Gauss point.
 #[test]
 fn gradient_consistency_at_every_gauss_point() {
-    for (dim, jitter, seed) in [
-        (2u8, 0.0, 1u32),
-        (2, 0.3, 7),
-        (2, 0.3, 8),
-        (3, 0.0, 1),
-        (3, 0.25, 3),
+    for (dim, jitter, seed, refined) in [
+        (2u8, 0.0, 1u32, false),
+        (2, 0.3, 7, false),
+        (2, 0.3, 8, false),
+        (3, 0.0, 1, false),
+        (3, 0.25, 3, false),
+        (2, 0.0, 1, true),
+        (2, 0.3, 2, true),
+        (3, 0.0, 1, true),
+        (3, 0.2, 4, true),
     ] {
-        let scene = Scene::new_checked(notched_scene(dim, jitter, seed)).unwrap();
+        let spec = if refined {
+            refined_scene(dim, jitter, seed)
+        } else {
+            notched_scene(dim, jitter, seed)
+        };
+        let scene = Scene::new_checked(spec).unwrap();
         let mut b = Buffers::for_scene(&scene);
         let sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
         let h = sim.scene().h_min();
@@ -184,10 +222,31 @@ fn partition_of_unity_next_to_cuts() {
 /// Gauss point to round-off (|A| = 1e-3, so 1e-12 is ~1e4 ε on F).
 #[test]
 fn patch_test_linear_field_gives_constant_f() {
-    for (dim, jitter, seed) in [(2u8, 0.0, 8u32), (2, 0.3, 9), (3, 0.2, 9)] {
-        let scene = Scene::new_checked(notched_scene(dim, jitter, seed)).unwrap();
+    for (dim, jitter, seed, refined) in [
+        (2u8, 0.0, 8u32, false),
+        (2, 0.3, 9, false),
+        (3, 0.2, 9, false),
+        (2, 0.3, 9, true),
+        (3, 0.2, 9, true),
+    ] {
+        let spec = if refined {
+            refined_scene(dim, jitter, seed)
+        } else {
+            notched_scene(dim, jitter, seed)
+        };
+        let scene = Scene::new_checked(spec).unwrap();
         let mut b = Buffers::for_scene(&scene);
         let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        if refined {
+            // the refined layouts really have their levels: more particles than the plain one
+            let plain = Scene::new_checked(notched_scene(dim, jitter, seed)).unwrap();
+            let mut pb = Buffers::for_scene(&plain);
+            let p = Sim::new(plain, &mut pb.f64s, &mut pb.u32s)
+                .unwrap()
+                .particles();
+            assert!(sim.particles() > p, "{} vs {p}", sim.particles());
+            assert_eq!(sim.scene().blocks().len(), if dim == 2 { 3 } else { 2 });
+        }
         let d = dim as usize;
         let a = [
             [1.0e-3, -0.4e-3, 0.2e-3],

@@ -146,45 +146,66 @@ fn every_field_is_checked() {
         let _ = s.boundaries.push(b);
     };
     assert_eq!(err(dup), SpecError::BoundaryOverlap(0, 1));
+    let level = |lo: [f64; 2], hi: [f64; 2], f: u32| Refine::new(lo, hi, f);
+    // outside the plate
     assert_eq!(
-        err(|s| s.refine = Some(Refine {
-            lo: [0.05, 0.04],
-            hi: [0.2, 0.06],
-            factor: 2
-        })),
-        SpecError::Refine(usize::MAX)
+        err(|s| s.refine = [level([0.05, 0.04], [0.2, 0.06], 2)].into_iter().collect()),
+        SpecError::Refine(0)
+    );
+    // factor out of range
+    assert_eq!(
+        err(|s| s.refine = [level([0.05, 0.04], [0.1, 0.06], 9)].into_iter().collect()),
+        SpecError::Refine(0)
     );
     assert_eq!(
-        err(|s| s.refine = Some(Refine {
-            lo: [0.05, 0.04],
-            hi: [0.1, 0.06],
-            factor: 9
-        })),
-        SpecError::Refine(usize::MAX)
+        err(|s| s.refine = [level([0.05, 0.04], [0.1, 0.06], 1)].into_iter().collect()),
+        SpecError::Refine(0)
     );
+    // empty rectangle
+    assert_eq!(
+        err(|s| s.refine = [level([0.05, 0.06], [0.1, 0.04], 2)].into_iter().collect()),
+        SpecError::Refine(0)
+    );
+    // a nested level outside the level it refines
+    assert_eq!(
+        err(|s| {
+            s.refine = [
+                level([0.05, 0.04], [0.1, 0.06], 2),
+                level([0.03, 0.045], [0.08, 0.055], 2),
+            ]
+            .into_iter()
+            .collect()
+        }),
+        SpecError::Refine(1)
+    );
+    // 3D: through-thickness factor out of range (in 2D it is ignored)
     assert_eq!(
         err(|s| {
             s.dim = 3;
-            s.refine = Some(Refine {
-                lo: [0.05, 0.04],
-                hi: [0.1, 0.06],
-                factor: 2,
-            })
+            let mut r = level([0.05, 0.04], [0.1, 0.06], 2);
+            r.factor_z = 0;
+            s.refine = [r].into_iter().collect();
         }),
-        SpecError::Refine(usize::MAX)
-    );
-    assert_eq!(
-        err(|s| s.refine = Some(Refine {
-            lo: [0.0, 0.01],
-            hi: [0.02, 0.03],
-            factor: 2
-        })),
         SpecError::Refine(0)
     );
+    // covering the impacted particles
+    assert_eq!(
+        err(|s| s.refine = [level([0.0, 0.01], [0.02, 0.03], 2)].into_iter().collect()),
+        SpecError::RefineBoundary(0)
+    );
+    // too many layers
+    assert!(matches!(
+        err(|s| {
+            s.dim = 3;
+            s.layers = 1_000_000;
+        }),
+        SpecError::OutOfRange("layers", ..)
+    ));
     // every error has a message that names something
     for e in [
         SpecError::Dim(4),
         SpecError::Refine(0),
+        SpecError::RefineBoundary(0),
         SpecError::TooMany,
         SpecError::Material("young"),
     ] {
