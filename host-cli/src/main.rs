@@ -111,11 +111,9 @@ enum Cmd {
     },
     /// Print a preset as a TOML case file to start from.
     Preset {
-        /// Preset name.
-        name: String,
-        /// 2 or 3.
-        #[arg(long, default_value_t = 2)]
-        dim: u8,
+        /// The preset and the options to apply (as for `run`).
+        #[command(flatten)]
+        case: CaseArgs,
     },
     /// Print benchmark tables (plane wave at three spacings, material paths, zrr throughput).
     Bench {
@@ -255,23 +253,18 @@ fn main() -> ExitCode {
 
 fn real_main(cli: Cli) -> Result<u8, Fail> {
     match cli.cmd {
-        Cmd::Preset { name, dim } => {
-            let spec = presets::preset(
-                &name,
-                PresetOptions {
-                    dim,
-                    ..Default::default()
-                },
-            )
-            .ok_or_else(|| {
-                Fail(
+        Cmd::Preset { case } => {
+            if !presets::NAMES.contains(&case.case.as_str()) {
+                return Err(Fail(
                     2,
                     format!(
-                        "unknown preset `{name}`: the presets are {}",
+                        "unknown preset `{}`: the presets are {}",
+                        case.case,
                         presets::NAMES.join(", ")
                     ),
-                )
-            })?;
+                ));
+            }
+            let (name, spec) = load(&case)?;
             print!("# shearband case file: preset `{name}`\n# lengths in mm, times in us, velocities in m/s, material in SI\n{}", CaseFile::from(&spec).to_toml());
             Ok(0)
         }

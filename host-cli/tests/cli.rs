@@ -218,6 +218,41 @@ fn preset_toml_round_trips_and_runs() {
             "{name}"
         );
     }
+    // with options: graded refinement in 3D with coarse layers, a new velocity
+    let text = ok(&bin()
+        .args([
+            "preset", "zrr", "--dim", "3", "--refine", "8", "--layers", "4",
+        ])
+        .args(["--velocity", "25m/s"])
+        .output()
+        .unwrap());
+    assert_eq!(text.matches("[[refine]]").count(), 3, "{text}");
+    let p = d.join("zrr-graded.toml");
+    std::fs::write(&p, &text).unwrap();
+    let o = ok(&bin().args(["check"]).arg(&p).output().unwrap());
+    assert!(o.contains("valid"), "{o}");
+    let spec = shearband_host::case::CaseFile::parse(&text)
+        .unwrap()
+        .to_spec()
+        .unwrap();
+    let want = shearband_core::presets::preset(
+        "zrr",
+        shearband_core::presets::PresetOptions {
+            dim: 3,
+            refine: Some(8),
+            layers: Some(2),
+            velocity: Some(25.0),
+            spacing: Some(4e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        shearband_host::case::CaseFile::from(&spec),
+        shearband_host::case::CaseFile::from(&want)
+    );
+    assert_eq!(spec.refine.len(), 3);
+    assert_eq!(spec.layers, 2);
 }
 
 /// Each bad input gives exit code 2 and a message that names the problem.
