@@ -221,9 +221,9 @@ fn preset_toml_round_trips_and_runs() {
     // with options: graded refinement in 3D with coarse layers, a new velocity
     let text = ok(&bin()
         .args([
-            "preset", "zrr", "--dim", "3", "--refine", "8", "--layers", "4",
+            "preset", "zrr", "--dim", "3", "--refine", "8", "--layers", "2",
         ])
-        .args(["--velocity", "25m/s"])
+        .args(["--velocity", "25m/s", "--spacing", "4mm"])
         .output()
         .unwrap());
     assert_eq!(text.matches("[[refine]]").count(), 3, "{text}");
