@@ -2,7 +2,9 @@
 //!
 //! Exit codes: 0 success; 1 the run stopped on a numerical failure (outputs are complete up
 //! to it); 2 bad input (case file, option, unknown preset); 3 an output could not be
-//! written; 130 interrupted by Ctrl-C (outputs finished).
+//! written, or the disk filled up during the run (the log, histories and summary are still
+//! closed properly, from a reserve held for that); 130 interrupted by Ctrl-C (outputs
+//! finished).
 
 use clap::{Parser, Subcommand};
 use shearband_core::presets::{self, PresetOptions};
@@ -539,6 +541,13 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 Stop::Failed(e) => {
                     eprintln!("error: {e}\n(outputs are complete up to the last output step)");
                     1
+                }
+                Stop::DiskFull => {
+                    eprintln!(
+                        "error: the disk is full: the run stopped at t = {:.2} us; the MCAP log, histories and summary are closed and valid up to that output step (snapshots and plots that did not fit were dropped)",
+                        s.time * 1e6
+                    );
+                    3
                 }
             })
         }

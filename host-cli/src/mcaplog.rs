@@ -14,6 +14,7 @@
 //! simulated time in `sim_time_s`. A metadata record holds version, case and sizes; the case
 //! TOML is attached.
 
+use crate::guard::{DiskGuard, Guarded};
 use crate::output::{ParticleFields, Record};
 use crate::run::{Stop, Summary};
 use base64::Engine as _;
@@ -39,7 +40,7 @@ fn mcap_err(e: mcap::McapError) -> std::io::Error {
 
 /// An open MCAP log.
 pub struct McapLog {
-    w: mcap::Writer<BufWriter<File>>,
+    w: mcap::Writer<BufWriter<Guarded<File>>>,
     ch_points: u16,
     ch_scene: u16,
     ch_log: u16,
@@ -56,10 +57,10 @@ fn stamp(t: f64) -> serde_json::Value {
 
 impl McapLog {
     /// Create the file and register schemas and channels.
-    pub fn create(p: &Path) -> std::io::Result<McapLog> {
+    pub fn create(p: &Path, guard: &DiskGuard) -> std::io::Result<McapLog> {
         let f = File::create(p)
             .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", p.display())))?;
-        let mut w = mcap::Writer::new(BufWriter::new(f)).map_err(mcap_err)?;
+        let mut w = mcap::Writer::new(BufWriter::new(guard.wrap(f))).map_err(mcap_err)?;
         let none = BTreeMap::new();
         let s_pc = w
             .add_schema("foxglove.PointCloud", "jsonschema", POINTCLOUD.as_bytes())
@@ -263,6 +264,10 @@ impl McapLog {
                 ),
             ),
             Stop::Failed(e) => (4, format!("stopped: {e}")),
+            Stop::DiskFull => (
+                4,
+                format!("stopped at t = {:.3} us: the disk is full", s.time * 1e6),
+            ),
         };
         self.log(s.time, level, &msg)?;
         self.finished = true;

@@ -1,6 +1,7 @@
 //! What a run writes: CSV histories, an events table, a JSON summary, ParaView snapshots
 //! (`.vtu` + `.pvd`), SVG plots, PNG temperature maps and an MCAP log.
 
+use crate::guard::{write_file, DiskGuard, Guarded};
 use crate::mcaplog::McapLog;
 use crate::run::{Stop, Summary};
 use shearband_core::{BandTracker, Energy, Event, EventKind, Sim};
@@ -100,19 +101,22 @@ pub fn particle_fields(sim: &Sim<'_>) -> ParticleFields {
 /// The open outputs of a run.
 pub struct Outputs {
     spec: OutputSpec,
-    history: Option<BufWriter<File>>,
-    events: Option<BufWriter<File>>,
+    history: Option<Out>,
+    events: Option<Out>,
     snapshots: Vec<(f64, String)>,
     next_vtu: f64,
     series: Vec<[f64; 4]>,
     mcap: Option<McapLog>,
     files: Vec<PathBuf>,
     last_png: Option<(Vec<u8>, u32, u32)>,
+    guard: DiskGuard,
 }
 
-fn create(p: &Path) -> std::io::Result<BufWriter<File>> {
+type Out = BufWriter<Guarded<File>>;
+
+fn open(p: &Path, g: &DiskGuard, closing: bool) -> std::io::Result<Out> {
     File::create(p)
-        .map(BufWriter::new)
+        .map(|f| BufWriter::new(if closing { g.wrap(f) } else { g.wrap_bulk(f) }))
         .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", p.display())))
 }
 
@@ -121,30 +125,31 @@ impl Outputs {
     pub fn new(spec: OutputSpec) -> std::io::Result<Outputs> {
         fs::create_dir_all(&spec.dir)
             .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", spec.dir.display())))?;
+        let guard = DiskGuard::new(&spec.dir)?;
         let mut files = Vec::new();
         let history = if spec.csv {
             let p = spec.dir.join("history.csv");
             files.push(p.clone());
-            Some(create(&p)?)
+            Some(open(&p, &guard, true)?)
         } else {
             None
         };
         let events = if spec.csv {
             let p = spec.dir.join("events.csv");
             files.push(p.clone());
-            Some(create(&p)?)
+            Some(open(&p, &guard, true)?)
         } else {
             None
         };
         let mcap = match &spec.mcap {
             Some(p) => {
                 files.push(p.clone());
-                Some(McapLog::create(p)?)
+                Some(McapLog::create(p, &guard)?)
             }
             None => None,
         };
         let p = spec.dir.join("case.toml");
-        fs::write(&p, &spec.case_toml)?;
+        write_file(&guard, &p, spec.case_toml.as_bytes(), true)?;
         files.push(p);
         Ok(Outputs {
             spec,
@@ -156,7 +161,13 @@ impl Outputs {
             mcap,
             files,
             last_png: None,
+            guard,
         })
+    }
+
+    /// Whether a write found the disk full (the run should stop and close its outputs).
+    pub fn disk_full(&self) -> bool {
+        self.guard.tripped()
     }
 
     /// `[t, band length, tip speed, peak T]` at every output step so far (SI).
@@ -247,19 +258,28 @@ impl Outputs {
             f.flush()?;
         }
         self.series.push([t, b.length, b.speed, b.peak_temperature]);
-        let want_vtu = self
-            .spec
-            .vtu_every
-            .is_some_and(|_| t + 0.5 * sim.dt() >= self.next_vtu);
+        let want_vtu = !self.guard.tripped()
+            && self
+                .spec
+                .vtu_every
+                .is_some_and(|_| t + 0.5 * sim.dt() >= self.next_vtu);
         let want_mcap = self.mcap.is_some();
         if want_vtu || want_mcap || self.spec.plots {
             let f = particle_fields(sim);
             if want_vtu {
                 let name = format!("snap_{:06}.vtu", self.snapshots.len());
                 let p = self.spec.dir.join(&name);
-                write_vtu(&p, &f)?;
-                self.files.push(p);
-                self.snapshots.push((t, name));
+                match write_vtu(&p, &f, &self.guard) {
+                    Ok(()) => {
+                        self.files.push(p);
+                        self.snapshots.push((t, name));
+                    }
+                    // a snapshot that does not fit is dropped, the log and histories go on
+                    Err(_) if self.guard.tripped() => {
+                        let _ = fs::remove_file(&p);
+                    }
+                    Err(e) => return Err(e),
+                }
                 self.next_vtu += self.spec.vtu_every.unwrap_or(f64::INFINITY);
             }
             if let Some(m) = &mut self.mcap {
@@ -284,7 +304,7 @@ impl Outputs {
         }
         if !self.snapshots.is_empty() {
             let p = self.spec.dir.join("snapshots.pvd");
-            let mut w = create(&p)?;
+            let mut w = open(&p, &self.guard, true)?;
             writeln!(w, "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>")?;
             for (t, name) in &self.snapshots {
                 writeln!(
@@ -297,7 +317,8 @@ impl Outputs {
             w.flush()?;
             self.files.push(p);
         }
-        if self.spec.plots && self.series.len() > 1 {
+        // plots are skipped once the disk is full: the reserve is for the log and summary
+        if self.spec.plots && self.series.len() > 1 && !self.guard.tripped() {
             let p = self.spec.dir.join("band.svg");
             let title = format!(
                 "{} at {:.1} m/s: {}",
@@ -305,12 +326,16 @@ impl Outputs {
                 s.velocity,
                 s.band.outcome.name()
             );
-            fs::write(&p, crate::plot::band_svg(&[(title, self.series.clone())]))?;
-            self.files.push(p);
+            let svg = crate::plot::band_svg(&[(title, self.series.clone())]);
+            if self.bulk(&p, svg.as_bytes())? {
+                self.files.push(p);
+            }
             if let Some((img, w, h)) = &self.last_png {
                 let p = self.spec.dir.join("temperature.png");
-                crate::plot::write_png(&p, img, *w, *h)?;
-                self.files.push(p);
+                let bytes = crate::plot::encode_png(img, *w, *h)?;
+                if self.bulk(&p, &bytes)? {
+                    self.files.push(p);
+                }
             }
         }
         if let Some(m) = &mut self.mcap {
@@ -321,9 +346,29 @@ impl Outputs {
             .summary_json
             .clone()
             .unwrap_or_else(|| self.spec.dir.join("summary.json"));
-        fs::write(&p, summary_json(s))?;
+        write_file(&self.guard, &p, summary_json(s).as_bytes(), true)?;
         self.files.push(p);
+        self.guard.close();
         Ok(())
+    }
+
+    /// Write a droppable file; `Ok(false)` when it was dropped for lack of space.
+    fn bulk(&self, p: &Path, bytes: &[u8]) -> std::io::Result<bool> {
+        match write_file(&self.guard, p, bytes, false) {
+            Ok(()) => Ok(true),
+            Err(_) if self.guard.tripped() => {
+                let _ = fs::remove_file(p);
+                Ok(false)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+impl Drop for Outputs {
+    fn drop(&mut self) {
+        // the reserve never outlives the run, whatever path it ends by
+        self.guard.close();
     }
 }
 
@@ -341,6 +386,7 @@ pub fn summary_json(s: &Summary) -> String {
         Stop::Finished => "\"finished\"".to_string(),
         Stop::Interrupted => "\"interrupted\"".to_string(),
         Stop::Failed(e) => format!("{:?}", format!("failed: {e}")),
+        Stop::DiskFull => "\"disk full\"".to_string(),
     };
     let mut j = String::new();
     let _ = write!(
@@ -384,12 +430,12 @@ pub fn summary_json(s: &Summary) -> String {
 }
 
 /// A ParaView `.vtu` of the particles (vertex cells) with their fields, ASCII.
-pub fn write_vtu(p: &Path, f: &ParticleFields) -> std::io::Result<()> {
+pub fn write_vtu(p: &Path, f: &ParticleFields, g: &DiskGuard) -> std::io::Result<()> {
     let n = f.dtemp.len();
-    let mut w = create(p)?;
+    let mut w = open(p, g, false)?;
     writeln!(w, "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">")?;
     writeln!(w, "      <PointData Scalars=\"temperature_rise\">")?;
-    let scalar = |w: &mut BufWriter<File>, name: &str, v: &[f32]| -> std::io::Result<()> {
+    let scalar = |w: &mut Out, name: &str, v: &[f32]| -> std::io::Result<()> {
         writeln!(
             w,
             "        <DataArray type=\"Float32\" Name=\"{name}\" format=\"ascii\">"

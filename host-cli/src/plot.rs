@@ -159,11 +159,18 @@ pub fn temperature_map(sim: &Sim<'_>, f: &ParticleFields) -> (Vec<u8>, u32, u32)
 
 /// Write an RGB8 PNG.
 pub fn write_png(p: &Path, rgb: &[u8], w: u32, h: u32) -> std::io::Result<()> {
-    let f = std::fs::File::create(p)?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w, h);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut wr = enc.write_header().map_err(std::io::Error::other)?;
-    wr.write_image_data(rgb).map_err(std::io::Error::other)?;
-    Ok(())
+    std::fs::write(p, encode_png(rgb, w, h)?)
+}
+
+/// PNG bytes of an RGB image.
+pub fn encode_png(rgb: &[u8], w: u32, h: u32) -> std::io::Result<Vec<u8>> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut wr = enc.write_header().map_err(std::io::Error::other)?;
+        wr.write_image_data(rgb).map_err(std::io::Error::other)?;
+    }
+    Ok(out)
 }

@@ -16,6 +16,9 @@ pub enum Stop {
     Interrupted,
     /// The step failed (instability or a non-finite value).
     Failed(StepError),
+    /// An output found the disk full: the run stopped at the output step that tripped it
+    /// and closed its log and histories in the reserved space.
+    DiskFull,
 }
 
 /// Options of a run that are not part of the case.
@@ -160,6 +163,9 @@ pub fn run(
         if sim.time() + 0.5 * sim.dt() >= next_out || sim.time() >= end - 0.5 * sim.dt() {
             worst = worst.max(output_step(&mut sim, &mut tracker, out, &mut events)?);
             next_out += every;
+            if out.disk_full() {
+                break Stop::DiskFull;
+            }
         }
         if sim.time() >= end - 0.5 * sim.dt() {
             break Stop::Finished;
@@ -194,8 +200,9 @@ pub fn run(
     if opts.progress {
         eprintln!();
     }
-    // final record for interrupted/failed runs too
-    if stop != Stop::Finished {
+    // final record for interrupted/failed runs too (not when the disk is full: that one was
+    // just written)
+    if stop != Stop::Finished && stop != Stop::DiskFull {
         output_step(&mut sim, &mut tracker, out, &mut events)?;
     }
     tracker.finish();

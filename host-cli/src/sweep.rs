@@ -173,6 +173,7 @@ pub fn table_csv(rows: &[SweepRow]) -> String {
                 Stop::Finished => "finished",
                 Stop::Interrupted => "interrupted",
                 Stop::Failed(_) => "failed",
+                Stop::DiskFull => "disk full",
             }
         ));
     }

@@ -434,3 +434,86 @@ fn sweep_writes_table_json_and_figure() {
         assert_eq!(o.status.code(), Some(2), "{bad}");
     }
 }
+
+/// A disk that fills up during a run: the run stops at that output step with exit code 3 and
+/// a message, and the MCAP log, the CSV histories and the summary are still closed and
+/// valid (from the reserve). A real full filesystem: a 9 MiB tmpfs in a private mount
+/// namespace (needs root and `unshare`, as on the CI machine; elsewhere the test says it
+/// did not run). The zrr case at 2 mm writes ~0.2 MiB per output step with a snapshot at
+/// every microsecond, so the disk fills around 25 µs of the 60 µs asked for.
+#[test]
+fn full_disk_stops_the_run_and_keeps_the_log_valid() {
+    let root = std::process::Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .unwrap_or(false);
+    let unshare = std::process::Command::new("unshare")
+        .arg("--version")
+        .output()
+        .is_ok();
+    if !(root && unshare) {
+        eprintln!("full_disk test NOT RUN: needs root and unshare for a private tmpfs");
+        return;
+    }
+    let d = tmp("full");
+    let mnt = d.join("mnt");
+    let keep = d.join("keep");
+    std::fs::create_dir_all(&mnt).unwrap();
+    let exe = env!("CARGO_BIN_EXE_shearband");
+    let script = format!(
+        "mount -t tmpfs -o size=9m tmpfs {m} || exit 90
+{exe} run zrr --spacing 2mm --end 60us --vtu-every 1us --out-dir {m}/r -q > {k}.out 2> {k}.err
+echo $? > {k}.rc
+{exe} info {m}/r/run.mcap > {k}.info 2>&1
+cp -r {m}/r {k}",
+        m = mnt.display(),
+        k = keep.display()
+    );
+    let o = std::process::Command::new("unshare")
+        .args(["-m", "sh", "-c", &script])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let read = |ext: &str| std::fs::read_to_string(format!("{}.{ext}", keep.display())).unwrap();
+    assert_eq!(read("rc").trim(), "3", "exit code; stderr: {}", read("err"));
+    let err = read("err");
+    assert!(err.contains("disk is full"), "{err}");
+    // the log is finished: its summary section is readable and its last line says why
+    let info = read("info");
+    assert!(info.contains("the disk is full"), "{info}");
+    let sim_t: f64 = info
+        .lines()
+        .find_map(|l| l.strip_prefix("simulated time: "))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{info}"));
+    assert!(sim_t > 1.0 && sim_t < 59.0, "stopped at {sim_t} us");
+    // the history is complete up to the same output step, and the summary is written
+    let hist = std::fs::read_to_string(keep.join("history.csv")).unwrap();
+    let last: f64 = hist
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (last - sim_t).abs() < 0.01,
+        "history ends at {last}, log at {sim_t}"
+    );
+    let summary = std::fs::read_to_string(keep.join("summary.json")).unwrap();
+    assert!(summary.contains("\"disk full\""), "{summary}");
+    // the reserve is gone
+    assert!(!keep.join(".shearband-reserve").exists());
+    // every snapshot kept is whole (the one that did not fit was removed)
+    for e in std::fs::read_dir(&keep).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "vtu") {
+            let t = std::fs::read_to_string(&p).unwrap();
+            assert!(t.trim_end().ends_with("</VTKFile>"), "{}", p.display());
+        }
+    }
+}
