@@ -179,3 +179,79 @@ fn extreme_impacts() {
         }
     }
 }
+
+/// Ten times the paper's duration (1 ms) on the coarse zrr plate (2 mm, 33 m/s), without and
+/// with cleavage (σ_cr lowered to 2.5 GPa so that ~1500 points erode). The balance
+/// `K + W_int − W_ext`, relative to the largest external work, is recorded every 20 steps.
+///
+/// Bounds: central differences conserve a shadow energy to O(Δt²); measured 1.2e-4 for
+/// c·Δt/h = 0.5 here, so without erosion we assert 1e-3 overall and no secular drift (the
+/// balance at 1 ms within 2e-4 of that at 0.1 ms, i.e. under a tenth of the bound per
+/// paper-duration). With erosion, a point's stored energy leaves with it: counted as
+/// `eroded`, the balance stays within 5e-3 (measured 2.2e-3: the release transient of an
+/// eroded cell); not counted, it is off by the eroded share (~10 %), which we check too so
+/// that the accounting is shown to matter.
+#[test]
+fn ten_paper_durations_keep_the_energy_balance() {
+    for sigma_cr in [None, Some(2.5e9)] {
+        let mut spec = preset(
+            "zrr",
+            PresetOptions {
+                spacing: Some(2e-3),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        if let Some(s) = sigma_cr {
+            spec.material.sigma_cr = s;
+        }
+        let scene = Scene::new_checked(spec).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        let (mut ext_max, mut worst, mut worst_uncounted) = (0.0f64, 0.0f64, 0.0f64);
+        let mut bal_at_100us = None;
+        let mut samples = Vec::new();
+        while sim.time() < 1.0e-3 {
+            sim.step().expect("stable");
+            if sim.steps().is_multiple_of(20) {
+                samples.push(sim.energy());
+            }
+            if bal_at_100us.is_none() && sim.time() >= 1.0e-4 {
+                bal_at_100us = Some(sim.energy().balance());
+            }
+        }
+        for e in &samples {
+            ext_max = ext_max.max(e.external.abs());
+        }
+        for e in &samples {
+            worst = worst.max(e.balance().abs() / ext_max);
+            worst_uncounted = worst_uncounted.max((e.balance() - e.eroded).abs() / ext_max);
+        }
+        let end = sim.energy();
+        let drift = (end.balance() - bal_at_100us.unwrap()).abs() / ext_max;
+        eprintln!(
+            "sigma_cr {sigma_cr:?}: worst {worst:.2e}, uncounted {worst_uncounted:.2e}, drift {drift:.2e}, eroded {:.3e} J, {} steps",
+            end.eroded,
+            sim.steps()
+        );
+        match sigma_cr {
+            None => {
+                assert!(worst < 1e-3, "balance {worst}");
+                assert!(drift < 2e-4, "drift {drift}");
+                assert_eq!(end.eroded, 0.0);
+            }
+            Some(_) => {
+                assert!(
+                    end.eroded > 0.02 * ext_max,
+                    "erosion happened: {}",
+                    end.eroded
+                );
+                assert!(worst < 5e-3, "balance with erosion counted {worst}");
+                assert!(
+                    worst_uncounted > 0.02,
+                    "accounting matters: {worst_uncounted}"
+                );
+            }
+        }
+    }
+}
