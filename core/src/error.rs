@@ -84,6 +84,9 @@ pub enum Quantity {
     Jacobian,
     /// A particle velocity exceeds the bound (a sign of instability).
     Velocity,
+    /// The energy balance `|K + W_int − W_ext| / max W_ext` exceeds its tolerance (the value);
+    /// the index is the fastest particle.
+    Energy,
 }
 
 /// Why a step stopped. The state is left as it was at the failing stage, so what was
@@ -111,6 +114,7 @@ impl core::fmt::Display for StepError {
             Quantity::Stress => "non-finite stress at Gauss point",
             Quantity::Jacobian => "det F <= 0 (inverted material) at Gauss point",
             Quantity::Velocity => "runaway velocity (unstable) at particle",
+            Quantity::Energy => "energy balance lost (unstable); fastest particle",
         };
         write!(
             f,

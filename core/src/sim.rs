@@ -125,6 +125,11 @@ pub struct Sim<'a> {
     pub(crate) events_dropped: u64,
     pub(crate) paths: PathCounts,
     pub(crate) v_limit: f64,
+    /// Energy-balance check: stop when `|K + W_int − W_ext| > energy_tol · max W_ext`
+    /// (0 disables). See [`Sim::set_energy_check`].
+    energy_tol: f64,
+    /// Largest `|W_ext|` seen by the check.
+    ext_peak: f64,
     pub(crate) mass_fallbacks: u32,
 }
 
@@ -232,6 +237,8 @@ impl<'a> Sim<'a> {
             events_dropped: 0,
             paths: PathCounts::default(),
             v_limit: 0.5 * mat.dilatational_speed(),
+            energy_tol: ENERGY_TOL,
+            ext_peak: 0.0,
             mass_fallbacks: 0,
             plan,
             scene,
@@ -959,6 +966,54 @@ impl<'a> Sim<'a> {
         }
         self.time = t_new;
         self.step += 1;
+        if self.energy_tol > 0.0
+            && self.step >= ENERGY_GRACE
+            && self.step.is_multiple_of(ENERGY_EVERY)
+        {
+            self.check_energy()?;
+        }
+        Ok(())
+    }
+
+    /// Set the energy-balance tolerance (default [`ENERGY_TOL`]; 0 disables the check).
+    pub fn set_energy_check(&mut self, tol: f64) {
+        self.energy_tol = tol;
+    }
+
+    /// The energy-balance check: an unstable step grows `K + W_int` without external work
+    /// (or drives the internal work negative), which the velocity bound misses when the
+    /// growing points are eroded by the cleavage criterion first. Reports the particle with
+    /// the largest speed (where the growth is) and the relative imbalance.
+    fn check_energy(&mut self) -> Result<(), StepError> {
+        let e = self.energy();
+        self.ext_peak = self.ext_peak.max(libm::fabs(e.external));
+        let rel = if self.ext_peak > 0.0 {
+            libm::fabs(e.balance()) / self.ext_peak
+        } else {
+            0.0
+        };
+        if !(rel <= self.energy_tol) {
+            let mut best = (0usize, -1.0f64);
+            for p in 0..self.mass.len() {
+                let mut v2 = 0.0;
+                for d in 0..self.dim {
+                    let v = self.vel[self.dim * p + d];
+                    v2 += v * v;
+                }
+                if v2 > best.1 {
+                    best = (p, v2);
+                }
+            }
+            let p = best.0;
+            return Err(StepError {
+                step: self.step,
+                time: self.time,
+                quantity: Quantity::Energy,
+                index: p as u32,
+                at: [self.x0[3 * p], self.x0[3 * p + 1], self.x0[3 * p + 2]],
+                value: rel,
+            });
+        }
         Ok(())
     }
 
@@ -973,6 +1028,17 @@ impl<'a> Sim<'a> {
         }
     }
 }
+
+/// Default energy-balance tolerance: 10 % of the largest external work. Stable runs stay
+/// below 2.5e-3 once loaded (the 1 ms zrr run: 4.8e-4; with erosion 2.1e-3; docs/validation.md);
+/// the unstable zrr step at c = 1.5 sits at 0.18-0.37 from its first microseconds.
+pub const ENERGY_TOL: f64 = 0.1;
+/// The check runs every this many steps (its cost, one pass over the particles and points,
+/// is then under 1 % of a step's).
+pub const ENERGY_EVERY: u64 = 16;
+/// ... from this step on: the first steps of a ramped load carry an O(Δt / ramp) start-up
+/// error in the boundary work (34 % at step 2 for c = 1.2, 1 % by step 20).
+pub const ENERGY_GRACE: u64 = 32;
 
 /// Shared, read-only inputs of the Gauss-point stage.
 struct QpCtx<'s> {

@@ -61,9 +61,67 @@ fn time_step_limit() {
     assert!(n < 200, "detected only after {n} steps");
     assert!(matches!(
         e.quantity,
-        Quantity::Velocity | Quantity::Acceleration | Quantity::Jacobian | Quantity::Stress
+        Quantity::Velocity
+            | Quantity::Acceleration
+            | Quantity::Jacobian
+            | Quantity::Stress
+            | Quantity::Energy
     ));
     assert!(e.to_string().contains("step") && e.at.iter().all(|v| v.is_finite()));
+}
+
+/// The same sweep on the coarse viscoplastic `zrr` plate (2 mm, 33 m/s, to 30 µs): stable to
+/// c = 1.2 with the kinetic and dissipated energies converging as Δt shrinks; at c = 1.5
+/// the instability grows only at a few points that the cleavage criterion erodes before any
+/// velocity bound is hit, so it is the energy-balance check that stops it (within 64 steps).
+#[test]
+fn time_step_limit_viscoplastic_plate() {
+    let zrr = |c: f64| {
+        let mut s = preset(
+            "zrr",
+            PresetOptions {
+                spacing: Some(2e-3),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        s.dt_safety = c;
+        s
+    };
+    let run = |c: f64| {
+        let scene = Scene::new_checked(zrr(c)).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        while sim.time() < 30e-6 - 0.5 * sim.dt() {
+            if let Err(e) = sim.step() {
+                return Err(e);
+            }
+        }
+        Ok(sim.energy())
+    };
+    let reference = run(0.1).unwrap();
+    let mut prev = 0.0;
+    eprintln!("c      kinetic err  dissipated err");
+    for c in [0.25, 0.5, 0.8, 1.0, 1.2] {
+        let e = run(c).unwrap_or_else(|e| panic!("c = {c}: {e}"));
+        let ek = (e.kinetic / reference.kinetic - 1.0).abs();
+        let ed = (e.dissipated / reference.dissipated - 1.0).abs();
+        eprintln!("{c:4.2}  {ek:11.2e}  {ed:11.2e}");
+        // below the default step the energies agree with the finest run to 1 %, and the
+        // difference shrinks with Δt (c = 0.25 closer than c = 0.5)
+        if c <= 0.5 {
+            assert!(ek < 1e-2 && ed < 1e-2, "c = {c}: {ek} {ed}");
+            assert!(ek > prev, "c = {c}: not converging ({ek} vs {prev})");
+        }
+        // above it, still stable and within 3 %
+        assert!(ek < 3e-2 && ed < 3e-2, "c = {c}: {ek} {ed}");
+        prev = ek;
+        assert_eq!(e.eroded, 0.0, "c = {c}: spurious erosion");
+    }
+    let e = run(1.5).expect_err("c = 1.5 must be detected as unstable");
+    eprintln!("c = 1.5: {e}");
+    assert_eq!(e.quantity, Quantity::Energy);
+    assert!(e.step <= 64, "detected only at step {}", e.step);
 }
 
 /// Jittered particles (up to 30 % of the spacing) stay stable; the plane-wave error grows
