@@ -93,9 +93,7 @@ fn time_step_limit_viscoplastic_plate() {
         let mut b = Buffers::for_scene(&scene);
         let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
         while sim.time() < 30e-6 - 0.5 * sim.dt() {
-            if let Err(e) = sim.step() {
-                return Err(e);
-            }
+            sim.step()?;
         }
         Ok(sim.energy())
     };
