@@ -88,7 +88,7 @@ fn time_step_limit_viscoplastic_plate() {
         s.dt_safety = c;
         s
     };
-    let run = |c: f64| {
+    let run = |c: f64| -> Result<shearband_core::Energy, StepError> {
         let scene = Scene::new_checked(zrr(c)).unwrap();
         let mut b = Buffers::for_scene(&scene);
         let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
