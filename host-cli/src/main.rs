@@ -457,6 +457,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 plots: !no_plots,
                 summary_json,
                 case_toml: CaseFile::from(&spec).to_toml(),
+                dim3: spec.dim == 3,
             };
             let mut outputs = Outputs::new(ospec).map_err(|e| Fail(3, e.to_string()))?;
             let _ =

@@ -39,6 +39,8 @@ pub struct OutputSpec {
     pub summary_json: Option<PathBuf>,
     /// The case as TOML text (attached to the MCAP log and copied next to the outputs).
     pub case_toml: String,
+    /// A 3D case: also `layers.csv` and the surface temperature map.
+    pub dim3: bool,
 }
 
 /// Per-particle fields for snapshots: averages over the particle's own background cell.
@@ -55,6 +57,83 @@ pub struct ParticleFields {
     pub mises: Vec<f32>,
     /// Phase: 0 intact, 1 band, 2 cleaved (the highest in the cell).
     pub state: Vec<u8>,
+}
+
+/// A layer of particles of a 3D plate (in 2D every particle is in every layer).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layer {
+    /// The particles whose cell contains the mid-plane `z = z0 + t/2` (two layers when the
+    /// layer count is even).
+    Mid,
+    /// The particles of the first layer at the `z = z0` free face.
+    Surface,
+}
+
+impl Layer {
+    /// Whether particle `i` belongs to the layer.
+    pub fn contains(self, sim: &Sim<'_>, i: usize) -> bool {
+        let sc = sim.scene();
+        if sc.dim() != 3 {
+            return true;
+        }
+        let s = sim.site_of_particle(i);
+        let c = sc.cell_centre(s);
+        let hz = sc.cell_size(s)[2];
+        let o = sc.spec().origin[2];
+        match self {
+            Layer::Mid => (c[2] - (o + 0.5 * sc.spec().size[2])).abs() <= 0.5 * hz * (1.0 + 1e-9),
+            Layer::Surface => c[2] - o <= 0.5 * hz * (1.0 + 1e-9),
+        }
+    }
+}
+
+/// Band-front data of one layer (3D runs, `layers.csv`): the front is the largest x of the
+/// layer's particles heated by at least [`FRONT_DT`] within 5 mm of the tracked tip's y.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LayerFront {
+    /// Front x (m), NaN when the layer has no heated particle.
+    pub tip_x: f64,
+    /// Largest temperature rise of the layer (K).
+    pub peak_dt: f64,
+    /// Largest temperature rise of the layer's particles in the 3 mm ahead of the given x,
+    /// within 1.5 mm of the tip's y (K).
+    pub ahead_dt: f64,
+}
+
+/// Temperature rise that marks the band front in `layers.csv` (the tracker's default).
+pub const FRONT_DT: f64 = 50.0;
+
+/// Front data of `layer`; "ahead" is measured from `ahead_of` (m; the mid-plane front, so the
+/// two layers are compared at the same places).
+pub fn layer_front(
+    sim: &Sim<'_>,
+    f: &ParticleFields,
+    layer: Layer,
+    tip_y: f64,
+    ahead_of: Option<f64>,
+) -> LayerFront {
+    let x0 = sim.reference_positions();
+    let mut r = LayerFront {
+        tip_x: f64::NAN,
+        ..Default::default()
+    };
+    for i in 0..sim.particles() {
+        if !layer.contains(sim, i) {
+            continue;
+        }
+        let (x, y) = (x0[3 * i], x0[3 * i + 1]);
+        let dt = f.dtemp[i] as f64;
+        r.peak_dt = r.peak_dt.max(dt);
+        if dt >= FRONT_DT && (y - tip_y).abs() < 5e-3 && !(r.tip_x >= x) {
+            r.tip_x = x;
+        }
+        if let Some(a) = ahead_of {
+            if x > a && x <= a + 3e-3 && (y - tip_y).abs() < 1.5e-3 {
+                r.ahead_dt = r.ahead_dt.max(dt);
+            }
+        }
+    }
+    r
 }
 
 /// Gather [`ParticleFields`] from the solver.
@@ -103,12 +182,14 @@ pub struct Outputs {
     spec: OutputSpec,
     history: Option<Out>,
     events: Option<Out>,
+    layers: Option<Out>,
     snapshots: Vec<(f64, String)>,
     next_vtu: f64,
     series: Vec<[f64; 4]>,
     mcap: Option<McapLog>,
     files: Vec<PathBuf>,
     last_png: Option<(Vec<u8>, u32, u32)>,
+    last_surface_png: Option<(Vec<u8>, u32, u32)>,
     guard: DiskGuard,
 }
 
@@ -141,6 +222,13 @@ impl Outputs {
         } else {
             None
         };
+        let layers = if spec.csv && spec.dim3 {
+            let p = spec.dir.join("layers.csv");
+            files.push(p.clone());
+            Some(open(&p, &guard, true)?)
+        } else {
+            None
+        };
         let mcap = match &spec.mcap {
             Some(p) => {
                 files.push(p.clone());
@@ -155,12 +243,14 @@ impl Outputs {
             spec,
             history,
             events,
+            layers,
             snapshots: Vec::new(),
             next_vtu: 0.0,
             series: Vec::new(),
             mcap,
             files,
             last_png: None,
+            last_surface_png: None,
             guard,
         })
     }
@@ -190,6 +280,12 @@ impl Outputs {
         }
         if let Some(e) = &mut self.events {
             writeln!(e, "time_us,kind,point,x_mm,y_mm,z_mm")?;
+        }
+        if let Some(l) = &mut self.layers {
+            writeln!(
+                l,
+                "time_us,mid_tip_x_mm,surface_tip_x_mm,mid_peak_dT_K,surface_peak_dT_K,mid_ahead_dT_K,surface_ahead_dT_K"
+            )?;
         }
         if let Some(m) = &mut self.mcap {
             m.begin(case, &self.spec.case_toml, sim)?;
@@ -264,8 +360,26 @@ impl Outputs {
                 .vtu_every
                 .is_some_and(|_| t + 0.5 * sim.dt() >= self.next_vtu);
         let want_mcap = self.mcap.is_some();
-        if want_vtu || want_mcap || self.spec.plots {
+        if want_vtu || want_mcap || self.spec.plots || self.layers.is_some() {
             let f = particle_fields(sim);
+            if let Some(l) = &mut self.layers {
+                let mid = layer_front(sim, &f, Layer::Mid, b.tip[1], None);
+                let ahead = mid.tip_x.is_finite().then_some(mid.tip_x);
+                let mid = layer_front(sim, &f, Layer::Mid, b.tip[1], ahead);
+                let sur = layer_front(sim, &f, Layer::Surface, b.tip[1], ahead);
+                writeln!(
+                    l,
+                    "{:.6},{:.4},{:.4},{:.2},{:.2},{:.2},{:.2}",
+                    t * 1e6,
+                    mid.tip_x * 1e3,
+                    sur.tip_x * 1e3,
+                    mid.peak_dt,
+                    sur.peak_dt,
+                    mid.ahead_dt,
+                    sur.ahead_dt
+                )?;
+                l.flush()?;
+            }
             if want_vtu {
                 let name = format!("snap_{:06}.vtu", self.snapshots.len());
                 let p = self.spec.dir.join(&name);
@@ -288,6 +402,10 @@ impl Outputs {
             if self.spec.plots {
                 let (img, w, h) = crate::plot::temperature_map(sim, &f);
                 self.last_png = Some((img, w, h));
+                if self.spec.dim3 {
+                    self.last_surface_png =
+                        Some(crate::plot::temperature_map_at(sim, &f, Layer::Surface));
+                }
             }
         }
         Ok(())
@@ -301,6 +419,9 @@ impl Outputs {
         }
         if let Some(e) = &mut self.events {
             e.flush()?;
+        }
+        if let Some(l) = &mut self.layers {
+            l.flush()?;
         }
         if !self.snapshots.is_empty() {
             let p = self.spec.dir.join("snapshots.pvd");
@@ -330,11 +451,17 @@ impl Outputs {
             if self.bulk(&p, svg.as_bytes())? {
                 self.files.push(p);
             }
-            if let Some((img, w, h)) = &self.last_png {
-                let p = self.spec.dir.join("temperature.png");
-                let bytes = crate::plot::encode_png(img, *w, *h)?;
-                if self.bulk(&p, &bytes)? {
-                    self.files.push(p);
+            // 3D: temperature.png is the mid-plane, temperature_surface.png the z = z0 face
+            for (png, name) in [
+                (&self.last_png, "temperature.png"),
+                (&self.last_surface_png, "temperature_surface.png"),
+            ] {
+                if let Some((img, w, h)) = png {
+                    let p = self.spec.dir.join(name);
+                    let bytes = crate::plot::encode_png(img, *w, *h)?;
+                    if self.bulk(&p, &bytes)? {
+                        self.files.push(p);
+                    }
                 }
             }
         }

@@ -119,6 +119,16 @@ fn colour(f: f64) -> [u8; 3] {
 /// each particle fills its own cell; eroded cells black, removed material (notch) white.
 /// Pixels are the finest cell size, coarsened so the image is at most 1600 px wide.
 pub fn temperature_map(sim: &Sim<'_>, f: &ParticleFields) -> (Vec<u8>, u32, u32) {
+    temperature_map_at(sim, f, crate::output::Layer::Mid)
+}
+
+/// The temperature map of one layer of particles (3D: the mid-plane or the z-min free
+/// surface; 2D: the plate).
+pub fn temperature_map_at(
+    sim: &Sim<'_>,
+    f: &ParticleFields,
+    layer: crate::output::Layer,
+) -> (Vec<u8>, u32, u32) {
     let sc = sim.scene();
     let o = sc.spec().origin;
     let size = sc.spec().size;
@@ -129,12 +139,11 @@ pub fn temperature_map(sim: &Sim<'_>, f: &ParticleFields) -> (Vec<u8>, u32, u32)
     let px = px * 0.5; // two pixels per finest cell
     let (w, h) = ((size[0] / px).ceil() as u32, (size[1] / px).ceil() as u32);
     let mut img = vec![255u8; (w * h * 3) as usize];
-    let zmid = o[2] + 0.5 * size[2];
     for i in 0..sim.particles() {
         let s = sim.site_of_particle(i);
         let c = sc.cell_centre(s);
         let hc = sc.cell_size(s);
-        if sc.dim() == 3 && (c[2] - zmid).abs() > 0.5 * hc[2] + 1e-12 {
+        if !layer.contains(sim, i) {
             continue;
         }
         let col = if f.state[i] == 2 {

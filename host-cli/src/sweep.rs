@@ -59,6 +59,7 @@ fn one(case: &str, spec: &SceneSpec, v: f64, dir: &Path) -> Result<SweepRow, Str
         mcap: None,
         summary_json: None,
         case_toml: CaseFile::from(&s).to_toml(),
+        dim3: s.dim == 3,
     };
     let mut out = Outputs::new(ospec).map_err(|e| e.to_string())?;
     let summary = run(
