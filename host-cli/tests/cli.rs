@@ -517,3 +517,37 @@ cp -r {m}/r {k}",
         }
     }
 }
+
+/// A 3D run also writes `layers.csv` (mid-plane and free-surface band fronts) and the
+/// surface temperature map; the layers' peak temperatures are bounded by the run's peak.
+#[test]
+fn three_d_run_writes_layer_histories() {
+    let d = tmp("run3d");
+    ok(&bin()
+        .args(["run", "smoke", "--dim", "3", "-q", "--no-mcap", "--out-dir"])
+        .arg(&d)
+        .output()
+        .unwrap());
+    let s = json(&d.join("summary.json"));
+    let peak = s["peak_temperature_K"].as_f64().unwrap() - 293.0;
+    let csv = std::fs::read_to_string(d.join("layers.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(head[0], "time_us");
+    assert_eq!(head.len(), 7);
+    let mut rows = 0;
+    for l in lines {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(f.len(), 7);
+        // layer peaks are at most the run's peak (cell averages of point values), and >= 0
+        for v in [f[3], f[4]] {
+            assert!((0.0..=peak + 1e-6).contains(&v) || v.abs() < 1e-3, "{l}");
+        }
+        rows += 1;
+    }
+    assert!(rows >= 6);
+    for png in ["temperature.png", "temperature_surface.png"] {
+        let b = std::fs::read(d.join(png)).unwrap();
+        assert_eq!(&b[1..4], b"PNG");
+    }
+}
