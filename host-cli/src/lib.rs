@@ -9,6 +9,7 @@ pub mod guard;
 pub mod mcaplog;
 pub mod output;
 pub mod plot;
+pub mod profile;
 pub mod run;
 pub mod sweep;
 pub mod units;

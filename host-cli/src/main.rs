@@ -147,6 +147,25 @@ enum Cmd {
         #[arg(long)]
         no_failure: bool,
     },
+    /// Strain-rate profiles ahead of the band tip, in a frame moving with the tip, from a
+    /// run's snapshots (writes profile.csv and profile.svg into the run directory).
+    Profile {
+        /// The run's output directory (with history.csv and snapshots.pvd).
+        dir: PathBuf,
+        /// Snapshot times, comma-separated, e.g. 90us,100us,110us (default: three snapshots
+        /// where the band runs).
+        #[arg(long)]
+        times: Option<String>,
+        /// Half-width of the strip about the tip's y that is averaged, e.g. 0.25mm.
+        #[arg(long, default_value = "0.25mm")]
+        half_width: String,
+        /// Half-length of the window about the tip, e.g. 8mm.
+        #[arg(long, default_value = "8mm")]
+        window: String,
+        /// Bin length along the path, e.g. 0.25mm.
+        #[arg(long, default_value = "0.25mm")]
+        bin: String,
+    },
     /// Summarise an MCAP log: case, channels, duration, outcome.
     Info {
         /// The .mcap file.
@@ -394,6 +413,66 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             for f in files {
                 println!("  {}", f.display());
             }
+            Ok(0)
+        }
+        Cmd::Profile {
+            dir,
+            times,
+            half_width,
+            window,
+            bin,
+        } => {
+            let len = |name: &str, v: &str| {
+                parse(v, Unit::Length).map_err(|e| Fail(2, format!("--{name} {e}")))
+            };
+            let (hw, win, b) = (
+                len("half-width", &half_width)?,
+                len("window", &window)?,
+                len("bin", &bin)?,
+            );
+            if !(hw > 0.0 && win > 0.0 && b > 0.0 && b < win) {
+                return Err(Fail(
+                    2,
+                    "--half-width, --window and --bin must be positive, with bin < window".into(),
+                ));
+            }
+            let ts: Vec<f64> = match &times {
+                Some(t) => t
+                    .split(',')
+                    .map(|v| parse(v.trim(), Unit::Time))
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| Fail(2, format!("--times {e}")))?,
+                None => Vec::new(),
+            };
+            let p = shearband_host::profile::profiles(&dir, &ts, hw, win, b)
+                .map_err(|e| Fail(2, format!("{}: {e}", dir.display())))?;
+            let title = format!("strain rate ahead of the band tip: {}", dir.display());
+            let write = |n: &str, text: String| {
+                std::fs::write(dir.join(n), text)
+                    .map_err(|e| Fail(3, format!("{}: {e}", dir.join(n).display())))
+            };
+            write("profile.csv", shearband_host::profile::csv(&p))?;
+            write("profile.svg", shearband_host::profile::svg(&p, &title))?;
+            for q in &p.profiles {
+                let peak = q.rate.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
+                println!(
+                    "t = {:6.1} us  tip ({:.2}, {:.2}) mm  {:5.0} m/s  peak rate {:.3e} /s",
+                    q.time * 1e6,
+                    q.tip[0] * 1e3,
+                    q.tip[1] * 1e3,
+                    q.speed,
+                    peak
+                );
+            }
+            println!(
+                "collapse spread S = {:.3} over the window, {:.3} ahead of the tip",
+                p.spread, p.spread_ahead
+            );
+            println!(
+                "wrote {} and {}",
+                dir.join("profile.csv").display(),
+                dir.join("profile.svg").display()
+            );
             Ok(0)
         }
         Cmd::Info { file } => {

@@ -1,0 +1,424 @@
+//! The high strain-rate zone ahead of the band tip (issue 5, physics.md §9): strain-rate
+//! profiles along the band path at several times, in a frame moving with the tip, read back
+//! from a run's ParaView snapshots and its band history.
+//!
+//! For each chosen snapshot the band tip `(x_tip, y_tip)` is found in the snapshot itself, in
+//! the current configuration the snapshot holds: the particle heated by at least 50 K (the
+//! band criterion) that lies farthest along +x (the bands of the notched presets run in +x;
+//! the history's tip is in reference coordinates, which can differ by a millimetre after the
+//! plate has moved). Particles within `half_width` of the line `y = y_tip` are binned by
+//! `ξ = x − x_tip` and the mean plastic strain rate per bin is the profile; the tip speed is
+//! interpolated from `history.csv`. How well the
+//! profiles collapse is measured over the bins every profile covers by the relative spread
+//! `S = ‖p_i − p̄‖₂ / ‖p̄‖₂`, the largest over the profiles (0 for a perfect collapse; two
+//! profiles of the same shape shifted by one bin width give about the bin's share of the
+//! gradient). A steadily running band has a tip zone of fixed shape, so `S` is small while the
+//! band runs and grows when it arrests or accelerates.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One profile: its time, the tip it was measured from and the binned rates.
+#[derive(Clone, Debug)]
+pub struct Profile {
+    /// Snapshot time (s).
+    pub time: f64,
+    /// Tip position (m).
+    pub tip: [f64; 2],
+    /// Tip speed from the history (m/s).
+    pub speed: f64,
+    /// Mean strain rate per bin (1/s), `None` for an empty bin.
+    pub rate: Vec<Option<f64>>,
+}
+
+/// The profiles of a run and their collapse.
+#[derive(Clone, Debug)]
+pub struct Profiles {
+    /// Bin centres ξ (m).
+    pub xi: Vec<f64>,
+    /// One per chosen snapshot.
+    pub profiles: Vec<Profile>,
+    /// Collapse spread over the common bins, the whole window.
+    pub spread: f64,
+    /// The same, ahead of the tip only (ξ > 0).
+    pub spread_ahead: f64,
+}
+
+fn between<'a>(s: &'a str, a: &str, b: &str) -> Option<&'a str> {
+    let i = s.find(a)? + a.len();
+    let j = s[i..].find(b)? + i;
+    Some(&s[i..j])
+}
+
+/// Positions (3 per point) and the named point-data array of an ASCII `.vtu` written by
+/// `shearband run`.
+pub fn read_vtu(text: &str, field: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let tag = format!("Name=\"{field}\" format=\"ascii\">");
+    let vals = between(text, &tag, "</DataArray>").ok_or(format!("no {field} array"))?;
+    let pts = between(
+        text,
+        "NumberOfComponents=\"3\" format=\"ascii\">",
+        "</DataArray>",
+    )
+    .ok_or("no Points array")?;
+    let parse = |s: &str| -> Result<Vec<f64>, String> {
+        s.split_whitespace()
+            .map(|v| v.parse::<f64>().map_err(|e| format!("{v}: {e}")))
+            .collect()
+    };
+    let (p, v) = (parse(pts)?, parse(vals)?);
+    if p.len() != 3 * v.len() {
+        return Err(format!("{} positions for {} values", p.len() / 3, v.len()));
+    }
+    Ok((p, v))
+}
+
+/// `(time, tip x, tip y, speed)` rows of a run's `history.csv` (SI).
+pub fn read_history(text: &str) -> Result<Vec<[f64; 4]>, String> {
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().ok_or("empty history")?.split(',').collect();
+    let col = |n: &str| {
+        head.iter()
+            .position(|h| *h == n)
+            .ok_or(format!("history.csv has no {n}"))
+    };
+    let (ct, cx, cy, cs) = (
+        col("time_us")?,
+        col("tip_x_mm")?,
+        col("tip_y_mm")?,
+        col("tip_speed_m_s")?,
+    );
+    let mut rows = Vec::new();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let g = |c: usize| {
+            f.get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
+        rows.push([g(ct) * 1e-6, g(cx) * 1e-3, g(cy) * 1e-3, g(cs)]);
+    }
+    Ok(rows)
+}
+
+/// `(time, file)` entries of a `.pvd` collection.
+pub fn read_pvd(text: &str) -> Vec<(f64, String)> {
+    text.split("<DataSet ")
+        .skip(1)
+        .filter_map(|d| {
+            let t = between(d, "timestep=\"", "\"")?.parse::<f64>().ok()? * 1e-6;
+            Some((t, between(d, "file=\"", "\"")?.to_string()))
+        })
+        .collect()
+}
+
+fn interp(rows: &[[f64; 4]], t: f64) -> [f64; 4] {
+    let mut best = rows[0];
+    for w in rows.windows(2) {
+        if w[0][0] <= t && t <= w[1][0] {
+            let f = if w[1][0] > w[0][0] {
+                (t - w[0][0]) / (w[1][0] - w[0][0])
+            } else {
+                0.0
+            };
+            let mut r = [0.0; 4];
+            for k in 0..4 {
+                r[k] = w[0][k] + f * (w[1][k] - w[0][k]);
+            }
+            return r;
+        }
+        best = w[1];
+    }
+    best
+}
+
+/// Build the profiles of the snapshots nearest to `times` (s) or, when empty, of three
+/// snapshots spread over those where the band runs at ≥ 200 m/s.
+pub fn profiles(
+    dir: &Path,
+    times: &[f64],
+    half_width: f64,
+    window: f64,
+    bin: f64,
+) -> Result<Profiles, String> {
+    let rd = |n: &str| {
+        std::fs::read_to_string(dir.join(n)).map_err(|e| format!("{}: {e}", dir.join(n).display()))
+    };
+    let hist = read_history(&rd("history.csv")?)?;
+    if hist.is_empty() {
+        return Err("history.csv has no rows".into());
+    }
+    let snaps = read_pvd(&rd("snapshots.pvd")?);
+    if snaps.is_empty() {
+        return Err("snapshots.pvd lists no snapshot (run with --vtu-every)".into());
+    }
+    let chosen: Vec<(f64, String)> = if times.is_empty() {
+        let running: Vec<&(f64, String)> = snaps
+            .iter()
+            .filter(|(t, _)| interp(&hist, *t)[3] >= 200.0)
+            .collect();
+        if running.len() < 2 {
+            return Err(format!(
+                "the band runs (tip speed >= 200 m/s) in only {} snapshot(s); give --times or write snapshots more often",
+                running.len()
+            ));
+        }
+        let k = running.len();
+        let mut pick = vec![running[0], running[k / 2], running[k - 1]];
+        pick.dedup_by(|a, b| a.1 == b.1);
+        pick.into_iter().cloned().collect()
+    } else {
+        times
+            .iter()
+            .map(|&t| {
+                snaps
+                    .iter()
+                    .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+                    .cloned()
+                    .unwrap()
+            })
+            .collect()
+    };
+    let nb = (2.0 * window / bin).round() as usize;
+    let xi: Vec<f64> = (0..nb).map(|i| -window + (i as f64 + 0.5) * bin).collect();
+    let mut out = Vec::new();
+    for (t, file) in chosen {
+        let text = rd(&file)?;
+        let (pos, rate) = read_vtu(&text, "strain_rate")?;
+        let (_, dtemp) = read_vtu(&text, "temperature_rise")?;
+        let h = interp(&hist, t);
+        let Some(tip) = (0..dtemp.len())
+            .filter(|&i| dtemp[i] >= 50.0)
+            .max_by(|&a, &b| pos[3 * a].total_cmp(&pos[3 * b]))
+        else {
+            return Err(format!("{file}: no particle is 50 K hotter: no band yet"));
+        };
+        let (tx, ty) = (pos[3 * tip], pos[3 * tip + 1]);
+        let mut sum = vec![0.0; nb];
+        let mut cnt = vec![0u32; nb];
+        for (i, r) in rate.iter().enumerate() {
+            let (x, y) = (pos[3 * i], pos[3 * i + 1]);
+            if (y - ty).abs() > half_width {
+                continue;
+            }
+            // (a point on a bin edge goes up, whatever the rounding of x − x_tip)
+            let b = ((x - tx + window) / bin + 1e-6).floor();
+            if b >= 0.0 && (b as usize) < nb {
+                sum[b as usize] += r;
+                cnt[b as usize] += 1;
+            }
+        }
+        out.push(Profile {
+            time: t,
+            tip: [tx, ty],
+            speed: h[3],
+            rate: (0..nb)
+                .map(|b| (cnt[b] > 0).then(|| sum[b] / cnt[b] as f64))
+                .collect(),
+        });
+    }
+    let spread_over = |keep: &dyn Fn(f64) -> bool| {
+        let common: Vec<usize> = (0..nb)
+            .filter(|&b| keep(xi[b]) && out.iter().all(|p| p.rate[b].is_some()))
+            .collect();
+        if common.is_empty() || out.len() < 2 {
+            return f64::NAN;
+        }
+        let mean: Vec<f64> = common
+            .iter()
+            .map(|&b| out.iter().map(|p| p.rate[b].unwrap()).sum::<f64>() / out.len() as f64)
+            .collect();
+        let norm = mean.iter().map(|v| v * v).sum::<f64>().sqrt();
+        out.iter()
+            .map(|p| {
+                common
+                    .iter()
+                    .zip(&mean)
+                    .map(|(&b, m)| (p.rate[b].unwrap() - m).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+                    / norm
+            })
+            .fold(0.0, f64::max)
+    };
+    let spread = spread_over(&|_| true);
+    let spread_ahead = spread_over(&|x| x > 0.0);
+    Ok(Profiles {
+        xi,
+        profiles: out,
+        spread,
+        spread_ahead,
+    })
+}
+
+/// The profiles as CSV: `xi_mm` then one strain-rate column per snapshot.
+pub fn csv(p: &Profiles) -> String {
+    let mut s = String::from("xi_mm");
+    for q in &p.profiles {
+        let _ = write!(s, ",rate_at_{:.1}us_per_s", q.time * 1e6);
+    }
+    s.push('\n');
+    for (b, x) in p.xi.iter().enumerate() {
+        let _ = write!(s, "{:.4}", x * 1e3);
+        for q in &p.profiles {
+            match q.rate[b] {
+                Some(v) => {
+                    let _ = write!(s, ",{v:.4e}");
+                }
+                None => s.push(','),
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The profiles on one SVG chart (strain rate in 1/s against ξ in mm).
+pub fn svg(p: &Profiles, title: &str) -> String {
+    let (w, h) = (760.0, 420.0);
+    let (x0, x1, y0, y1) = (80.0, w - 180.0, h - 50.0, 40.0);
+    let xmin = p.xi.first().copied().unwrap_or(0.0) * 1e3;
+    let xmax = p.xi.last().copied().unwrap_or(1.0) * 1e3;
+    let vmax = p
+        .profiles
+        .iter()
+        .flat_map(|q| q.rate.iter().flatten())
+        .fold(1.0f64, |a, &b| a.max(b))
+        * 1.05;
+    let mut s = String::new();
+    let _ = writeln!(s, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
+    let _ = writeln!(s, "<text x=\"{x0}\" y=\"20\">{title}</text>");
+    let _ = writeln!(
+        s,
+        "<rect x=\"{x0}\" y=\"{y1}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444\"/>",
+        x1 - x0,
+        y0 - y1
+    );
+    let px = |x: f64| x0 + (x - xmin) / (xmax - xmin) * (x1 - x0);
+    let py = |v: f64| y0 - v / vmax * (y0 - y1);
+    for k in 0..=4 {
+        let f = k as f64 / 4.0;
+        let xv = xmin + f * (xmax - xmin);
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{xv:.1}</text>",
+            px(xv),
+            y0 + 15.0
+        );
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{:.2e}</text>",
+            x0 - 5.0,
+            py(f * vmax) + 4.0,
+            f * vmax
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<line x1=\"{0}\" y1=\"{y0}\" x2=\"{0}\" y2=\"{y1}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>",
+        px(0.0)
+    );
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">ξ = x − x_tip (mm)</text>",
+        0.5 * (x0 + x1),
+        y0 + 32.0
+    );
+    let _ = writeln!(s, "<text x=\"14\" y=\"{}\" transform=\"rotate(-90 14 {})\" text-anchor=\"middle\">plastic strain rate (1/s)</text>", 0.5 * (y0 + y1), 0.5 * (y0 + y1));
+    for (i, q) in p.profiles.iter().enumerate() {
+        let c = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd"][i % 5];
+        let mut d = String::new();
+        let mut pen = false;
+        for (b, x) in p.xi.iter().enumerate() {
+            match q.rate[b] {
+                Some(v) => {
+                    let _ = write!(
+                        d,
+                        "{}{:.1},{:.1} ",
+                        if pen { "L" } else { "M" },
+                        px(x * 1e3),
+                        py(v)
+                    );
+                    pen = true;
+                }
+                None => pen = false,
+            }
+        }
+        let _ = writeln!(s, "<path d=\"{d}\" fill=\"none\" stroke=\"{c}\"/>");
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" fill=\"{c}\">t = {:.1} µs, tip x = {:.1} mm, {:.0} m/s</text>",
+            x1 + 8.0,
+            y1 + 16.0 + 18.0 * i as f64,
+            q.time * 1e6,
+            q.tip[0] * 1e3,
+            q.speed
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\">spread S = {:.2} (ahead {:.2})</text>",
+        x1 + 8.0,
+        y1 + 16.0 + 18.0 * p.profiles.len() as f64 + 10.0,
+        p.spread,
+        p.spread_ahead
+    );
+    s.push_str("</svg>\n");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic run: points on a line at y = 0 (and a decoy row 5 mm off), a heated band
+    /// up to `tip` and a strain-rate bump `shape(x − tip)` travelling with it.
+    fn write_run(dir: &Path, tips: &[f64], shape: &dyn Fn(f64, usize) -> f64) {
+        std::fs::create_dir_all(dir).unwrap();
+        let mut pvd = String::from("<VTKFile type=\"Collection\">\n<Collection>\n");
+        let mut hist = String::from("time_us,tip_x_mm,tip_y_mm,tip_speed_m_s\n");
+        for (k, tip) in tips.iter().enumerate() {
+            let (mut pos, mut rate, mut dt) = (String::new(), String::new(), String::new());
+            for row in [0.0, 5e-3] {
+                for i in 0..400 {
+                    let x = (i as f64 + 0.5) * 1e-4; // off the bin edges
+                    pos.push_str(&format!("{x:e} {row:e} 0 "));
+                    let on = row == 0.0;
+                    rate.push_str(&format!("{} ", if on { shape(x - tip, k) } else { 9e9 }));
+                    dt.push_str(&format!("{} ", if on && x <= *tip { 100.0 } else { 0.0 }));
+                }
+            }
+            let vtu = format!(
+                "<DataArray type=\"Float32\" Name=\"temperature_rise\" format=\"ascii\">{dt}</DataArray>\n<DataArray type=\"Float32\" Name=\"strain_rate\" format=\"ascii\">{rate}</DataArray>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">{pos}</DataArray>"
+            );
+            std::fs::write(dir.join(format!("s{k}.vtu")), vtu).unwrap();
+            let t = 10.0 * (k + 1) as f64;
+            pvd.push_str(&format!("<DataSet timestep=\"{t}\" file=\"s{k}.vtu\"/>\n"));
+            hist.push_str(&format!("{t},{},0,1000\n", tip * 1e3));
+        }
+        std::fs::write(dir.join("snapshots.pvd"), pvd).unwrap();
+        std::fs::write(dir.join("history.csv"), hist).unwrap();
+    }
+
+    #[test]
+    fn a_travelling_profile_collapses_and_a_changing_one_does_not() {
+        let d = std::env::temp_dir().join(format!("shearband-profile-{}", std::process::id()));
+        let bump = |xi: f64| 1e5 * (-(xi / 2e-3).powi(2)).exp();
+        // the tips sit on bin edges of the moving frame: a pure translation
+        write_run(&d, &[0.0100, 0.0200, 0.0300], &|xi, _| bump(xi));
+        let p = profiles(&d, &[], 0.5e-3, 5e-3, 0.5e-3).unwrap();
+        assert_eq!(p.profiles.len(), 3);
+        assert!((p.profiles[1].tip[0] - 0.01995).abs() < 1e-9);
+        assert!(p.spread < 1e-6, "translation: S = {}", p.spread);
+        // the decoy row (5 mm off the path) is never averaged in
+        assert!(p.profiles[0].rate.iter().flatten().all(|v| *v < 2e5));
+        // a profile that grows by half between snapshots does not collapse
+        write_run(&d, &[0.0100, 0.0200, 0.0300], &|xi, k| {
+            bump(xi) * (1.0 + 0.5 * k as f64)
+        });
+        let p = profiles(&d, &[], 0.5e-3, 5e-3, 0.5e-3).unwrap();
+        // profiles 1, 1.5, 2 times the bump: the largest deviation from the mean (1.5) is 1/3
+        assert!((p.spread - 1.0 / 3.0).abs() < 1e-6, "S = {}", p.spread);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
