@@ -124,7 +124,7 @@ pub fn layer_front(
         let (x, y) = (x0[3 * i], x0[3 * i + 1]);
         let dt = f.dtemp[i] as f64;
         r.peak_dt = r.peak_dt.max(dt);
-        if dt >= FRONT_DT && (y - tip_y).abs() < 5e-3 && !(r.tip_x >= x) {
+        if dt >= FRONT_DT && (y - tip_y).abs() < 5e-3 && (r.tip_x.is_nan() || x > r.tip_x) {
             r.tip_x = x;
         }
         if let Some(a) = ahead_of {
