@@ -311,3 +311,60 @@ fn ten_paper_durations_keep_the_energy_balance() {
         }
     }
 }
+
+/// Heavy erosion that cuts particles loose: zrr at 2 mm and 150 m/s with σ_cr lowered to
+/// 2 GPa, to 60 µs. Particles whose own cell and every adjacent cell are eroded have no
+/// stress left to feel: they must keep a finite velocity below the runaway bound (no NaN
+/// from a zero-force particle, no growth), and the run must not stop with an error.
+#[test]
+fn isolated_particles_after_erosion_stay_finite() {
+    let mut s = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(2e-3),
+            velocity: Some(150.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    s.material.sigma_cr = 2e9;
+    let scene = Scene::new_checked(s).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    while sim.time() < 60e-6 {
+        sim.step().expect("no error with heavy erosion");
+    }
+    let sc = sim.scene().clone();
+    let mut eroded_site = vec![true; sc.sites() as usize];
+    let mut has_qp = vec![false; sc.sites() as usize];
+    for (q, &cell) in sim.qp_cells().iter().enumerate() {
+        has_qp[cell as usize] = true;
+        if sim.phases()[q] != shearband_core::Phase::Cleaved as u32 {
+            eroded_site[cell as usize] = false;
+        }
+    }
+    let dead = |s: u32| !has_qp[s as usize] || eroded_site[s as usize];
+    let dim = sim.dim();
+    let c_d = sim.material().dilatational_speed();
+    let mut isolated = 0;
+    for p in 0..sim.particles() {
+        let s = sim.site_of_particle(p);
+        let mut all = has_qp[s as usize] && eroded_site[s as usize];
+        sc.for_adjacent(s, |t| all &= dead(t));
+        if all {
+            isolated += 1;
+            let v = &sim.velocities()[dim * p..dim * (p + 1)];
+            let speed = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!(
+                speed.is_finite() && speed < 0.5 * c_d,
+                "particle {p}: {speed} m/s"
+            );
+        }
+    }
+    eprintln!("{isolated} isolated particles");
+    assert!(
+        isolated > 0,
+        "the case must isolate particles to test anything"
+    );
+    assert!(sim.velocities().iter().all(|v| v.is_finite()));
+}
