@@ -130,6 +130,8 @@ pub struct Sim<'a> {
     energy_tol: f64,
     /// Largest `|W_ext|` seen by the check.
     ext_peak: f64,
+    /// Skip Gauss points that are exactly at rest (bit-identical either way).
+    skip_quiescent: bool,
     pub(crate) mass_fallbacks: u32,
 }
 
@@ -239,6 +241,7 @@ impl<'a> Sim<'a> {
             v_limit: 0.5 * mat.dilatational_speed(),
             energy_tol: ENERGY_TOL,
             ext_peak: 0.0,
+            skip_quiescent: true,
             mass_fallbacks: 0,
             plan,
             scene,
@@ -827,6 +830,7 @@ impl<'a> Sim<'a> {
             dim,
             k: self.k,
             dt,
+            skip: self.skip_quiescent,
             time: t_new,
             mat: &self.mat,
             grad: self.grad,
@@ -975,6 +979,12 @@ impl<'a> Sim<'a> {
         Ok(())
     }
 
+    /// Switch the quiescent-point skip (on by default; the results are the same bits either
+    /// way, only the work differs — for benchmarks and the determinism test).
+    pub fn set_quiescent_skip(&mut self, on: bool) {
+        self.skip_quiescent = on;
+    }
+
     /// Set the energy-balance tolerance (default [`ENERGY_TOL`]; 0 disables the check).
     pub fn set_energy_check(&mut self, tol: f64) {
         self.energy_tol = tol;
@@ -1045,6 +1055,8 @@ struct QpCtx<'s> {
     dim: usize,
     k: usize,
     dt: f64,
+    /// Skip quiescent points (see [`quiescent`]).
+    skip: bool,
     time: f64,
     mat: &'s Material,
     grad: &'s [f64],
@@ -1210,7 +1222,7 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
         c.paths.eroded += 1;
         return None;
     }
-    if quiescent(ctx, c, l) {
+    if ctx.skip && quiescent(ctx, c, l) {
         c.paths.quiescent += 1;
         return None;
     }

@@ -28,17 +28,28 @@ pub struct WaveRow {
     pub front_err: f64,
 }
 
+/// `(wall s, steps, particles, bytes per particle, (plateau error, front error m))`.
+type RunStats = (f64, u64, usize, f64, (f64, f64));
+
 /// Run `spec` (to its end, or for `steps` steps): wall, steps, particles, bytes per particle,
 /// and the plane-wave errors (plateau relative, front in m).
-fn build_and_run(
+fn build_and_run(spec: SceneSpec, threads: usize, steps: Option<u64>) -> RunStats {
+    build_and_run_with(spec, threads, steps, true).0
+}
+
+/// As `build_and_run`, with the quiescent skip on or off; also returns the fraction of
+/// Gauss-point updates skipped.
+fn build_and_run_with(
     spec: SceneSpec,
     threads: usize,
     steps: Option<u64>,
-) -> (f64, u64, usize, f64, (f64, f64)) {
+    skip: bool,
+) -> (RunStats, f64) {
     let scene = Scene::new_checked(spec).expect("bench case");
     let mut b = Buffers::for_scene(&scene);
     let bytes = b.plan.bytes() as f64;
     let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).expect("bench set-up");
+    sim.set_quiescent_skip(skip);
     let p = pool(threads);
     let ex = Rayon { pool: &p };
     let end = sim.scene().spec().end_time;
@@ -66,13 +77,132 @@ fn build_and_run(
     let front = analysis::front(&analysis::profile_xx(&sim), 0.5 * exact).unwrap_or(f64::NAN);
     let want = m.dilatational_speed() * (sim.time() - 0.25e-6);
     let parts = sim.particles();
+    let pc = sim.path_counts();
+    let all = pc.elastic + pc.viscoplastic + pc.fluid + pc.eroded + pc.quiescent;
     (
-        wall,
-        n,
-        parts,
-        bytes / parts as f64,
-        (sx / exact - 1.0, front - want),
+        (
+            wall,
+            n,
+            parts,
+            bytes / parts as f64,
+            (sx / exact - 1.0, front - want),
+        ),
+        pc.quiescent as f64 / all.max(1) as f64,
     )
+}
+
+/// The quiescent-point skip: wall time of the same run with the skip on and off, and the
+/// fraction of point updates skipped (`plane-wave` to 12 µs at spacing `dx`, one thread).
+pub fn skip_saving(name: &str, dx: f64, end: f64) -> (f64, f64, f64) {
+    let spec = preset(
+        name,
+        PresetOptions {
+            spacing: Some(dx),
+            end_time: Some(end),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let ((on, ..), frac) = build_and_run_with(spec.clone(), 1, None, true);
+    let ((off, ..), _) = build_and_run_with(spec, 1, None, false);
+    (on, off, frac)
+}
+
+/// A log-log work-precision chart: |error| against wall time per series
+/// (`(label, [(wall s, |error|)])`).
+pub fn work_precision_svg(
+    title: &str,
+    ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> String {
+    use std::fmt::Write as _;
+    let (w, h) = (720.0, 460.0);
+    let (x0, x1, y0, y1) = (80.0, w - 200.0, h - 60.0, 40.0);
+    let pts = series.iter().flat_map(|s| s.1.iter());
+    let (mut tmin, mut tmax, mut emin, mut emax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(t, e) in pts {
+        if t > 0.0 && e > 0.0 {
+            tmin = tmin.min(t);
+            tmax = tmax.max(t);
+            emin = emin.min(e);
+            emax = emax.max(e);
+        }
+    }
+    let (lt0, lt1) = (
+        tmin.log10().floor(),
+        tmax.log10().ceil().max(tmin.log10().floor() + 1.0),
+    );
+    let (le0, le1) = (
+        emin.log10().floor(),
+        emax.log10().ceil().max(emin.log10().floor() + 1.0),
+    );
+    let px = |t: f64| x0 + (t.log10() - lt0) / (lt1 - lt0) * (x1 - x0);
+    let py = |e: f64| y0 - (e.log10() - le0) / (le1 - le0) * (y0 - y1);
+    let mut s = String::new();
+    let _ = writeln!(s, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
+    let _ = writeln!(s, "<text x=\"{x0}\" y=\"22\">{title}</text>");
+    let _ = writeln!(
+        s,
+        "<rect x=\"{x0}\" y=\"{y1}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444\"/>",
+        x1 - x0,
+        y0 - y1
+    );
+    let mut d = lt0;
+    while d <= lt1 + 1e-9 {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">1e{d:.0}</text>",
+            px(10f64.powf(d)),
+            y0 + 16.0
+        );
+        d += 1.0;
+    }
+    let mut d = le0;
+    while d <= le1 + 1e-9 {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">1e{d:.0}</text>",
+            x0 - 6.0,
+            py(10f64.powf(d)) + 4.0
+        );
+        d += 1.0;
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">wall time of the step loop (s)</text>",
+        0.5 * (x0 + x1),
+        y0 + 36.0
+    );
+    let _ = writeln!(s, "<text x=\"16\" y=\"{0}\" transform=\"rotate(-90 16 {0})\" text-anchor=\"middle\">{ylabel}</text>", 0.5 * (y0 + y1));
+    let colors = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd"];
+    for (i, (label, p)) in series.iter().enumerate() {
+        let c = colors[i % colors.len()];
+        let mut path = String::new();
+        for (k, &(t, e)) in p.iter().filter(|(t, e)| *t > 0.0 && *e > 0.0).enumerate() {
+            let _ = write!(
+                path,
+                "{}{:.1},{:.1} ",
+                if k == 0 { "M" } else { "L" },
+                px(t),
+                py(e)
+            );
+            let _ = writeln!(
+                s,
+                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{c}\"/>",
+                px(t),
+                py(e)
+            );
+        }
+        let _ = writeln!(s, "<path d=\"{path}\" fill=\"none\" stroke=\"{c}\"/>");
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" fill=\"{c}\">{label}</text>",
+            x1 + 10.0,
+            y1 + 16.0 + 18.0 * i as f64
+        );
+    }
+    s.push_str("</svg>\n");
+    s
 }
 
 /// The plane-wave table over spacings, dimensions and thread counts.

@@ -125,6 +125,10 @@ enum Cmd {
         /// Quick: the two coarser plane-wave spacings only.
         #[arg(long)]
         quick: bool,
+        /// Write the work-precision charts (plateau and front error against wall time) as SVG
+        /// files into this directory.
+        #[arg(long)]
+        svg_dir: Option<PathBuf>,
     },
     /// Drive one material point along a homogeneous path and print/write its history.
     Point {
@@ -289,7 +293,11 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             print!("# shearband case file: preset `{name}`\n# lengths in mm, times in us, velocities in m/s, material in SI\n{}", CaseFile::from(&spec).to_toml());
             Ok(0)
         }
-        Cmd::Bench { threads, quick } => {
+        Cmd::Bench {
+            threads,
+            quick,
+            svg_dir,
+        } => {
             let ts: Vec<usize> = threads
                 .split(',')
                 .map(|t| {
@@ -301,7 +309,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     })
                 })
                 .collect::<Result<_, _>>()?;
-            bench_main(&ts, quick);
+            bench_main(&ts, quick, svg_dir.as_deref()).map_err(|e| Fail(3, e))?;
             Ok(0)
         }
         Cmd::Point {
@@ -634,7 +642,11 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
     }
 }
 
-fn bench_main(threads: &[usize], quick: bool) {
+fn bench_main(
+    threads: &[usize],
+    quick: bool,
+    svg_dir: Option<&std::path::Path>,
+) -> Result<(), String> {
     use shearband_host::bench;
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -658,7 +670,8 @@ fn bench_main(threads: &[usize], quick: bool) {
         dxs.push((2, 0.25e-3));
         dxs.push((3, 1e-3));
     }
-    for r in bench::plane_wave(&dxs, threads) {
+    let rows = bench::plane_wave(&dxs, threads);
+    for r in &rows {
         let ps = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
         println!(
             "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} | {:+.3} | {:+.3} |",
@@ -673,6 +686,56 @@ fn bench_main(threads: &[usize], quick: bool) {
             r.bytes_per_particle,
             100.0 * r.plateau_err,
             r.front_err * 1e3
+        );
+    }
+    if let Some(dir) = svg_dir {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let mut keys: Vec<(u8, usize)> = rows.iter().map(|r| (r.dim, r.threads)).collect();
+        keys.dedup();
+        let series = |f: &dyn Fn(&bench::WaveRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
+            keys.iter()
+                .map(|&(d, t)| {
+                    (
+                        format!("{d}D, {t} thread(s)"),
+                        rows.iter()
+                            .filter(|r| r.dim == d && r.threads == t)
+                            .map(|r| (r.wall, f(r)))
+                            .collect(),
+                    )
+                })
+                .collect()
+        };
+        for (name, title, ylabel, s) in [
+            (
+                "work-precision-plateau.svg",
+                "plane wave: plateau stress error vs run time (2, 1, 0.5, 0.25 mm)",
+                "|plateau σ_xx error| (relative)",
+                series(&|r| r.plateau_err.abs()),
+            ),
+            (
+                "work-precision-front.svg",
+                "plane wave: front position error vs run time",
+                "|front position error| (m)",
+                series(&|r| r.front_err.abs()),
+            ),
+        ] {
+            let p = dir.join(name);
+            std::fs::write(&p, bench::work_precision_svg(title, ylabel, &s))
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            println!("wrote {}", p.display());
+        }
+    }
+    println!("\nquiescent-point skip (one thread): same bits, less work early in a run");
+    println!("| case | spacing mm | to us | skipped updates % | wall skip on s | wall skip off s | saving % |");
+    println!("|---|---|---|---|---|---|---|");
+    for (name, dx, end) in [("plane-wave", 0.5e-3, 12e-6), ("zrr", 0.5e-3, 12e-6)] {
+        let (on, off, frac) = bench::skip_saving(name, dx, end);
+        println!(
+            "| {name} | {} | {:.0} | {:.1} | {on:.2} | {off:.2} | {:.1} |",
+            dx * 1e3,
+            end * 1e6,
+            100.0 * frac,
+            100.0 * (1.0 - on / off)
         );
     }
     println!("\nmaterial update, ns per Gauss-point update (one thread)");
@@ -692,4 +755,5 @@ fn bench_main(threads: &[usize], quick: bool) {
             ps / t as f64
         );
     }
+    Ok(())
 }

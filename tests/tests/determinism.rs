@@ -163,6 +163,18 @@ fn quiescent_skip_is_exercised() {
     sim.step().unwrap();
     let p = sim.path_counts();
     assert!(p.quiescent > 0 && p.elastic > 0, "{p:?}");
+    // and skipping changes no bit: the pinned cases with the skip switched off
+    for (spec, steps, want) in [(tiny(), 20, TINY_PLANE_WAVE), (zrr33(), 300, ZRR33)] {
+        let scene = Scene::new_checked(spec).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        sim.set_quiescent_skip(false);
+        for _ in 0..steps {
+            sim.step().unwrap();
+        }
+        assert_eq!(sim.path_counts().quiescent, 0);
+        assert_eq!(sim.digest(), want);
+    }
 }
 
 #[test]
