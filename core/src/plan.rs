@@ -20,8 +20,7 @@ pub struct Plan {
     pub qpoints: u32,
     /// Background cells holding at least one Gauss point.
     pub cells: u32,
-    /// Neighbour-table width: the most particles any Gauss point sees, rounded up to a power
-    /// of two.
+    /// The most particles any Gauss point sees (the tables are CSR: no padding to it).
     pub width: u32,
     /// Total (Gauss point, particle) pairs: the entries of the particle-to-point gather lists.
     pub pairs: u64,
@@ -80,9 +79,7 @@ impl Plan {
             bc_dense += rows as u64 * (2 * band as u64 + 1);
         }
         let _ = dim;
-        // The table width is rounded up to a power of two, so the gather can find a slot's
-        // Gauss point with a shift instead of a division (the padding is never read).
-        let width = width.max(1).next_power_of_two();
+        let width = width.max(1);
         Plan {
             dim: dim as u32,
             sites,
@@ -114,11 +111,11 @@ impl Plan {
         let n = self.particles as usize;
         let q = self.qpoints as usize;
         let d = self.dim as usize;
-        let k = self.width as usize;
         let per_particle = 3 + 1 + 3 * d; // x0, mass, d, v, a
-        let per_qp = 3 + 1 + d * k + 6 + 4 + 1 + d * d + if self.backstress { 6 } else { 0 };
+        let per_qp = 3 + 1 + 6 + 4 + 1 + d * d + if self.backstress { 6 } else { 0 };
         n * per_particle
             + q * per_qp
+            + d * self.pairs as usize // gradients
             + self.bc_entries as usize
             + self.bc_dense as usize
             + self.bc_max() as usize
@@ -128,11 +125,12 @@ impl Plan {
     pub fn u32_words(&self) -> usize {
         let n = self.particles as usize;
         let q = self.qpoints as usize;
-        let k = self.width as usize;
         let bt = self.bc_total() as usize;
         3 * self.sites as usize
             + n
-            + q * (k + 3)
+            + 3 * q // qp_cell, phase, and one more for the offsets below
+            + 1
+            + 2 * self.pairs as usize // nbr, pair_q
             + (n + 1)
             + self.pairs as usize
             + bt

@@ -76,7 +76,6 @@ pub struct Sim<'a> {
     pub(crate) plan: Plan,
     pub(crate) mat: Material,
     pub(crate) dim: usize,
-    pub(crate) k: usize,
     pub(crate) dt: f64,
     pub(crate) time: f64,
     pub(crate) step: u64,
@@ -106,8 +105,12 @@ pub struct Sim<'a> {
     // indices
     pub(crate) site_particle: &'a mut [u32],
     pub(crate) particle_site: &'a mut [u32],
+    /// Neighbour particles of every Gauss point, point-major (CSR, offsets in `qoff`).
     pub(crate) nbr: &'a mut [u32],
-    pub(crate) nbr_n: &'a mut [u32],
+    /// Start of point `q`'s entries in `nbr` and `grad` (`Q + 1` offsets).
+    pub(crate) qoff: &'a mut [u32],
+    /// The Gauss point of each (point, particle) pair: the force gather's way back.
+    pub(crate) pair_q: &'a mut [u32],
     pub(crate) qp_cell: &'a mut [u32],
     pub(crate) phase: &'a mut [u32],
     pub(crate) scratch: &'a mut [u32],
@@ -175,18 +178,17 @@ impl<'a> Sim<'a> {
         let plan = Plan::new(&scene);
         check(Storage::F64Words, plan.f64_words(), f64s.len())?;
         check(Storage::U32Words, plan.u32_words(), u32s.len())?;
-        let qk = plan.qpoints as u64 * plan.width as u64;
-        if qk >= (IN_GROUP as u64) || plan.width as usize > MAX_WIDTH {
+        if plan.pairs >= (IN_GROUP as u64) || plan.width as usize > MAX_WIDTH {
             return Err(BuildError::Capacity {
                 what: Storage::SlotIndex,
-                needed: qk,
+                needed: plan.pairs,
                 available: IN_GROUP as u64 - 1,
             });
         }
         let dim = scene.dim();
         let n = plan.particles as usize;
         let q = plan.qpoints as usize;
-        let k = plan.width as usize;
+        let pairs = plan.pairs as usize;
         let bt = plan.bc_total() as usize;
         let mat = scene.spec().material;
         let mut cf = Carver::new(f64s);
@@ -195,7 +197,6 @@ impl<'a> Sim<'a> {
             dt: scene.dt(),
             mat,
             dim,
-            k,
             time: 0.0,
             step: 0,
             w_ext: 0.0,
@@ -206,7 +207,7 @@ impl<'a> Sim<'a> {
             acc: cf.take(dim * n),
             xq: cf.take(3 * q),
             wq: cf.take(q),
-            grad: cf.take(dim * k * q),
+            grad: cf.take(dim * pairs),
             tau: cf.take(6 * q),
             alpha: cf.take(if plan.backstress { 6 * q } else { 0 }),
             ebar: cf.take(q),
@@ -220,8 +221,9 @@ impl<'a> Sim<'a> {
             bc_rhs: cf.take(plan.bc_max() as usize),
             site_particle: cu.take(plan.sites as usize),
             particle_site: cu.take(n),
-            nbr: cu.take(k * q),
-            nbr_n: cu.take(q),
+            nbr: cu.take(pairs),
+            qoff: cu.take(q + 1),
+            pair_q: cu.take(pairs),
             qp_cell: cu.take(q),
             phase: cu.take(q),
             scratch: cu.take(2 * plan.sites as usize),
@@ -265,7 +267,6 @@ impl<'a> Sim<'a> {
 
     fn setup(&mut self) -> Result<(), BuildError> {
         let dim = self.dim;
-        let k = self.k;
         let scene = &self.scene;
         let basis = scene.spec().kernel.basis;
         // Particles, numbered in site order.
@@ -288,6 +289,8 @@ impl<'a> Sim<'a> {
         // Gauss points, neighbour tables, shape-function gradients, lumped mass.
         let rho = self.mat.density;
         let mut qi = 0usize;
+        let mut off = 0usize;
+        self.qoff[0] = 0;
         let mut phi = [0.0f64; MAX_WIDTH];
         let mut ids = [0u32; MAX_WIDTH];
         let mut err: Option<BuildError> = None;
@@ -303,7 +306,7 @@ impl<'a> Sim<'a> {
                 });
                 let x0 = &self.x0;
                 let psite = &self.particle_site;
-                let base = qi * k;
+                let base = off;
                 let r = shape_functions(
                     &x,
                     dim,
@@ -318,7 +321,7 @@ impl<'a> Sim<'a> {
                         )
                     },
                     &mut phi,
-                    &mut self.grad[base * dim..(base + k) * dim],
+                    &mut self.grad[base * dim..(base + m) * dim],
                 );
                 if r.is_err() {
                     err = Some(BuildError::SingularMoment { at: x });
@@ -334,13 +337,8 @@ impl<'a> Sim<'a> {
                 if own != u32::MAX {
                     self.acc[own as usize * dim] += w;
                 }
-                for j in m..k {
-                    self.nbr[base + j] = 0;
-                    for d in 0..dim {
-                        self.grad[(base + j) * dim + d] = 0.0;
-                    }
-                }
-                self.nbr_n[qi] = m as u32;
+                off += m;
+                self.qoff[qi + 1] = off as u32;
                 self.xq[3 * qi..3 * qi + 3].copy_from_slice(&x);
                 self.wq[qi] = w;
                 self.qp_cell[qi] = s;
@@ -368,10 +366,8 @@ impl<'a> Sim<'a> {
         self.acc.fill(0.0);
         // Gather lists: for each particle, its (point, slot) entries in point order.
         self.p2q_off.fill(0);
-        for qp in 0..qi {
-            for j in 0..self.nbr_n[qp] as usize {
-                self.p2q_off[self.nbr[qp * k + j] as usize + 1] += 1;
-            }
+        for e in 0..off {
+            self.p2q_off[self.nbr[e] as usize + 1] += 1;
         }
         for i in 0..np {
             self.p2q_off[i + 1] += self.p2q_off[i];
@@ -383,10 +379,11 @@ impl<'a> Sim<'a> {
         }
         // now p2q_off[i+1] = start of particle i; used as the write cursor.
         for qp in 0..qi {
-            for j in 0..self.nbr_n[qp] as usize {
-                let p = self.nbr[qp * k + j] as usize;
+            for e in self.qoff[qp] as usize..self.qoff[qp + 1] as usize {
+                let p = self.nbr[e] as usize;
                 let c = self.p2q_off[p + 1] as usize;
-                self.p2q[c] = (qp * k + j) as u32;
+                self.p2q[c] = e as u32;
+                self.pair_q[e] = qp as u32;
                 self.p2q_off[p + 1] += 1;
             }
         }
@@ -614,11 +611,11 @@ impl<'a> Sim<'a> {
     }
     /// Neighbour table of point `q`: particle indices.
     pub fn neighbours(&self, q: usize) -> &[u32] {
-        &self.nbr[q * self.k..q * self.k + self.nbr_n[q] as usize]
+        &self.nbr[self.qoff[q] as usize..self.qoff[q + 1] as usize]
     }
     /// Shape-function gradients of point `q`, `dim` per neighbour.
     pub fn gradients(&self, q: usize) -> &[f64] {
-        &self.grad[q * self.k * self.dim..(q * self.k + self.nbr_n[q] as usize) * self.dim]
+        &self.grad[self.qoff[q] as usize * self.dim..self.qoff[q + 1] as usize * self.dim]
     }
     /// Material paths taken in the last step.
     pub fn path_counts(&self) -> PathCounts {
@@ -644,8 +641,8 @@ impl<'a> Sim<'a> {
     /// displacements (plane strain: `F₃₃ = 1`).
     pub fn deformation_gradient(&self, q: usize) -> M3 {
         let mut f = crate::linalg::I3;
-        let base = q * self.k;
-        for j in 0..self.nbr_n[q] as usize {
+        let base = self.qoff[q] as usize;
+        for j in 0..(self.qoff[q + 1] - self.qoff[q]) as usize {
             let p = self.nbr[base + j] as usize;
             for a in 0..self.dim {
                 for b in 0..self.dim {
@@ -828,14 +825,13 @@ impl<'a> Sim<'a> {
         let t_new = self.time + dt;
         let ctx = QpCtx {
             dim,
-            k: self.k,
             dt,
             skip: self.skip_quiescent,
             time: t_new,
             mat: &self.mat,
             grad: self.grad,
             nbr: self.nbr,
-            nbr_n: self.nbr_n,
+            qoff: self.qoff,
             wq: self.wq,
             xq: self.xq,
             qp_cell: self.qp_cell,
@@ -935,7 +931,7 @@ impl<'a> Sim<'a> {
         // 4. forces by gather
         let fctx = ForceCtx {
             dim,
-            k_shift: self.k.trailing_zeros(),
+            pair_q: self.pair_q,
             grad: self.grad,
             pw: self.pw,
             p2q_off: self.p2q_off,
@@ -1053,7 +1049,6 @@ pub const ENERGY_GRACE: u64 = 32;
 /// Shared, read-only inputs of the Gauss-point stage.
 struct QpCtx<'s> {
     dim: usize,
-    k: usize,
     dt: f64,
     /// Skip quiescent points (see [`quiescent`]).
     skip: bool,
@@ -1061,7 +1056,7 @@ struct QpCtx<'s> {
     mat: &'s Material,
     grad: &'s [f64],
     nbr: &'s [u32],
-    nbr_n: &'s [u32],
+    qoff: &'s [u32],
     wq: &'s [f64],
     xq: &'s [f64],
     qp_cell: &'s [u32],
@@ -1092,8 +1087,8 @@ struct QpChunk<'s> {
 fn gather_f<const D: usize>(ctx: &QpCtx<'_>, q: usize) -> (M3, M3) {
     let mut f = [[0.0f64; D]; D];
     let mut fd = [[0.0f64; D]; D];
-    let base = q * ctx.k;
-    let n = ctx.nbr_n[q] as usize;
+    let base = ctx.qoff[q] as usize;
+    let n = ctx.qoff[q + 1] as usize - base;
     let g = &ctx.grad[base * D..(base + n) * D];
     let ids = &ctx.nbr[base..base + n];
     for (j, &p) in ids.iter().enumerate() {
@@ -1203,9 +1198,8 @@ fn quiescent(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize) -> bool {
         return false;
     }
     let q = c.start + l;
-    let base = q * ctx.k;
     let d = ctx.dim;
-    ctx.nbr[base..base + ctx.nbr_n[q] as usize]
+    ctx.nbr[ctx.qoff[q] as usize..ctx.qoff[q + 1] as usize]
         .iter()
         .all(|&p| {
             let p = p as usize;
@@ -1305,7 +1299,7 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
 
 struct ForceCtx<'s> {
     dim: usize,
-    k_shift: u32,
+    pair_q: &'s [u32],
     grad: &'s [f64],
     pw: &'s [f64],
     p2q_off: &'s [u32],
@@ -1324,7 +1318,7 @@ fn force_particle<const D: usize>(ctx: &ForceCtx<'_>, p: usize) -> [f64; D] {
     let mut f = [0.0f64; D];
     for &slot in &ctx.p2q[ctx.p2q_off[p] as usize..ctx.p2q_off[p + 1] as usize] {
         let slot = slot as usize;
-        let q = slot >> ctx.k_shift;
+        let q = ctx.pair_q[slot] as usize;
         let g = &ctx.grad[slot * D..slot * D + D];
         let pw = &ctx.pw[q * D * D..(q + 1) * D * D];
         for i in 0..D {
