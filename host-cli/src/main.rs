@@ -89,6 +89,9 @@ enum Cmd {
         /// Do not draw plots.
         #[arg(long)]
         no_plots: bool,
+        /// End the run as soon as the outcome is decided (penetrates or mode-switch).
+        #[arg(long)]
+        stop_when_decided: bool,
         /// No progress line.
         #[arg(long, short)]
         quiet: bool,
@@ -515,6 +518,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             no_mcap,
             no_csv,
             no_plots,
+            stop_when_decided,
             quiet,
         } => {
             let (name, spec) = load(&case)?;
@@ -552,6 +556,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             let opts = RunOptions {
                 threads,
                 progress: !quiet,
+                stop_when_decided,
                 ..Default::default()
             };
             let s = run(&name, spec, &opts, &mut outputs)
@@ -618,7 +623,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 println!("  {}", f.display());
             }
             Ok(match s.stop {
-                Stop::Finished => 0,
+                Stop::Finished | Stop::Decided => 0,
                 Stop::Interrupted => {
                     eprintln!(
                         "interrupted: outputs are complete up to t = {:.2} us",

@@ -255,6 +255,14 @@ impl McapLog {
         }
         let (level, msg) = match &s.stop {
             Stop::Finished => (2, format!("finished: outcome {}", s.band.outcome.name())),
+            Stop::Decided => (
+                2,
+                format!(
+                    "stopped at t = {:.3} us: outcome {} decided",
+                    s.time * 1e6,
+                    s.band.outcome.name()
+                ),
+            ),
             Stop::Interrupted => (
                 3,
                 format!(

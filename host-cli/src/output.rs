@@ -511,6 +511,7 @@ pub fn summary_json(s: &Summary) -> String {
     let b = &s.band;
     let stop = match &s.stop {
         Stop::Finished => "\"finished\"".to_string(),
+        Stop::Decided => "\"decided\"".to_string(),
         Stop::Interrupted => "\"interrupted\"".to_string(),
         Stop::Failed(e) => format!("{:?}", format!("failed: {e}")),
         Stop::DiskFull => "\"disk full\"".to_string(),

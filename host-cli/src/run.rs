@@ -12,6 +12,8 @@ use std::time::Instant;
 pub enum Stop {
     /// Reached the end time.
     Finished,
+    /// Stopped early because the outcome was decided (`--stop-when-decided`).
+    Decided,
     /// Interrupted (Ctrl-C).
     Interrupted,
     /// The step failed (instability or a non-finite value).
@@ -30,6 +32,8 @@ pub struct RunOptions {
     pub progress: bool,
     /// Tracker settings.
     pub track: TrackParams,
+    /// End the run at the output step where the outcome is decided.
+    pub stop_when_decided: bool,
 }
 
 impl Default for RunOptions {
@@ -38,6 +42,7 @@ impl Default for RunOptions {
             threads: 1,
             progress: false,
             track: TrackParams::default(),
+            stop_when_decided: false,
         }
     }
 }
@@ -166,6 +171,9 @@ pub fn run(
             if out.disk_full() {
                 break Stop::DiskFull;
             }
+            if opts.stop_when_decided && tracker.decided_at.is_some() {
+                break Stop::Decided;
+            }
         }
         if sim.time() >= end - 0.5 * sim.dt() {
             break Stop::Finished;
@@ -202,7 +210,7 @@ pub fn run(
     }
     // final record for interrupted/failed runs too (not when the disk is full: that one was
     // just written)
-    if stop != Stop::Finished && stop != Stop::DiskFull {
+    if !matches!(stop, Stop::Finished | Stop::DiskFull | Stop::Decided) {
         output_step(&mut sim, &mut tracker, out, &mut events)?;
     }
     tracker.finish();

@@ -172,6 +172,7 @@ pub fn table_csv(rows: &[SweepRow]) -> String {
             r.summary.wall,
             match r.summary.stop {
                 Stop::Finished => "finished",
+                Stop::Decided => "decided",
                 Stop::Interrupted => "interrupted",
                 Stop::Failed(_) => "failed",
                 Stop::DiskFull => "disk full",
