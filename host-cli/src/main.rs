@@ -4,7 +4,28 @@
 //! to it); 2 bad input (case file, option, unknown preset); 3 an output could not be
 //! written, or the disk filled up during the run (the log, histories and summary are still
 //! closed properly, from a reserve held for that); 130 interrupted by Ctrl-C (outputs
-//! finished).
+//! finished); 141 stdout was closed (e.g. by `| head`).
+
+/// `println!` that ends the program quietly (exit code 141, as a shell reports a process
+/// ended by SIGPIPE) when stdout has been closed, e.g. by `| head`, instead of panicking.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(141);
+        }
+    }};
+}
+
+/// `print!` with the same handling as [`say!`].
+macro_rules! say_raw {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if write!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(141);
+        }
+    }};
+}
 
 use clap::{Parser, Subcommand};
 use shearband_core::presets::{self, PresetOptions};
@@ -293,7 +314,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 ));
             }
             let (name, spec) = load(&case)?;
-            print!("# shearband case file: preset `{name}`\n# lengths in mm, times in us, velocities in m/s, material in SI\n{}", CaseFile::from(&spec).to_toml());
+            say_raw!("# shearband case file: preset `{name}`\n# lengths in mm, times in us, velocities in m/s, material in SI\n{}", CaseFile::from(&spec).to_toml());
             Ok(0)
         }
         Cmd::Bench {
@@ -369,14 +390,14 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     }
                     std::fs::write(&p, text)
                         .map_err(|e| Fail(3, format!("{}: {e}", p.display())))?;
-                    println!("{} rows written to {}", rows.len(), p.display());
+                    say!("{} rows written to {}", rows.len(), p.display());
                 }
                 None => {
-                    println!("{header}");
+                    say!("{header}");
                     let every = (rows.len() / 40).max(1);
                     for (i, s) in rows.iter().enumerate() {
                         if i % every == 0 || i + 1 == rows.len() {
-                            println!("{}", line(s));
+                            say!("{}", line(s));
                         }
                     }
                 }
@@ -413,16 +434,16 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 rows.extend(extra);
             }
             rows.sort_by(|a, b| a.velocity.total_cmp(&b.velocity));
-            print!("{}", sweep::table_csv(&rows).replace(',', "\t"));
+            say_raw!("{}", sweep::table_csv(&rows).replace(',', "\t"));
             match transition {
-                Some((a, b)) => println!("transition between {a:.2} and {b:.2} m/s (estimate {:.2}); experiment (C-300): about 29.6 m/s", 0.5 * (a + b)),
-                None if find_transition.is_some() => println!("no mode-switch/penetrates bracket in this sweep: no transition estimate"),
+                Some((a, b)) => say!("transition between {a:.2} and {b:.2} m/s (estimate {:.2}); experiment (C-300): about 29.6 m/s", 0.5 * (a + b)),
+                None if find_transition.is_some() => say!("no mode-switch/penetrates bracket in this sweep: no transition estimate"),
                 None => {}
             }
             let files =
                 sweep::write(&dir, &rows, transition).map_err(|e| Fail(3, e.to_string()))?;
             for f in files {
-                println!("  {}", f.display());
+                say!("  {}", f.display());
             }
             Ok(0)
         }
@@ -466,7 +487,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             write("profile.svg", shearband_host::profile::svg(&p, &title))?;
             for q in &p.profiles {
                 let peak = q.rate.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
-                println!(
+                say!(
                     "t = {:6.1} us  tip ({:.2}, {:.2}) mm  {:5.0} m/s  peak rate {:.3e} /s",
                     q.time * 1e6,
                     q.tip[0] * 1e3,
@@ -475,11 +496,12 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     peak
                 );
             }
-            println!(
+            say!(
                 "collapse spread S = {:.3} over the window, {:.3} ahead of the tip",
-                p.spread, p.spread_ahead
+                p.spread,
+                p.spread_ahead
             );
-            println!(
+            say!(
                 "wrote {} and {}",
                 dir.join("profile.csv").display(),
                 dir.join("profile.svg").display()
@@ -489,7 +511,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
         Cmd::Info { file } => {
             let text = shearband_host::mcaplog::info(&file)
                 .map_err(|e| Fail(2, format!("{}: {e}", file.display())))?;
-            print!("{text}");
+            say_raw!("{text}");
             Ok(0)
         }
         Cmd::Check { case } => {
@@ -497,7 +519,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             let scene =
                 shearband_core::Scene::new_checked(spec).map_err(|e| Fail(2, e.to_string()))?;
             let plan = shearband_core::Plan::new(&scene);
-            println!(
+            say!(
                 "{name}: valid. {} particles, {} Gauss points, neighbour width {}, dt = {:.3e} s, {} steps, storage {:.1} MiB",
                 plan.particles,
                 plan.qpoints,
@@ -563,18 +585,20 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 .map_err(|e| Fail(if e.starts_with("invalid case") { 2 } else { 3 }, e))?;
             let b = &s.band;
             let e = &s.energy;
-            println!(
+            say!(
                 "case        {} ({}D), V = {} m/s",
-                s.case, s.dim, s.velocity
+                s.case,
+                s.dim,
+                s.velocity
             );
-            println!(
+            say!(
                 "outcome     {}{}",
                 b.outcome.name(),
                 b.decided_at
                     .map(|t| format!(" (decided at {:.1} us)", t * 1e6))
                     .unwrap_or_default()
             );
-            println!(
+            say!(
                 "band        initiation {}, length {:.1} mm, tip ({:.1}, {:.1}) mm, peak speed {:.0} m/s",
                 b.initiation.map(|t| format!("{:.1} us", t * 1e6)).unwrap_or("none".into()),
                 b.length * 1e3,
@@ -583,7 +607,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 b.peak_speed
             );
             if let Some((t, at)) = b.first_cleavage {
-                println!(
+                say!(
                     "cleavage    first at {:.1} us, ({:.1}, {:.1}) mm{}",
                     t * 1e6,
                     at[0] * 1e3,
@@ -593,12 +617,12 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                         .unwrap_or_default()
                 );
             }
-            println!(
+            say!(
                 "temperature peak {:.0} K (rise {:.0} K)",
                 b.peak_temperature,
                 b.peak_temperature - 293.0
             );
-            println!(
+            say!(
                 "energy      external {:.3e} J = kinetic {:.3e} + internal {:.3e} (dissipated {:.3e}, eroded {:.3e}); balance {:.2e} (worst {:.2e})",
                 e.external,
                 e.kinetic,
@@ -608,7 +632,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 if e.external != 0.0 { e.balance() / e.external } else { 0.0 },
                 s.worst_balance
             );
-            println!(
+            say!(
                 "run         {} particles, {} Gauss points, {} steps of {:.3e} s, wall {:.1} s (set-up {:.1} s), {:.2} M particle-steps/s",
                 s.particles,
                 s.qpoints,
@@ -618,9 +642,9 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 s.setup_wall,
                 s.particles as f64 * s.steps as f64 / s.wall.max(1e-9) / 1e6
             );
-            println!("files:");
+            say!("files:");
             for f in outputs.files() {
-                println!("  {}", f.display());
+                say!("  {}", f.display());
             }
             Ok(match s.stop {
                 Stop::Finished | Stop::Decided => 0,
@@ -661,15 +685,15 @@ fn bench_main(
                 .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
         })
         .unwrap_or_default();
-    println!(
+    say!(
         "machine: {cpu}, {} logical cores",
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
     );
-    println!("\nplane wave (elastic, exact sigma_xx = -rho c_d V), t = 12 us");
-    println!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | plateau err % | front err mm |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    say!("\nplane wave (elastic, exact sigma_xx = -rho c_d V), t = 12 us");
+    say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | plateau err % | front err mm |");
+    say!("|---|---|---|---|---|---|---|---|---|---|---|");
     let mut dxs = vec![(2u8, 2e-3), (2, 1e-3), (2, 0.5e-3)];
     if !quick {
         dxs.push((2, 0.25e-3));
@@ -678,7 +702,7 @@ fn bench_main(
     let rows = bench::plane_wave(&dxs, threads);
     for r in &rows {
         let ps = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
-        println!(
+        say!(
             "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} | {:+.3} | {:+.3} |",
             r.dim,
             r.dx * 1e3,
@@ -727,15 +751,15 @@ fn bench_main(
             let p = dir.join(name);
             std::fs::write(&p, bench::work_precision_svg(title, ylabel, &s))
                 .map_err(|e| format!("{}: {e}", p.display()))?;
-            println!("wrote {}", p.display());
+            say!("wrote {}", p.display());
         }
     }
-    println!("\nquiescent-point skip (one thread): same bits, less work early in a run");
-    println!("| case | spacing mm | to us | skipped updates % | wall skip on s | wall skip off s | saving % |");
-    println!("|---|---|---|---|---|---|---|");
+    say!("\nquiescent-point skip (one thread): same bits, less work early in a run");
+    say!("| case | spacing mm | to us | skipped updates % | wall skip on s | wall skip off s | saving % |");
+    say!("|---|---|---|---|---|---|---|");
     for (name, dx, end) in [("plane-wave", 0.5e-3, 12e-6), ("zrr", 0.5e-3, 12e-6)] {
         let (on, off, frac) = bench::skip_saving(name, dx, end);
-        println!(
+        say!(
             "| {name} | {} | {:.0} | {:.1} | {on:.2} | {off:.2} | {:.1} |",
             dx * 1e3,
             end * 1e6,
@@ -743,19 +767,19 @@ fn bench_main(
             100.0 * (1.0 - on / off)
         );
     }
-    println!("\nmaterial update, ns per Gauss-point update (one thread)");
-    println!("| path | ns |");
-    println!("|---|---|");
+    say!("\nmaterial update, ns per Gauss-point update (one thread)");
+    say!("| path | ns |");
+    say!("|---|---|");
     for (name, ns) in bench::material_paths() {
-        println!("| {name} | {ns:.1} |");
+        say!("| {name} | {ns:.1} |");
     }
-    println!("\nzrr plate, full material, 0.5 mm, first 600 steps (25.6 us) at 33 m/s");
-    println!("| threads | particles | steps | wall s | M particle-steps/s | per core |");
-    println!("|---|---|---|---|---|---|");
+    say!("\nzrr plate, full material, 0.5 mm, first 600 steps (25.6 us) at 33 m/s");
+    say!("| threads | particles | steps | wall s | M particle-steps/s | per core |");
+    say!("|---|---|---|---|---|---|");
     for &t in threads {
         let (p, n, w) = bench::zrr_throughput(0.5e-3, 600, t);
         let ps = p as f64 * n as f64 / w / 1e6;
-        println!(
+        say!(
             "| {t} | {p} | {n} | {w:.2} | {ps:.2} | {:.2} |",
             ps / t as f64
         );

@@ -551,3 +551,25 @@ fn three_d_run_writes_layer_histories() {
         assert_eq!(&b[1..4], b"PNG");
     }
 }
+
+/// A closed stdout (`shearband ... | head`) ends the program quietly, never with a panic.
+#[test]
+fn closed_stdout_is_not_a_panic() {
+    for args in [vec!["preset", "zrr"], vec!["--help"]] {
+        let mut child = bin()
+            .args(&args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader goes away before the first line
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            matches!(o.status.code(), Some(0) | Some(141)),
+            "{args:?}: {:?}",
+            o.status
+        );
+    }
+}
