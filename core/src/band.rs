@@ -11,9 +11,11 @@
 //! * `brittle`: cleavage within `near` of the notch tip before a band has grown longer
 //!   than `near`, and no band longer than `near` by the end (decided by
 //!   [`BandTracker::finish`]: a notch-flank crack followed by a running band is not brittle);
-//! * `mode-switch`: a band longer than `near` exists, and cleavage starts within `near` of
-//!   its tip (and nearer to it than to the notch tip);
-//! * `penetrates`: the band tip comes within two spacings of the far edge, no cleavage at it;
+//! * `mode-switch`: a band longer than `near` has arrested (tip speed below `arrest_speed`
+//!   after running), and cleavage starts within `near` of its tip (and nearer to it than to
+//!   the notch tip); cleavage at the tip of a band that is still running is recorded
+//!   (`running_tip_cleavage`) but decides nothing, since the band goes on;
+//! * `penetrates`: the band tip comes within two spacings of the far edge;
 //! * `undecided`: none of these by the end of the run.
 
 use crate::event::{Event, EventKind};
@@ -116,6 +118,9 @@ pub struct BandTracker {
     pub peak_temperature: f64,
     /// First cleavage within `near` of the notch tip while no band had grown.
     pub notch_cleavage: Option<(f64, [f64; 3])>,
+    /// First cleavage within `near` of the tip of a band that was still running (not the
+    /// mode switch: the band went on; reported, and the band may still arrest or penetrate).
+    pub running_tip_cleavage: Option<(f64, [f64; 3])>,
     history: heapless::Deque<(f64, f64), HISTORY>,
     far_x: f64,
     reach: f64,
@@ -150,6 +155,7 @@ impl BandTracker {
             far_x: spec.origin[0] + spec.size[0] - 2.0 * sim.scene().h_min(),
             reach: 2.0 * sim.scene().h_min(),
             notch_cleavage: None,
+            running_tip_cleavage: None,
         }
     }
 
@@ -176,12 +182,16 @@ impl BandTracker {
             return;
         }
         if grown && d_tip <= self.params.near && d_tip < d_notch {
-            // A crack at the tip of a grown band: the mode switch.
-            self.outcome = Outcome::ModeSwitch;
-            if self.arrest.is_none() {
-                self.arrest = Some((e.time, self.length));
+            if self.arrest.is_some() {
+                // A crack at the tip of a grown band that has arrested: the mode switch.
+                self.outcome = Outcome::ModeSwitch;
+                self.decide(e.time, self.tip, e.at);
+            } else if self.running_tip_cleavage.is_none() {
+                // A crack at the tip of a band still running: cells erode in the tip's stress
+                // concentration but the band goes on (seen at 0.125 mm, 37 m/s); recorded,
+                // not decisive.
+                self.running_tip_cleavage = Some((e.time, e.at));
             }
-            self.decide(e.time, self.tip, e.at);
         }
     }
 

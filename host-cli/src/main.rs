@@ -617,6 +617,14 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                         .unwrap_or_default()
                 );
             }
+            if let Some((t, at)) = b.running_tip_cleavage {
+                say!(
+                    "            at the tip of the running band from {:.1} us, ({:.1}, {:.1}) mm (the band went on)",
+                    t * 1e6,
+                    at[0] * 1e3,
+                    at[1] * 1e3
+                );
+            }
             say!(
                 "temperature peak {:.0} K (rise {:.0} K)",
                 b.peak_temperature,

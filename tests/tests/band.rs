@@ -64,7 +64,13 @@ fn crack_at_the_tip_of_a_grown_band_is_the_mode_switch() {
         // far from both tips: ignored
         tr.on_event(&cleavage(40e-6, 90e-3, 90e-3));
         assert_eq!(tr.outcome, Outcome::Undecided);
-        // 1.4 mm from the band tip, up and ahead: mode switch, angle atan2(1, 1) = 45°
+        // at the tip of the band while it still runs: recorded, not the mode switch
+        tr.on_event(&cleavage(50e-6, 62.5e-3, 49.5e-3));
+        assert_eq!(tr.outcome, Outcome::Undecided, "the band is still running");
+        assert_eq!(tr.running_tip_cleavage.unwrap().0, 50e-6);
+        // the band arrests; then 1.4 mm from its tip, up and ahead: mode switch, angle
+        // atan2(1, 1) = 45°
+        tr.arrest = Some((55e-6, 12e-3));
         tr.on_event(&cleavage(60e-6, 63e-3, 50e-3));
         assert_eq!(tr.outcome, Outcome::ModeSwitch);
         assert_eq!(tr.decided_at, Some(60e-6));
