@@ -67,6 +67,8 @@ fn one(case: &str, spec: &SceneSpec, v: f64, dir: &Path) -> Result<SweepRow, Str
         s,
         &RunOptions {
             threads: 1,
+            // a decided outcome is final: the rest of the run would change no row
+            stop_when_decided: true,
             ..Default::default()
         },
         &mut out,
