@@ -194,6 +194,27 @@ enum Cmd {
         #[arg(long, default_value = "0.25mm")]
         bin: String,
     },
+    /// Compare a field of two runs' snapshots at the same time, e.g. a 3D run's mid-plane
+    /// with the 2D plane-strain run (nearest particle in x-y).
+    Compare {
+        /// The run directory compared (e.g. the 3D run).
+        a: PathBuf,
+        /// The reference run directory (e.g. the 2D run).
+        b: PathBuf,
+        /// Snapshot time, e.g. 60us (the nearest snapshot of each run).
+        #[arg(long)]
+        time: String,
+        /// Point field: temperature_rise, eff_plastic_strain, strain_rate, von_mises.
+        #[arg(long, default_value = "temperature_rise")]
+        field: String,
+        /// Window `x0,y0,x1,y1` in mm (default: the whole plate).
+        #[arg(long)]
+        window: Option<String>,
+        /// Take `a`'s particles within this distance of its mid-plane z only (3D `a`), e.g.
+        /// 0.3mm; 0 for all.
+        #[arg(long, default_value = "0.3mm")]
+        mid_plane: String,
+    },
     /// Summarise an MCAP log: case, channels, duration, outcome.
     Info {
         /// The .mcap file.
@@ -505,6 +526,75 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 "wrote {} and {}",
                 dir.join("profile.csv").display(),
                 dir.join("profile.svg").display()
+            );
+            Ok(0)
+        }
+        Cmd::Compare {
+            a,
+            b,
+            time,
+            field,
+            window,
+            mid_plane,
+        } => {
+            use shearband_host::profile::{compare_fields, read_pvd, read_vtu};
+            let t = parse(&time, Unit::Time).map_err(|e| Fail(2, format!("--time {e}")))?;
+            let zb =
+                parse(&mid_plane, Unit::Length).map_err(|e| Fail(2, format!("--mid-plane {e}")))?;
+            let win = match &window {
+                Some(w) => {
+                    let v: Vec<f64> = w
+                        .split(',')
+                        .map(|x| x.trim().parse::<f64>().map(|x| x * 1e-3))
+                        .collect::<Result<_, _>>()
+                        .map_err(|e| Fail(2, format!("--window {w}: {e}")))?;
+                    if v.len() != 4 {
+                        return Err(Fail(
+                            2,
+                            format!("--window {w}: four numbers x0,y0,x1,y1 (mm)"),
+                        ));
+                    }
+                    ([v[0], v[1]], [v[2], v[3]])
+                }
+                None => ([f64::MIN, f64::MIN], [f64::MAX, f64::MAX]),
+            };
+            let load = |d: &PathBuf| -> Result<(f64, Vec<f64>, Vec<f64>, f64), Fail> {
+                let rd = |n: &str| {
+                    std::fs::read_to_string(d.join(n))
+                        .map_err(|e| Fail(2, format!("{}: {e}", d.join(n).display())))
+                };
+                let snaps = read_pvd(&rd("snapshots.pvd")?);
+                let (ts, file) = snaps
+                    .iter()
+                    .min_by(|x, y| (x.0 - t).abs().total_cmp(&(y.0 - t).abs()))
+                    .cloned()
+                    .ok_or_else(|| Fail(2, format!("{}: no snapshots", d.display())))?;
+                let (p, v) = read_vtu(&rd(&file)?, &field)
+                    .map_err(|e| Fail(2, format!("{}/{file}: {e}", d.display())))?;
+                let zmax = (0..v.len()).map(|i| p[3 * i + 2]).fold(0.0f64, f64::max);
+                Ok((ts, p, v, zmax))
+            };
+            let (ta, pa, va, za) = load(&a)?;
+            let (tb, pb, vb, _) = load(&b)?;
+            let h = {
+                // the finest particle spacing of b, from its nearest neighbours along x
+                let mut xs: Vec<f64> = (0..vb.len()).map(|i| pb[3 * i]).collect();
+                xs.sort_by(f64::total_cmp);
+                xs.windows(2)
+                    .map(|w| w[1] - w[0])
+                    .filter(|d| *d > 1e-7)
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let zmid = (zb > 0.0 && za > 0.0).then_some((0.5 * za, zb));
+            let (n, rms, dmax, bmax) =
+                compare_fields((&pa, &va), (&pb, &vb), zmid, win, 2.0 * h.max(1e-5));
+            say!(
+                "{field}: {} at {:.1} us vs {} at {:.1} us: {n} points, RMS difference {rms:.4e} ({:.2} % of the largest |value| {bmax:.4e}), largest difference {dmax:.4e}",
+                a.display(),
+                ta * 1e6,
+                b.display(),
+                tb * 1e6,
+                100.0 * rms / bmax
             );
             Ok(0)
         }

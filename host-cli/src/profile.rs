@@ -422,3 +422,72 @@ mod tests {
         let _ = std::fs::remove_dir_all(&d);
     }
 }
+
+/// How close two snapshots' fields are: for every particle of `b` (e.g. the 2D run) inside
+/// the window, the nearest particle of `a` (e.g. the 3D run's mid-plane: particles within
+/// `z_band` of `z_mid`) in x-y, within `tol`. Returns (points compared, RMS of the
+/// difference, largest |difference|, largest |value of b|).
+pub fn compare_fields(
+    a: (&[f64], &[f64]),
+    b: (&[f64], &[f64]),
+    z_mid: Option<(f64, f64)>,
+    window: ([f64; 2], [f64; 2]),
+    tol: f64,
+) -> (usize, f64, f64, f64) {
+    let (pa, va) = a;
+    let (pb, vb) = b;
+    // bucket `a` on a grid of cell `tol`
+    let key = |x: f64, y: f64| ((x / tol).floor() as i64, (y / tol).floor() as i64);
+    let mut grid: std::collections::BTreeMap<(i64, i64), Vec<usize>> = Default::default();
+    for i in 0..va.len() {
+        if let Some((zm, zb)) = z_mid {
+            if (pa[3 * i + 2] - zm).abs() > zb {
+                continue;
+            }
+        }
+        grid.entry(key(pa[3 * i], pa[3 * i + 1]))
+            .or_default()
+            .push(i);
+    }
+    let (lo, hi) = window;
+    let (mut n, mut s2, mut dmax, mut bmax) = (0usize, 0.0f64, 0.0f64, 0.0f64);
+    for j in 0..vb.len() {
+        let (x, y) = (pb[3 * j], pb[3 * j + 1]);
+        if x < lo[0] || x > hi[0] || y < lo[1] || y > hi[1] {
+            continue;
+        }
+        let (kx, ky) = key(x, y);
+        let mut best: Option<(f64, usize)> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &i in grid
+                    .get(&(kx + dx, ky + dy))
+                    .map(|v| v.as_slice())
+                    .unwrap_or(&[])
+                {
+                    let d = (pa[3 * i] - x).hypot(pa[3 * i + 1] - y);
+                    if d <= tol && best.is_none_or(|(bd, _)| d < bd) {
+                        best = Some((d, i));
+                    }
+                }
+            }
+        }
+        if let Some((_, i)) = best {
+            let d = va[i] - vb[j];
+            n += 1;
+            s2 += d * d;
+            dmax = dmax.max(d.abs());
+            bmax = bmax.max(vb[j].abs());
+        }
+    }
+    (
+        n,
+        if n > 0 {
+            (s2 / n as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        dmax,
+        bmax,
+    )
+}
