@@ -367,62 +367,6 @@ pub fn svg(p: &Profiles, title: &str) -> String {
     s
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A synthetic run: points on a line at y = 0 (and a decoy row 5 mm off), a heated band
-    /// up to `tip` and a strain-rate bump `shape(x − tip)` travelling with it.
-    fn write_run(dir: &Path, tips: &[f64], shape: &dyn Fn(f64, usize) -> f64) {
-        std::fs::create_dir_all(dir).unwrap();
-        let mut pvd = String::from("<VTKFile type=\"Collection\">\n<Collection>\n");
-        let mut hist = String::from("time_us,tip_x_mm,tip_y_mm,tip_speed_m_s\n");
-        for (k, tip) in tips.iter().enumerate() {
-            let (mut pos, mut rate, mut dt) = (String::new(), String::new(), String::new());
-            for row in [0.0, 5e-3] {
-                for i in 0..400 {
-                    let x = (i as f64 + 0.5) * 1e-4; // off the bin edges
-                    pos.push_str(&format!("{x:e} {row:e} 0 "));
-                    let on = row == 0.0;
-                    rate.push_str(&format!("{} ", if on { shape(x - tip, k) } else { 9e9 }));
-                    dt.push_str(&format!("{} ", if on && x <= *tip { 100.0 } else { 0.0 }));
-                }
-            }
-            let vtu = format!(
-                "<DataArray type=\"Float32\" Name=\"temperature_rise\" format=\"ascii\">{dt}</DataArray>\n<DataArray type=\"Float32\" Name=\"strain_rate\" format=\"ascii\">{rate}</DataArray>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">{pos}</DataArray>"
-            );
-            std::fs::write(dir.join(format!("s{k}.vtu")), vtu).unwrap();
-            let t = 10.0 * (k + 1) as f64;
-            pvd.push_str(&format!("<DataSet timestep=\"{t}\" file=\"s{k}.vtu\"/>\n"));
-            hist.push_str(&format!("{t},{},0,1000\n", tip * 1e3));
-        }
-        std::fs::write(dir.join("snapshots.pvd"), pvd).unwrap();
-        std::fs::write(dir.join("history.csv"), hist).unwrap();
-    }
-
-    #[test]
-    fn a_travelling_profile_collapses_and_a_changing_one_does_not() {
-        let d = std::env::temp_dir().join(format!("shearband-profile-{}", std::process::id()));
-        let bump = |xi: f64| 1e5 * (-(xi / 2e-3).powi(2)).exp();
-        // the tips sit on bin edges of the moving frame: a pure translation
-        write_run(&d, &[0.0100, 0.0200, 0.0300], &|xi, _| bump(xi));
-        let p = profiles(&d, &[], 0.5e-3, 5e-3, 0.5e-3).unwrap();
-        assert_eq!(p.profiles.len(), 3);
-        assert!((p.profiles[1].tip[0] - 0.01995).abs() < 1e-9);
-        assert!(p.spread < 1e-6, "translation: S = {}", p.spread);
-        // the decoy row (5 mm off the path) is never averaged in
-        assert!(p.profiles[0].rate.iter().flatten().all(|v| *v < 2e5));
-        // a profile that grows by half between snapshots does not collapse
-        write_run(&d, &[0.0100, 0.0200, 0.0300], &|xi, k| {
-            bump(xi) * (1.0 + 0.5 * k as f64)
-        });
-        let p = profiles(&d, &[], 0.5e-3, 5e-3, 0.5e-3).unwrap();
-        // profiles 1, 1.5, 2 times the bump: the largest deviation from the mean (1.5) is 1/3
-        assert!((p.spread - 1.0 / 3.0).abs() < 1e-6, "S = {}", p.spread);
-        let _ = std::fs::remove_dir_all(&d);
-    }
-}
-
 /// How close two snapshots' fields are: for every particle of `b` (e.g. the 2D run) inside
 /// the window, the nearest particle of `a` (e.g. the 3D run's mid-plane: particles within
 /// `z_band` of `z_mid`) in x-y, within `tol`. Returns (points compared, RMS of the
@@ -490,4 +434,60 @@ pub fn compare_fields(
         dmax,
         bmax,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic run: points on a line at y = 0 (and a decoy row 5 mm off), a heated band
+    /// up to `tip` and a strain-rate bump `shape(x − tip)` travelling with it.
+    fn write_run(dir: &Path, tips: &[f64], shape: &dyn Fn(f64, usize) -> f64) {
+        std::fs::create_dir_all(dir).unwrap();
+        let mut pvd = String::from("<VTKFile type=\"Collection\">\n<Collection>\n");
+        let mut hist = String::from("time_us,tip_x_mm,tip_y_mm,tip_speed_m_s\n");
+        for (k, tip) in tips.iter().enumerate() {
+            let (mut pos, mut rate, mut dt) = (String::new(), String::new(), String::new());
+            for row in [0.0, 5e-3] {
+                for i in 0..400 {
+                    let x = (i as f64 + 0.5) * 1e-4; // off the bin edges
+                    pos.push_str(&format!("{x:e} {row:e} 0 "));
+                    let on = row == 0.0;
+                    rate.push_str(&format!("{} ", if on { shape(x - tip, k) } else { 9e9 }));
+                    dt.push_str(&format!("{} ", if on && x <= *tip { 100.0 } else { 0.0 }));
+                }
+            }
+            let vtu = format!(
+                "<DataArray type=\"Float32\" Name=\"temperature_rise\" format=\"ascii\">{dt}</DataArray>\n<DataArray type=\"Float32\" Name=\"strain_rate\" format=\"ascii\">{rate}</DataArray>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">{pos}</DataArray>"
+            );
+            std::fs::write(dir.join(format!("s{k}.vtu")), vtu).unwrap();
+            let t = 10.0 * (k + 1) as f64;
+            pvd.push_str(&format!("<DataSet timestep=\"{t}\" file=\"s{k}.vtu\"/>\n"));
+            hist.push_str(&format!("{t},{},0,1000\n", tip * 1e3));
+        }
+        std::fs::write(dir.join("snapshots.pvd"), pvd).unwrap();
+        std::fs::write(dir.join("history.csv"), hist).unwrap();
+    }
+
+    #[test]
+    fn a_travelling_profile_collapses_and_a_changing_one_does_not() {
+        let d = std::env::temp_dir().join(format!("shearband-profile-{}", std::process::id()));
+        let bump = |xi: f64| 1e5 * (-(xi / 2e-3).powi(2)).exp();
+        // the tips sit on bin edges of the moving frame: a pure translation
+        write_run(&d, &[0.0100, 0.0200, 0.0300], &|xi, _| bump(xi));
+        let p = profiles(&d, &[], 0.5e-3, 5e-3, 0.5e-3).unwrap();
+        assert_eq!(p.profiles.len(), 3);
+        assert!((p.profiles[1].tip[0] - 0.01995).abs() < 1e-9);
+        assert!(p.spread < 1e-6, "translation: S = {}", p.spread);
+        // the decoy row (5 mm off the path) is never averaged in
+        assert!(p.profiles[0].rate.iter().flatten().all(|v| *v < 2e5));
+        // a profile that grows by half between snapshots does not collapse
+        write_run(&d, &[0.0100, 0.0200, 0.0300], &|xi, k| {
+            bump(xi) * (1.0 + 0.5 * k as f64)
+        });
+        let p = profiles(&d, &[], 0.5e-3, 5e-3, 0.5e-3).unwrap();
+        // profiles 1, 1.5, 2 times the bump: the largest deviation from the mean (1.5) is 1/3
+        assert!((p.spread - 1.0 / 3.0).abs() < 1e-6, "S = {}", p.spread);
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }
