@@ -55,6 +55,7 @@ fn build_and_run_with(
     let end = sim.scene().spec().end_time;
     let t0 = Instant::now();
     let mut n = 0u64;
+    let (mut skipped, mut all) = (0u64, 0u64);
     loop {
         if let Some(s) = steps {
             if n >= s {
@@ -69,6 +70,9 @@ fn build_and_run_with(
             sim.step().expect("bench step");
         }
         n += 1;
+        let pc = sim.path_counts();
+        skipped += pc.quiescent;
+        all += pc.elastic + pc.viscoplastic + pc.fluid + pc.eroded + pc.quiescent;
     }
     let wall = t0.elapsed().as_secs_f64();
     let m = *sim.material();
@@ -77,8 +81,6 @@ fn build_and_run_with(
     let front = analysis::front(&analysis::profile_xx(&sim), 0.5 * exact).unwrap_or(f64::NAN);
     let want = m.dilatational_speed() * (sim.time() - 0.25e-6);
     let parts = sim.particles();
-    let pc = sim.path_counts();
-    let all = pc.elastic + pc.viscoplastic + pc.fluid + pc.eroded + pc.quiescent;
     (
         (
             wall,
@@ -87,7 +89,7 @@ fn build_and_run_with(
             bytes / parts as f64,
             (sx / exact - 1.0, front - want),
         ),
-        pc.quiescent as f64 / all.max(1) as f64,
+        skipped as f64 / all.max(1) as f64,
     )
 }
 
@@ -290,4 +292,75 @@ pub fn material_paths() -> [(&'static str, f64); 5] {
         ("band fluid", time(fl, &m, d, 4e-8)),
         ("eroded", time(er, &m, d, 4e-8)),
     ]
+}
+
+/// Measured machine ceilings for the roofline: sustained memory bandwidth (B/s, a triad
+/// `a = b + s·c` over arrays far larger than the caches, one thread) and arithmetic rate
+/// (flop/s, eight independent multiply-add chains, as the compiler emits for this code: no
+/// `mul_add`, no target-specific flags).
+pub fn machine_ceilings() -> (f64, f64) {
+    let n = 1usize << 24; // 3 × 128 MiB
+    let b = vec![1.0f64; n];
+    let c = vec![2.0f64; n];
+    let mut a = vec![0.0f64; n];
+    let mut best_bw = 0.0f64;
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        let s = std::hint::black_box(0.5);
+        for i in 0..n {
+            a[i] = b[i] + s * c[i];
+        }
+        std::hint::black_box(&a);
+        let dt = t0.elapsed().as_secs_f64();
+        // 2 reads + 1 write (+ 1 write-allocate read, counted as the hardware moves it)
+        best_bw = best_bw.max(4.0 * 8.0 * n as f64 / dt);
+    }
+    let iters = 50_000_000u64;
+    let mut best_fl = 0.0f64;
+    for _ in 0..3 {
+        let mut x = [1.0f64, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7];
+        let m = std::hint::black_box(0.999_999_9);
+        let k = std::hint::black_box(1e-9);
+        let t0 = Instant::now();
+        for _ in 0..iters {
+            for v in x.iter_mut() {
+                *v = *v * m + k;
+            }
+        }
+        std::hint::black_box(&x);
+        let dt = t0.elapsed().as_secs_f64();
+        best_fl = best_fl.max(2.0 * 8.0 * iters as f64 / dt);
+    }
+    (best_bw, best_fl)
+}
+
+/// Flops and bytes one particle-step must execute and move, counted from the step's loops
+/// (`n̄` neighbours per Gauss point on average, `g` Gauss points per particle, `dim`):
+/// the point stage gathers F and Ḟ (2·dim² multiply-adds per neighbour) and updates the
+/// material (~250 flops elastic in 2D, ~400 in 3D), the force stage adds dim² multiply-adds per
+/// pair; the tables streamed per point are the gradients (read twice, 8·dim B per pair), the
+/// neighbour indices and the pair's way back (4 + 4 + 4 B per pair: nbr, p2q, pair_q), the
+/// point state (~30 f64 read and written) and P·w (dim² f64 written and read).
+pub fn step_cost(dim: usize, nbar: f64) -> (f64, f64) {
+    let g = if dim == 2 { 4.0 } else { 8.0 };
+    let d2 = (dim * dim) as f64;
+    let mat = if dim == 2 { 250.0 } else { 400.0 };
+    let flops = g * (nbar * (2.0 * 2.0 * d2 + 2.0 * d2) + mat);
+    let bytes = g * (nbar * (2.0 * 8.0 * dim as f64 + 12.0) + 2.0 * 30.0 * 8.0 + 2.0 * d2 * 8.0);
+    (flops, bytes)
+}
+
+/// Average neighbours per Gauss point of a preset (from its storage plan).
+pub fn mean_neighbours(name: &str, dim: u8, dx: f64) -> f64 {
+    let spec = preset(
+        name,
+        PresetOptions {
+            dim,
+            spacing: Some(dx),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let plan = shearband_core::Plan::new(&Scene::new_checked(spec).unwrap());
+    plan.pairs as f64 / plan.qpoints as f64
 }

@@ -852,6 +852,29 @@ fn bench_main(
             say!("wrote {}", p.display());
         }
     }
+    say!("\nroofline (one thread): measured ceilings and the step's counted flops and bytes");
+    let (bw, fl) = bench::machine_ceilings();
+    say!(
+        "triad bandwidth {:.2} GB/s, multiply-add rate {:.2} Gflop/s (8 independent chains, scalar code)",
+        bw / 1e9,
+        fl / 1e9
+    );
+    say!("| case | neighbours/point | flops/particle-step | bytes/particle-step | flop/byte | memory-bound M/s | compute-bound M/s | measured M/s | of the roofline % | bound |");
+    say!("|---|---|---|---|---|---|---|---|---|---|");
+    for r in rows.iter().filter(|r| r.threads == 1) {
+        let nbar = bench::mean_neighbours("plane-wave", r.dim, r.dx);
+        let (f, b) = bench::step_cost(r.dim as usize, nbar);
+        let (mem, cpu) = (bw / b / 1e6, fl / f / 1e6);
+        let meas = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
+        say!(
+            "| plane wave {}D {} mm | {nbar:.1} | {f:.0} | {b:.0} | {:.2} | {mem:.2} | {cpu:.2} | {meas:.2} | {:.0} | {} |",
+            r.dim,
+            r.dx * 1e3,
+            f / b,
+            100.0 * meas / mem.min(cpu),
+            if mem < cpu { "memory" } else { "arithmetic" }
+        );
+    }
     say!("\nquiescent-point skip (one thread): same bits, less work early in a run");
     say!("| case | spacing mm | to us | skipped updates % | wall skip on s | wall skip off s | saving % |");
     say!("|---|---|---|---|---|---|---|");
