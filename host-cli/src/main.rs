@@ -153,6 +153,10 @@ enum Cmd {
         /// files into this directory.
         #[arg(long)]
         svg_dir: Option<PathBuf>,
+        /// Only the 2D plane wave at this spacing, one thread, printed as one line
+        /// `particles steps wall_s plateau_err_% front_err_mm` (for benches/peers/run.sh).
+        #[arg(long)]
+        peer_case: Option<String>,
     },
     /// Drive one material point along a homogeneous path and print/write its history.
     Point {
@@ -342,7 +346,22 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             threads,
             quick,
             svg_dir,
+            peer_case,
         } => {
+            if let Some(dx) = peer_case {
+                let dx =
+                    parse(&dx, Unit::Length).map_err(|e| Fail(2, format!("--peer-case {e}")))?;
+                let r = &shearband_host::bench::plane_wave(&[(2, dx)], &[1])[0];
+                say!(
+                    "{} {} {} {} {}",
+                    r.particles,
+                    r.steps,
+                    r.wall,
+                    100.0 * r.plateau_err,
+                    r.front_err * 1e3
+                );
+                return Ok(0);
+            }
             let ts: Vec<usize> = threads
                 .split(',')
                 .map(|t| {
