@@ -95,20 +95,30 @@ PY
 }
 
 printf "| code | spacing mm | particles | steps | wall s (time loop) | M particle-steps/s | plateau err %% | front err mm |\n|---|---|---|---|---|---|---|---|\n"
-declare -A LW SW
+declare -A LW SW LF SF
 for dx in "${SPACINGS[@]}"; do
   d=$OUT/dx$dx; mkdir -p "$d"
   deck "$dx" > "$d/in.deck"
   (cd "$d" && OMP_NUM_THREADS=1 "$VENV/bin/lmp" -in in.deck -log log.lammps > stdout.txt)
   read -r n s w pe fe < <(post "$d/final.dump" "$d/log.lammps")
-  LW[$dx]=$w
-  printf "| LAMMPS smd/tlsph | %s | %s | %s | %.3f | %.3f | %+.3f | %+.3f |\n" "$dx" "$n" "$s" "$w" "$(echo "$n*$s/$w/1e6" | bc -l)" "$pe" "$fe"
+  LW[$dx]=$w; LF[$dx]=$fe
+  printf "| LAMMPS smd/tlsph | %s | %s | %s | %.3f | %.3f | %+.3f | %+.3f |\n" "$dx" "$n" "$s" "$w" "$(python3 -c "print($n*$s/$w/1e6)")" "$pe" "$fe"
   line=$("$SB" bench --peer-case "${dx}mm")
   read -r n s w pe fe <<< "$line"
-  SW[$dx]=$w
-  printf "| shearband | %s | %s | %s | %.3f | %.3f | %+.3f | %+.3f |\n" "$dx" "$n" "$s" "$w" "$(echo "$n*$s/$w/1e6" | bc -l)" "$pe" "$fe"
+  SW[$dx]=$w; SF[$dx]=$fe
+  printf "| shearband | %s | %s | %s | %.3f | %.3f | %+.3f | %+.3f |\n" "$dx" "$n" "$s" "$w" "$(python3 -c "print($n*$s/$w/1e6)")" "$pe" "$fe"
 done
 echo
 for dx in "${SPACINGS[@]}"; do
-  printf "spacing %s mm: shearband is %.1fx faster (wall time of the time loop, one thread each)\n" "$dx" "$(echo "${LW[$dx]}/${SW[$dx]}" | bc -l)"
+  printf "spacing %s mm (about equal particle count): shearband %.1fx faster (time loop, one thread each)\n" "$dx" "$(python3 -c "print(${LW[$dx]}/${SW[$dx]})")"
+done
+# equal error: for each shearband run, the LAMMPS run with the nearest |front error|
+for a in "${SPACINGS[@]}"; do
+  best=""; bd=1e9
+  for b in "${SPACINGS[@]}"; do
+    d=$(python3 -c "print(abs(abs(${SF[$a]})-abs(${LF[$b]})))")
+    if python3 -c "import sys; sys.exit(0 if $d < $bd else 1)"; then bd=$d; best=$b; fi
+  done
+  printf "front error %.2f mm (shearband %s mm) vs %.2f mm (LAMMPS %s mm): shearband %.1fx faster at about equal error\n" \
+    "${SF[$a]}" "$a" "${LF[$best]}" "$best" "$(python3 -c "print(${LW[$best]}/${SW[$a]})")"
 done
