@@ -127,6 +127,15 @@ async function main() {
       $("preset").value = preset; $("velocity").value = velocity; $("vlabel").textContent = velocity; $("spacing").value = String(spacing);
       reset(); playing = true; document.body.dataset.done = "";
     },
+    // benchmark hook: wall time (ms) of `digestAfter` for `steps` steps (set-up included; the
+    // caller subtracts two step counts to get the stepping rate)
+    time(preset, velocity, spacing, steps) {
+      playing = false;
+      if (sim) { sim.free(); sim = null; }
+      const t0 = performance.now();
+      const d = digestAfter(preset, velocity, spacing, steps);
+      return [performance.now() - t0, d];
+    },
     digest(preset, velocity, spacing, steps) {
       playing = false;
       if (sim) { sim.free(); sim = null; } // the browser build has one static arena
