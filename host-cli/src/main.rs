@@ -219,6 +219,11 @@ enum Cmd {
         #[arg(long, default_value = "0.3mm")]
         mid_plane: String,
     },
+    /// Redraw a 3D run's layers.svg (mid-plane vs free-surface band front) from its layers.csv.
+    Layers {
+        /// The run directory.
+        dir: PathBuf,
+    },
     /// Summarise an MCAP log: case, channels, duration, outcome.
     Info {
         /// The .mcap file.
@@ -615,6 +620,32 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 tb * 1e6,
                 100.0 * rms / bmax
             );
+            Ok(0)
+        }
+        Cmd::Layers { dir } => {
+            let p = dir.join("layers.csv");
+            let text = std::fs::read_to_string(&p)
+                .map_err(|e| Fail(2, format!("{}: {e} (a 3D run writes it)", p.display())))?;
+            let (mut mid, mut sur) = (Vec::new(), Vec::new());
+            for (i, l) in text.lines().enumerate().skip(1) {
+                let f: Vec<f64> = l
+                    .split(',')
+                    .map(|v| v.trim().parse::<f64>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| Fail(2, format!("{}:{}: {e}", p.display(), i + 1)))?;
+                if f.len() != 7 {
+                    return Err(Fail(
+                        2,
+                        format!("{}:{}: 7 columns expected", p.display(), i + 1),
+                    ));
+                }
+                mid.push([f[0] * 1e-6, f[1] * 1e-3, f[5], 0.0]);
+                sur.push([f[0] * 1e-6, f[2] * 1e-3, f[6], 0.0]);
+            }
+            let out = dir.join("layers.svg");
+            std::fs::write(&out, shearband_host::plot::layers_svg(mid, sur))
+                .map_err(|e| Fail(3, format!("{}: {e}", out.display())))?;
+            say!("wrote {}", out.display());
             Ok(0)
         }
         Cmd::Info { file } => {

@@ -190,6 +190,8 @@ pub struct Outputs {
     files: Vec<PathBuf>,
     last_png: Option<(Vec<u8>, u32, u32)>,
     last_surface_png: Option<(Vec<u8>, u32, u32)>,
+    /// 3D: `[t, front x, ΔT ahead, 0]` per output step, mid-plane and surface.
+    layer_series: (Vec<[f64; 4]>, Vec<[f64; 4]>),
     guard: DiskGuard,
 }
 
@@ -251,6 +253,7 @@ impl Outputs {
             files,
             last_png: None,
             last_surface_png: None,
+            layer_series: (Vec::new(), Vec::new()),
             guard,
         })
     }
@@ -379,6 +382,8 @@ impl Outputs {
                     sur.ahead_dt
                 )?;
                 l.flush()?;
+                self.layer_series.0.push([t, mid.tip_x, mid.ahead_dt, 0.0]);
+                self.layer_series.1.push([t, sur.tip_x, sur.ahead_dt, 0.0]);
             }
             if want_vtu {
                 let name = format!("snap_{:06}.vtu", self.snapshots.len());
@@ -450,6 +455,16 @@ impl Outputs {
             let svg = crate::plot::band_svg(&[(title, self.series.clone())]);
             if self.bulk(&p, svg.as_bytes())? {
                 self.files.push(p);
+            }
+            if self.spec.dim3 && self.layer_series.0.len() > 1 {
+                let p = self.spec.dir.join("layers.svg");
+                let svg = crate::plot::layers_svg(
+                    self.layer_series.0.clone(),
+                    self.layer_series.1.clone(),
+                );
+                if self.bulk(&p, svg.as_bytes())? {
+                    self.files.push(p);
+                }
             }
             // 3D: temperature.png is the mid-plane, temperature_surface.png the z = z0 face
             for (png, name) in [

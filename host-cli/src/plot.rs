@@ -13,6 +13,38 @@ const COLORS: [&str; 10] = [
 /// A two-panel SVG: band length (mm) and tip speed (m/s) against time (µs), one line per
 /// run (`series` rows are `[t, length, speed, peak T]` in SI).
 pub fn band_svg(runs: &[(String, Vec<[f64; 4]>)]) -> String {
+    two_panels(
+        runs,
+        [
+            ("band length (mm)", 1usize, 1e3),
+            ("tip speed (m/s)", 2, 1.0),
+        ],
+    )
+}
+
+/// 3D runs: the band front x on the mid-plane and on the free surface (top panel, mm) and
+/// the temperature rise in the 3 mm ahead of the mid-plane front on each (bottom, K), against
+/// time. `mid` and `surface` rows are `[t, front x, ΔT ahead, 0]` (SI; NaN before a front).
+pub fn layers_svg(mid: Vec<[f64; 4]>, surface: Vec<[f64; 4]>) -> String {
+    two_panels(
+        &[
+            ("mid-plane".to_string(), mid),
+            ("free surface".to_string(), surface),
+        ],
+        [
+            ("band front x (mm)", 1usize, 1e3),
+            (
+                "temperature rise 0-3 mm ahead of the mid-plane front (K)",
+                2,
+                1.0,
+            ),
+        ],
+    )
+}
+
+/// Two stacked panels of `runs` (rows `[t, ...]`, t in s) against time in µs: panel `k`
+/// plots column `col` times `scale`. NaN values break the line.
+fn two_panels(runs: &[(String, Vec<[f64; 4]>)], panels: [(&str, usize, f64); 2]) -> String {
     let (w, h) = (760.0, 560.0);
     let mut s = String::new();
     let _ = write!(s, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
@@ -21,21 +53,19 @@ pub fn band_svg(runs: &[(String, Vec<[f64; 4]>)]) -> String {
         .flat_map(|r| r.1.iter().map(|p| p[0]))
         .fold(1e-9, f64::max)
         * 1e6;
-    let panels = [
-        ("band length (mm)", 1usize, 1e3),
-        ("tip speed (m/s)", 2, 1.0),
-    ];
     for (pi, (label, col, scale)) in panels.iter().enumerate() {
         let top = 30.0 + pi as f64 * 260.0;
         let (x0, x1, y0, y1) = (70.0, w - 170.0, top + 210.0, top);
         let vmax = runs
             .iter()
             .flat_map(|r| r.1.iter().map(|p| p[*col] * scale))
+            .filter(|v| v.is_finite())
             .fold(1e-9, f64::max)
             * 1.05;
         let vmin = runs
             .iter()
             .flat_map(|r| r.1.iter().map(|p| p[*col] * scale))
+            .filter(|v| v.is_finite())
             .fold(0.0, f64::min);
         let _ = writeln!(s, "<rect x=\"{x0}\" y=\"{y1}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444\"/>", x1 - x0, y0 - y1);
         let _ = writeln!(s, "<text x=\"{x0}\" y=\"{}\">{label}</text>", y1 - 8.0);
@@ -70,10 +100,16 @@ pub fn band_svg(runs: &[(String, Vec<[f64; 4]>)]) -> String {
         for (ri, (name, pts)) in runs.iter().enumerate() {
             let c = COLORS[ri % COLORS.len()];
             let mut d = String::new();
-            for (i, p) in pts.iter().enumerate() {
+            let mut pen = false;
+            for p in pts.iter() {
+                if !p[*col].is_finite() {
+                    pen = false;
+                    continue;
+                }
                 let px = x0 + p[0] * 1e6 / tmax * (x1 - x0);
                 let py = y0 - (p[*col] * scale - vmin) / (vmax - vmin) * (y0 - y1);
-                let _ = write!(d, "{}{px:.1},{py:.1} ", if i == 0 { "M" } else { "L" });
+                let _ = write!(d, "{}{px:.1},{py:.1} ", if pen { "L" } else { "M" });
+                pen = true;
             }
             let _ = writeln!(
                 s,

@@ -550,6 +550,14 @@ fn three_d_run_writes_layer_histories() {
         let b = std::fs::read(d.join(png)).unwrap();
         assert_eq!(&b[1..4], b"PNG");
     }
+    let svg = std::fs::read_to_string(d.join("layers.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("free surface"));
+    // and it can be redrawn from layers.csv alone
+    std::fs::remove_file(d.join("layers.svg")).unwrap();
+    ok(&bin().arg("layers").arg(&d).output().unwrap());
+    assert!(std::fs::read_to_string(d.join("layers.svg"))
+        .unwrap()
+        .contains("mid-plane"));
 }
 
 /// A closed stdout (`shearband ... | head`) ends the program quietly, never with a panic.
