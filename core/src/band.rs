@@ -121,6 +121,9 @@ pub struct BandTracker {
     /// First cleavage within `near` of the tip of a band that was still running (not the
     /// mode switch: the band went on; reported, and the band may still arrest or penetrate).
     pub running_tip_cleavage: Option<(f64, [f64; 3])>,
+    /// The latest crack at the tip of the running band: the arrest is seen only at output
+    /// steps over the speed window, so a crack that starts as the band stops arrives first.
+    last_tip_crack: Option<(f64, [f64; 3])>,
     history: heapless::Deque<(f64, f64), HISTORY>,
     far_x: f64,
     reach: f64,
@@ -152,10 +155,11 @@ impl BandTracker {
             decided_at: None,
             peak_temperature: sim.material().t0,
             history: heapless::Deque::new(),
-            far_x: spec.origin[0] + spec.size[0] - 2.0 * sim.scene().h_min(),
-            reach: 2.0 * sim.scene().h_min(),
+            far_x: spec.origin[0] + spec.size[0] - 2.0 * sim.scene().h_min_plane(),
+            reach: 2.0 * sim.scene().h_min_plane(),
             notch_cleavage: None,
             running_tip_cleavage: None,
+            last_tip_crack: None,
         }
     }
 
@@ -186,11 +190,15 @@ impl BandTracker {
                 // A crack at the tip of a grown band that has arrested: the mode switch.
                 self.outcome = Outcome::ModeSwitch;
                 self.decide(e.time, self.tip, e.at);
-            } else if self.running_tip_cleavage.is_none() {
+            } else {
                 // A crack at the tip of a band still running: cells erode in the tip's stress
                 // concentration but the band goes on (seen at 0.125 mm, 37 m/s); recorded,
-                // not decisive.
-                self.running_tip_cleavage = Some((e.time, e.at));
+                // not decisive — unless the arrest is detected within the speed window after it
+                // (see `track_band`).
+                if self.running_tip_cleavage.is_none() {
+                    self.running_tip_cleavage = Some((e.time, e.at));
+                }
+                self.last_tip_crack = Some((e.time, e.at));
             }
         }
     }
@@ -213,6 +221,64 @@ impl BandTracker {
                 let o = self.origin;
                 self.decide(t, o, at);
             }
+        }
+    }
+}
+
+impl BandTracker {
+    /// Take one output step's band (cell count, length, tip) at time `t`: initiation, the
+    /// smoothed speed, arrest, penetration, and the mode switch of a crack that came just before
+    /// the arrest was seen. Called by [`Sim::track_band`]; public for tests and other hosts.
+    pub fn advance(&mut self, t: f64, cells: u32, best: f64, tip: [f64; 2]) {
+        self.cells = cells;
+        if cells > 0 && self.initiation.is_none() {
+            self.initiation = Some(t);
+        }
+        self.length = best;
+        self.tip = tip;
+        if self.history.is_full() {
+            self.history.pop_front();
+        }
+        let _ = self.history.push_back((t, best));
+        // slope over the trailing window: oldest sample within it
+        let mut speed = 0.0;
+        for &(ts, ls) in self.history.iter() {
+            if t - ts <= self.params.window + 1e-12 && t > ts {
+                speed = (best - ls) / (t - ts);
+                break;
+            }
+        }
+        self.speed = speed;
+        if speed > self.peak_speed {
+            self.peak_speed = speed;
+        }
+        if self.initiation.is_some()
+            && self.arrest.is_none()
+            && best > self.params.near
+            && self.peak_speed > self.params.arrest_speed
+            && speed < self.params.arrest_speed
+        {
+            self.arrest = Some((t, best));
+            // a crack at the tip within the speed window before the arrest was seen: the band
+            // was already stopping, so that crack is the mode switch
+            if let Some((tc, at)) = self.last_tip_crack {
+                let near = libm::hypot(at[0] - tip[0], at[1] - tip[1]) <= self.params.near;
+                if self.outcome == Outcome::Undecided
+                    && near
+                    && t - tc <= self.params.window + 1e-12
+                {
+                    self.outcome = Outcome::ModeSwitch;
+                    self.decide(tc, tip, at);
+                }
+            }
+        }
+        if self.arrest.is_some() && speed >= self.params.arrest_speed {
+            // it ran again: the arrest was a pause
+            self.arrest = None;
+        }
+        if self.outcome == Outcome::Undecided && tip[0] >= self.far_x {
+            self.outcome = Outcome::Penetrates;
+            self.decided_at = Some(t);
         }
     }
 }
@@ -251,7 +317,7 @@ impl Sim<'_> {
             if flags[s] == 1 {
                 let c = scene.cell_centre(s as u32);
                 if libm::hypot(c[0] - tr.origin[0], c[1] - tr.origin[1])
-                    <= tr.reach + 0.5 * scene.h_min()
+                    <= tr.reach + 0.5 * scene.h_min_plane()
                 {
                     flags[s] = 2;
                     queue[tail] = s as u32;
@@ -279,44 +345,6 @@ impl Sim<'_> {
                 }
             });
         }
-        let t = self.time;
-        tr.cells = tail as u32;
-        if tail > 0 && tr.initiation.is_none() {
-            tr.initiation = Some(t);
-        }
-        tr.length = best;
-        tr.tip = tip;
-        if tr.history.is_full() {
-            tr.history.pop_front();
-        }
-        let _ = tr.history.push_back((t, best));
-        // slope over the trailing window: oldest sample within it
-        let mut speed = 0.0;
-        for &(ts, ls) in tr.history.iter() {
-            if t - ts <= tr.params.window + 1e-12 && t > ts {
-                speed = (best - ls) / (t - ts);
-                break;
-            }
-        }
-        tr.speed = speed;
-        if speed > tr.peak_speed {
-            tr.peak_speed = speed;
-        }
-        if tr.initiation.is_some()
-            && tr.arrest.is_none()
-            && best > tr.params.near
-            && tr.peak_speed > tr.params.arrest_speed
-            && speed < tr.params.arrest_speed
-        {
-            tr.arrest = Some((t, best));
-        }
-        if tr.arrest.is_some() && speed >= tr.params.arrest_speed {
-            // it ran again: the arrest was a pause
-            tr.arrest = None;
-        }
-        if tr.outcome == Outcome::Undecided && tip[0] >= tr.far_x {
-            tr.outcome = Outcome::Penetrates;
-            tr.decided_at = Some(t);
-        }
+        tr.advance(self.time, tail as u32, best, tip);
     }
 }

@@ -30,7 +30,7 @@ pub struct PresetOptions {
     /// Refine the band-path strip of `zrr`/`zrr-fatigue`/`kalthoff` by this total factor
     /// (the innermost level of `zrr`: x from 5 mm behind the notch tip to the far edge, y from
     /// 8 mm below to 7 mm above the notch line, as the band curves toward the impacted side;
-    /// `kalthoff`: ±6 mm). A power of two is graded, `log2(factor)` nested levels of factor 2,
+    /// `kalthoff`: ±6 mm). 2, 4 and 8 are graded, `log2(factor)` nested levels of factor 2,
     /// each outer level 3 mm wider on every side but the far edge; any other factor is one
     /// jump (a single jump of 8 makes a spurious crack at the interface, docs/validation.md).
     /// In 3D every level is refined through the thickness too.
@@ -226,7 +226,9 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
 
 /// Nested refinement levels of total factor `f` whose innermost rectangle is `lo`-`hi`
 /// (see [`PresetOptions::refine`]). The far edge (`hi[0]`) is shared by all levels.
-/// A factor of 0 or 1 gives no refinement (validation of a bad factor happens in the scene).
+/// A factor of 1 gives no refinement; 2, 4 and 8 are graded (1-3 levels of 2); any other
+/// factor (0, 3, 16, ...) is one level of that factor, which the scene accepts for 2..=8 and
+/// rejects otherwise with a typed error.
 pub fn strip_levels(f: u32, lo: [f64; 2], hi: [f64; 2]) -> heapless::Vec<Refine, MAX_LEVELS> {
     let mut v = heapless::Vec::new();
     if f == 1 {

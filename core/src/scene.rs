@@ -316,10 +316,14 @@ impl core::fmt::Display for SpecError {
             ),
             SpecError::TooMany => write!(f, "spacing: more than 4e9 lattice sites"),
             SpecError::Material(n) => write!(f, "material.{n}: invalid value"),
+            SpecError::Refine(0) => write!(
+                f,
+                "refine[0]: the rectangle must lie inside the plate with lo < hi, factor 2..=8, factor_z 1..=8"
+            ),
             SpecError::Refine(i) => write!(
                 f,
-                "refine[{i}]: the rectangle must lie inside the plate (and inside refine[{}] when nested) with lo < hi, factor 2..=8, factor_z 1..=8",
-                i.saturating_sub(1)
+                "refine[{i}]: the rectangle must lie inside refine[{}] with lo < hi, factor 2..=8, factor_z 1..=8",
+                i - 1
             ),
             SpecError::RefineBoundary(i) => {
                 write!(f, "refine[0]: the rectangle must not cover the particles constrained by boundaries[{i}]")
@@ -360,6 +364,10 @@ pub struct Block {
 impl Block {
     fn sites(&self) -> u32 {
         self.cells[0] * self.cells[1] * self.cells[2]
+    }
+
+    fn sites64(&self) -> u64 {
+        self.cells[0] as u64 * self.cells[1] as u64 * self.cells[2] as u64
     }
 }
 
@@ -508,17 +516,22 @@ impl Scene {
             idx[4] = 0;
             idx[5] = prev.cells[2];
             let f = r.factor;
+            let too_many = |v: u64| v > u32::MAX as u64 / 8;
+            let fc = [
+                (idx[1] - idx[0]) as u64 * f as u64,
+                (idx[3] - idx[2]) as u64 * f as u64,
+                prev.cells[2] as u64 * fz as u64,
+            ];
+            if fc.iter().any(|&c| too_many(c)) || too_many(fc[0] * fc[1] * fc[2]) {
+                return Err(SpecError::TooMany);
+            }
             let fine = Block {
                 origin: [
                     prev.origin[0] + idx[0] as f64 * prev.h[0],
                     prev.origin[1] + idx[2] as f64 * prev.h[1],
                     prev.origin[2],
                 ],
-                cells: [
-                    (idx[1] - idx[0]) * f,
-                    (idx[3] - idx[2]) * f,
-                    prev.cells[2] * fz,
-                ],
+                cells: [fc[0] as u32, fc[1] as u32, fc[2] as u32],
                 h: [
                     prev.h[0] / f as f64,
                     prev.h[1] / f as f64,
@@ -526,7 +539,7 @@ impl Scene {
                 ],
                 first: prev.first + prev.sites(),
             };
-            if fine.first as u64 + fine.sites() as u64 > u32::MAX as u64 / 8 {
+            if too_many(fine.first as u64 + fine.sites64()) {
                 return Err(SpecError::TooMany);
             }
             let _ = blocks.push(fine);
@@ -543,7 +556,8 @@ impl Scene {
             if scene.blocks.len() > 1 {
                 let hl = scene.holes[0];
                 let n = b.face.normal_axis();
-                if n < 2 {
+                // every face, z faces too: a 3D level spans the whole thickness
+                if n < scene.dim() {
                     let layer = if b.face.is_max() {
                         scene.cells[n] - 1
                     } else {
@@ -936,6 +950,15 @@ impl Scene {
         self.blocks
             .iter()
             .map(|b| (0..dim).map(|d| b.h[d]).fold(f64::INFINITY, f64::min))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Smallest in-plane cell size (the length scale of band tracking: a 3D plate with fine
+    /// through-thickness layers has no finer in-plane lattice).
+    pub fn h_min_plane(&self) -> f64 {
+        self.blocks
+            .iter()
+            .map(|b| b.h[0].min(b.h[1]))
             .fold(f64::INFINITY, f64::min)
     }
 

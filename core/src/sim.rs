@@ -133,6 +133,10 @@ pub struct Sim<'a> {
     energy_tol: f64,
     /// Largest `|W_ext|` seen by the check.
     ext_peak: f64,
+    /// Balance and total energy `K + |W_int|` before the first step (nonzero when the caller
+    /// set initial velocities or displacements): the check measures the change from it.
+    bal0: f64,
+    scale0: f64,
     /// Skip Gauss points that are exactly at rest (bit-identical either way).
     skip_quiescent: bool,
     pub(crate) mass_fallbacks: u32,
@@ -243,6 +247,8 @@ impl<'a> Sim<'a> {
             v_limit: 0.5 * mat.dilatational_speed(),
             energy_tol: ENERGY_TOL,
             ext_peak: 0.0,
+            bal0: 0.0,
+            scale0: 0.0,
             skip_quiescent: true,
             mass_fallbacks: 0,
             plan,
@@ -800,6 +806,11 @@ impl<'a> Sim<'a> {
     pub fn step_with<E: Executor>(&mut self, exec: &E) -> Result<(), StepError> {
         let dt = self.dt;
         let dim = self.dim;
+        if self.step == 0 && self.energy_tol > 0.0 {
+            let e = self.energy();
+            self.bal0 = e.balance();
+            self.scale0 = e.kinetic + libm::fabs(e.internal);
+        }
         // 1. kick and velocity check
         for i in 0..self.vel.len() {
             self.vel[i] += dt * self.acc[i];
@@ -988,13 +999,16 @@ impl<'a> Sim<'a> {
 
     /// The energy-balance check: an unstable step grows `K + W_int` without external work
     /// (or drives the internal work negative), which the velocity bound misses when the
-    /// growing points are eroded by the cleavage criterion first. Reports the particle with
-    /// the largest speed (where the growth is) and the relative imbalance.
+    /// growing points are eroded by the cleavage criterion first. Measures the change of
+    /// `K + W_int − W_ext` since the first step relative to the larger of the peak external
+    /// work and the initial energy (so runs started from initial velocities are checked too).
+    /// Reports the particle with the largest speed (where the growth is) and the imbalance.
     fn check_energy(&mut self) -> Result<(), StepError> {
         let e = self.energy();
         self.ext_peak = self.ext_peak.max(libm::fabs(e.external));
-        let rel = if self.ext_peak > 0.0 {
-            libm::fabs(e.balance()) / self.ext_peak
+        let scale = self.ext_peak.max(self.scale0);
+        let rel = if scale > 0.0 {
+            libm::fabs(e.balance() - self.bal0) / scale
         } else {
             0.0
         };

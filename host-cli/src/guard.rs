@@ -3,10 +3,13 @@
 //! MCAP log (summary and footer), flush its CSV histories and write its JSON summary.
 //!
 //! Every output file is written through a [`Guarded`] writer. When the filesystem reports
-//! `StorageFull`, the guard deletes the reserve and retries the failed call once, so no
-//! record is left half-written; it then raises [`DiskGuard::tripped`], which the run loop
-//! checks after each output step. After the trip only the small closing writes are made
-//! (no more snapshots or plots).
+//! `StorageFull` (or an exhausted quota) the guard raises [`DiskGuard::tripped`], which the
+//! run loop checks after each output step. A closing writer (log, histories, summary) also
+//! gets the reserve deleted and its failed call retried once, so its record is not left
+//! half-written; a bulky writer (snapshot, image) just fails and its file is dropped, keeping
+//! the reserve. After the trip only the small closing writes are made: no more snapshots,
+//! plots or MCAP point clouds. The reserve lives in the output directory, so it protects the
+//! files there (an `--out` log on another filesystem is not covered).
 
 use std::fs::File;
 use std::io::{ErrorKind, Seek, SeekFrom, Write};
@@ -77,12 +80,13 @@ impl DiskGuard {
         }
     }
 
-    /// Called on a failed write: on a full disk, trips and releases the reserve; returns
-    /// whether space was freed (so a retry can succeed).
-    fn on_error(&self, e: &std::io::Error) -> bool {
-        if e.kind() == ErrorKind::StorageFull {
+    /// Called on a failed write: on a full disk (or an exhausted quota), trips; a closing
+    /// write (`release`) also deletes the reserve and is told to retry. A bulky write keeps
+    /// the reserve for the closing writes.
+    fn on_error(&self, e: &std::io::Error, release: bool) -> bool {
+        if is_full(e) {
             self.0.tripped.store(true, Ordering::SeqCst);
-            self.release()
+            release && self.release()
         } else {
             false
         }
@@ -126,14 +130,14 @@ pub struct Guarded<W: Write> {
 impl<W: Write> Write for Guarded<W> {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         match self.w.write(buf) {
-            Err(e) if self.guard.on_error(&e) && self.retry => self.w.write(buf),
+            Err(e) if self.guard.on_error(&e, self.retry) => self.w.write(buf),
             r => r,
         }
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
         match self.w.flush() {
-            Err(e) if self.guard.on_error(&e) && self.retry => self.w.flush(),
+            Err(e) if self.guard.on_error(&e, self.retry) => self.w.flush(),
             r => r,
         }
     }
@@ -145,9 +149,23 @@ impl<W: Write + Seek> Seek for Guarded<W> {
     }
 }
 
+/// Whether an I/O error means the disk (or the user's quota) is full.
+pub fn is_full(e: &std::io::Error) -> bool {
+    matches!(e.kind(), ErrorKind::StorageFull | ErrorKind::QuotaExceeded)
+}
+
+/// `File::create` through the guard: a closing file that cannot be created for lack of space
+/// gets the reserve and one retry.
+pub fn create(guard: &DiskGuard, p: &Path, closing: bool) -> std::io::Result<File> {
+    match File::create(p) {
+        Err(e) if guard.on_error(&e, closing) => File::create(p),
+        r => r,
+    }
+}
+
 /// `fs::write` through the guard (a closing write when `closing`, else a bulky one).
 pub fn write_file(guard: &DiskGuard, p: &Path, bytes: &[u8], closing: bool) -> std::io::Result<()> {
-    let f = File::create(p)?;
+    let f = create(guard, p, closing)?;
     let mut w = if closing {
         guard.wrap(f)
     } else {

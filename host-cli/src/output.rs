@@ -198,7 +198,7 @@ pub struct Outputs {
 type Out = BufWriter<Guarded<File>>;
 
 fn open(p: &Path, g: &DiskGuard, closing: bool) -> std::io::Result<Out> {
-    File::create(p)
+    crate::guard::create(g, p, closing)
         .map(|f| BufWriter::new(if closing { g.wrap(f) } else { g.wrap_bulk(f) }))
         .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", p.display())))
 }
@@ -401,7 +401,9 @@ impl Outputs {
                 }
                 self.next_vtu += self.spec.vtu_every.unwrap_or(f64::INFINITY);
             }
-            if let Some(m) = &mut self.mcap {
+            // once the disk is full the log gets no more point clouds (the bulkiest record):
+            // the reserve is for its summary and footer
+            if let Some(m) = self.mcap.as_mut().filter(|_| !self.guard.tripped()) {
                 m.record(r, &f)?;
             }
             if self.spec.plots {

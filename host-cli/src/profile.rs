@@ -113,6 +113,9 @@ pub fn read_pvd(text: &str) -> Vec<(f64, String)> {
 }
 
 fn interp(rows: &[[f64; 4]], t: f64) -> [f64; 4] {
+    if t <= rows[0][0] {
+        return rows[0];
+    }
     let mut best = rows[0];
     for w in rows.windows(2) {
         if w[0][0] <= t && t <= w[1][0] {
@@ -179,7 +182,13 @@ pub fn profiles(
             })
             .collect()
     };
-    let nb = (2.0 * window / bin).round() as usize;
+    let nbf = (2.0 * window / bin).round();
+    if !(nbf.is_finite() && (2.0..=100_000.0).contains(&nbf)) {
+        return Err(format!(
+            "2 × window / bin = {nbf}: allowed 2 to 100000 bins (window and bin must be finite)"
+        ));
+    }
+    let nb = nbf as usize;
     let xi: Vec<f64> = (0..nb).map(|i| -window + (i as f64 + 0.5) * bin).collect();
     let mut out = Vec::new();
     for (t, file) in chosen {
@@ -239,7 +248,14 @@ pub fn profiles(
                     .sqrt()
                     / norm
             })
-            .fold(0.0, f64::max)
+            // NaN (a non-finite rate) propagates: it must not read as a perfect collapse
+            .fold(0.0, |a: f64, b: f64| {
+                if a.is_nan() || b.is_nan() {
+                    f64::NAN
+                } else {
+                    a.max(b)
+                }
+            })
     };
     let spread = spread_over(&|_| true);
     let spread_ahead = spread_over(&|x| x > 0.0);

@@ -166,7 +166,12 @@ pub fn run(
     let stop = loop {
         // output at t = 0, every `every`, and at the end
         if sim.time() + 0.5 * sim.dt() >= next_out || sim.time() >= end - 0.5 * sim.dt() {
-            worst = worst.max(output_step(&mut sim, &mut tracker, out, &mut events)?);
+            match output_step(&mut sim, &mut tracker, out, &mut events) {
+                Ok(w) => worst = worst.max(w),
+                // a write that failed after the disk filled up: stop and close what can be
+                Err(_) if out.disk_full() => break Stop::DiskFull,
+                Err(e) => return Err(e),
+            }
             next_out += every;
             if out.disk_full() {
                 break Stop::DiskFull;

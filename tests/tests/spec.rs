@@ -193,6 +193,35 @@ fn every_field_is_checked() {
         err(|s| s.refine = [level([0.0, 0.01], [0.02, 0.03], 2)].into_iter().collect()),
         SpecError::RefineBoundary(0)
     );
+    // 3D: a level spans the whole thickness, so it must not cover z-face constraints either
+    assert_eq!(
+        err(|s| {
+            s.dim = 3;
+            let _ = s.boundaries.push(Boundary {
+                face: Face::ZMin,
+                range: [0.0, 1.0],
+                component: 2,
+                amplitude: 0.0,
+                shape: Shape::RampHold { ramp: 0.0 },
+                hold_until: f64::INFINITY,
+                after: shearband_core::After::Clamp,
+            });
+            s.refine = [level([0.05, 0.04], [0.1, 0.06], 2)].into_iter().collect();
+        }),
+        SpecError::RefineBoundary(1)
+    );
+    // a fine level too big for u32 site indices is a typed error, not an overflow
+    assert_eq!(
+        err(|s| {
+            s.dim = 3;
+            s.size = [0.8, 0.8, 0.8];
+            s.spacing = 1e-3;
+            let mut r = level([0.0, 0.0], [0.8, 0.8], 8);
+            r.factor_z = 8;
+            s.refine = [r].into_iter().collect();
+        }),
+        SpecError::TooMany
+    );
     // too many layers
     assert!(matches!(
         err(|s| {
