@@ -218,6 +218,10 @@ enum Cmd {
         /// 0.3mm; 0 for all.
         #[arg(long, default_value = "0.3mm")]
         mid_plane: String,
+        /// Pair a particle of `b` with the nearest of `a` within this distance in x-y (about
+        /// half the finest spacing), e.g. 0.2mm.
+        #[arg(long, default_value = "0.2mm")]
+        tol: String,
     },
     /// Redraw a 3D run's layers.svg (mid-plane vs free-surface band front) from its layers.csv.
     Layers {
@@ -560,6 +564,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             field,
             window,
             mid_plane,
+            tol,
         } => {
             use shearband_host::profile::{compare_fields, read_pvd, read_vtu};
             let t = parse(&time, Unit::Time).map_err(|e| Fail(2, format!("--time {e}")))?;
@@ -595,23 +600,19 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     .ok_or_else(|| Fail(2, format!("{}: no snapshots", d.display())))?;
                 let (p, v) = read_vtu(&rd(&file)?, &field)
                     .map_err(|e| Fail(2, format!("{}/{file}: {e}", d.display())))?;
-                let zmax = (0..v.len()).map(|i| p[3 * i + 2]).fold(0.0f64, f64::max);
-                Ok((ts, p, v, zmax))
+                // the mid-plane: halfway between the outermost particle layers
+                let zmax = (0..v.len()).map(|i| p[3 * i + 2]).fold(f64::MIN, f64::max);
+                let zmin = (0..v.len()).map(|i| p[3 * i + 2]).fold(f64::MAX, f64::min);
+                Ok((ts, p, v, 0.5 * (zmin + zmax)))
             };
             let (ta, pa, va, za) = load(&a)?;
             let (tb, pb, vb, _) = load(&b)?;
-            let h = {
-                // the finest particle spacing of b, from its nearest neighbours along x
-                let mut xs: Vec<f64> = (0..vb.len()).map(|i| pb[3 * i]).collect();
-                xs.sort_by(f64::total_cmp);
-                xs.windows(2)
-                    .map(|w| w[1] - w[0])
-                    .filter(|d| *d > 1e-7)
-                    .fold(f64::INFINITY, f64::min)
-            };
-            let zmid = (zb > 0.0 && za > 0.0).then_some((0.5 * za, zb));
-            let (n, rms, dmax, bmax) =
-                compare_fields((&pa, &va), (&pb, &vb), zmid, win, 2.0 * h.max(1e-5));
+            let tol = parse(&tol, Unit::Length).map_err(|e| Fail(2, format!("--tol {e}")))?;
+            if !(tol > 0.0) {
+                return Err(Fail(2, "--tol must be positive".into()));
+            }
+            let zmid = (zb > 0.0 && za > 0.0).then_some((za, zb));
+            let (n, rms, dmax, bmax) = compare_fields((&pa, &va), (&pb, &vb), zmid, win, tol);
             say!(
                 "{field}: {} at {:.1} us vs {} at {:.1} us: {n} points, RMS difference {rms:.4e} ({:.2} % of the largest |value| {bmax:.4e}), largest difference {dmax:.4e}",
                 a.display(),
