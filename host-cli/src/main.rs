@@ -608,7 +608,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             let (ta, pa, va, za) = load(&a)?;
             let (tb, pb, vb, _) = load(&b)?;
             let tol = parse(&tol, Unit::Length).map_err(|e| Fail(2, format!("--tol {e}")))?;
-            if !(tol > 0.0) {
+            if tol.is_nan() || tol <= 0.0 {
                 return Err(Fail(2, "--tol must be positive".into()));
             }
             let zmid = (zb > 0.0 && za > 0.0).then_some((za, zb));
