@@ -87,6 +87,8 @@ pub enum Quantity {
     /// The energy balance `|K + W_int − W_ext| / max W_ext` exceeds its tolerance (the value);
     /// the index is the fastest particle.
     Energy,
+    /// A Gauss point's temperature exceeds the limit (the value; see `sim::T_LIMIT`).
+    Temperature,
 }
 
 /// Why a step stopped. The state is left as it was at the failing stage, so what was
@@ -115,6 +117,7 @@ impl core::fmt::Display for StepError {
             Quantity::Jacobian => "det F <= 0 (inverted material) at Gauss point",
             Quantity::Velocity => "runaway velocity (unstable) at particle",
             Quantity::Energy => "energy balance lost (unstable); fastest particle",
+            Quantity::Temperature => "non-physical temperature (local runaway) at Gauss point",
         };
         write!(
             f,

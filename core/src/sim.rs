@@ -139,6 +139,8 @@ pub struct Sim<'a> {
     scale0: f64,
     /// Skip Gauss points that are exactly at rest (bit-identical either way).
     skip_quiescent: bool,
+    /// See [`T_LIMIT`].
+    t_limit: f64,
     pub(crate) mass_fallbacks: u32,
 }
 
@@ -250,6 +252,7 @@ impl<'a> Sim<'a> {
             bal0: 0.0,
             scale0: 0.0,
             skip_quiescent: true,
+            t_limit: T_LIMIT,
             mass_fallbacks: 0,
             plan,
             scene,
@@ -837,6 +840,7 @@ impl<'a> Sim<'a> {
         let ctx = QpCtx {
             dim,
             dt,
+            t_limit: self.t_limit,
             skip: self.skip_quiescent,
             time: t_new,
             mat: &self.mat,
@@ -992,6 +996,11 @@ impl<'a> Sim<'a> {
         self.skip_quiescent = on;
     }
 
+    /// Set the temperature limit (default [`T_LIMIT`]; `f64::INFINITY` disables the check).
+    pub fn set_temperature_limit(&mut self, t: f64) {
+        self.t_limit = t;
+    }
+
     /// Set the energy-balance tolerance (default [`ENERGY_TOL`]; 0 disables the check).
     pub fn set_energy_check(&mut self, tol: f64) {
         self.energy_tol = tol;
@@ -1049,6 +1058,13 @@ impl<'a> Sim<'a> {
     }
 }
 
+/// A Gauss point hotter than this (K) stops the step with [`Quantity::Temperature`]: the
+/// model has no melting or vaporisation (iron melts at 1811 K and boils at 3134 K), so such a
+/// state is outside its physics, and in practice it is a local runaway that the global energy
+/// balance does not see (at 0.0625 mm along the zrr band path the band fluid at the notch tip
+/// heated to 26 000 K by 30 µs while the balance stayed at 3e-4; docs/validation.md).
+pub const T_LIMIT: f64 = 5000.0;
+
 /// Default energy-balance tolerance: 10 % of the largest external work. Stable runs stay
 /// below 2.5e-3 once loaded (the 1 ms zrr run: 4.8e-4; with erosion 2.1e-3; docs/validation.md);
 /// the unstable zrr step at c = 1.5 sits at 0.18-0.37 from its first microseconds.
@@ -1064,6 +1080,8 @@ pub const ENERGY_GRACE: u64 = 32;
 struct QpCtx<'s> {
     dim: usize,
     dt: f64,
+    /// Temperature above which the state is reported as non-physical (see [`T_LIMIT`]).
+    t_limit: f64,
     /// Skip quiescent points (see [`quiescent`]).
     skip: bool,
     time: f64,
@@ -1279,6 +1297,10 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
     let tsum = s.tau[0] + s.tau[1] + s.tau[2] + s.tau[3] + s.tau[4] + s.tau[5] + s.temp + s.ebar;
     if !tsum.is_finite() {
         c.error = Some((Quantity::Stress, q as u32, tsum));
+        return None;
+    }
+    if !(s.temp <= ctx.t_limit) {
+        c.error = Some((Quantity::Temperature, q as u32, s.temp));
         return None;
     }
     store(c, l, &s);

@@ -290,20 +290,3 @@ fn some_inputs_are_accepted_and_stepped() {
         "only {ran} of {drawn} drawn specs got to stepping"
     );
 }
-
-#[test]
-#[ignore]
-fn rejection_histogram() {
-    use proptest::strategy::ValueTree;
-    let mut runner = proptest::test_runner::TestRunner::deterministic();
-    let mut h = std::collections::BTreeMap::new();
-    for _ in 0..200 {
-        let s = drawn_spec().new_tree(&mut runner).unwrap().current();
-        let k = match Scene::new_checked(s) {
-            Ok(sc) => format!("ok sites {}", sc.sites() > MAX_SITES),
-            Err(e) => format!("{e:?}").chars().take(40).collect(),
-        };
-        *h.entry(k).or_insert(0) += 1;
-    }
-    eprintln!("{h:#?}");
-}

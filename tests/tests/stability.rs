@@ -368,3 +368,41 @@ fn isolated_particles_after_erosion_stay_finite() {
     );
     assert!(sim.velocities().iter().all(|v| v.is_finite()));
 }
+
+/// A Gauss point hotter than the limit stops the step with the point and the temperature
+/// (the check that catches a local thermal runaway the global energy balance misses). With
+/// the limit lowered to 300 K the plastic heating at the notch tip of the coarse zrr plate
+/// crosses it; with the default (5000 K) the same run goes on.
+#[test]
+fn temperature_limit_stops_a_runaway() {
+    let spec = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(2e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let run = |limit: Option<f64>| {
+        let scene = Scene::new_checked(spec.clone()).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        if let Some(t) = limit {
+            sim.set_temperature_limit(t);
+        }
+        while sim.time() < 30e-6 {
+            sim.step()?;
+        }
+        Ok::<f64, StepError>(sim.temperature().iter().fold(0.0f64, |a, &b| a.max(b)))
+    };
+    let peak = run(None).expect("the default limit is far above this run");
+    assert!(peak > 300.0 && peak < 5000.0, "peak {peak}");
+    let e = run(Some(300.0)).expect_err("the lowered limit must stop the run");
+    assert_eq!(e.quantity, Quantity::Temperature);
+    assert!(
+        e.value > 300.0 && e.to_string().contains("temperature"),
+        "{e}"
+    );
+    // the point named is hot and at the notch tip's side of the plate
+    assert!(e.at[0] > 0.04 && e.at[0] < 0.06, "{e}");
+}
