@@ -898,8 +898,11 @@ fn bench_main(
             ),
         ] {
             let p = dir.join(name);
-            std::fs::write(&p, bench::work_precision_svg(title, ylabel, &s))
-                .map_err(|e| format!("{}: {e}", p.display()))?;
+            std::fs::write(
+                &p,
+                shearband_host::plot::work_precision_svg(title, ylabel, &s),
+            )
+            .map_err(|e| format!("{}: {e}", p.display()))?;
             say!("wrote {}", p.display());
         }
     }

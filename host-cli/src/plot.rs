@@ -5,7 +5,7 @@ use shearband_core::Sim;
 use std::fmt::Write as _;
 use std::path::Path;
 
-const COLORS: [&str; 10] = [
+pub(crate) const COLORS: [&str; 10] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
     "#bcbd22", "#17becf",
 ];
@@ -46,8 +46,7 @@ pub fn layers_svg(mid: Vec<[f64; 4]>, surface: Vec<[f64; 4]>) -> String {
 /// plots column `col` times `scale`. NaN values break the line.
 fn two_panels(runs: &[(String, Vec<[f64; 4]>)], panels: [(&str, usize, f64); 2]) -> String {
     let (w, h) = (760.0, 560.0);
-    let mut s = String::new();
-    let _ = write!(s, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
+    let mut s = svg_begin(w, h);
     let tmax = runs
         .iter()
         .flat_map(|r| r.1.iter().map(|p| p[0]))
@@ -67,7 +66,7 @@ fn two_panels(runs: &[(String, Vec<[f64; 4]>)], panels: [(&str, usize, f64); 2])
             .flat_map(|r| r.1.iter().map(|p| p[*col] * scale))
             .filter(|v| v.is_finite())
             .fold(0.0, f64::min);
-        let _ = writeln!(s, "<rect x=\"{x0}\" y=\"{y1}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444\"/>", x1 - x0, y0 - y1);
+        frame(&mut s, x0, x1, y0, y1);
         let _ = writeln!(s, "<text x=\"{x0}\" y=\"{}\">{label}</text>", y1 - 8.0);
         for k in 0..=5 {
             let f = k as f64 / 5.0;
@@ -123,6 +122,110 @@ fn two_panels(runs: &[(String, Vec<[f64; 4]>)], panels: [(&str, usize, f64); 2])
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// A log-log work-precision chart: |error| against wall time per series
+/// (`(label, [(wall s, |error|)])`).
+pub fn work_precision_svg(
+    title: &str,
+    ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> String {
+    let (w, h) = (720.0, 460.0);
+    let (x0, x1, y0, y1) = (80.0, w - 200.0, h - 60.0, 40.0);
+    let pts = series.iter().flat_map(|s| s.1.iter());
+    let (mut tmin, mut tmax, mut emin, mut emax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(t, e) in pts {
+        if t > 0.0 && e > 0.0 {
+            tmin = tmin.min(t);
+            tmax = tmax.max(t);
+            emin = emin.min(e);
+            emax = emax.max(e);
+        }
+    }
+    let (lt0, lt1) = (
+        tmin.log10().floor(),
+        tmax.log10().ceil().max(tmin.log10().floor() + 1.0),
+    );
+    let (le0, le1) = (
+        emin.log10().floor(),
+        emax.log10().ceil().max(emin.log10().floor() + 1.0),
+    );
+    let px = |t: f64| x0 + (t.log10() - lt0) / (lt1 - lt0) * (x1 - x0);
+    let py = |e: f64| y0 - (e.log10() - le0) / (le1 - le0) * (y0 - y1);
+    let mut s = svg_begin(w, h);
+    let _ = writeln!(s, "<text x=\"{x0}\" y=\"22\">{title}</text>");
+    frame(&mut s, x0, x1, y0, y1);
+    let mut d = lt0;
+    while d <= lt1 + 1e-9 {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">1e{d:.0}</text>",
+            px(10f64.powf(d)),
+            y0 + 16.0
+        );
+        d += 1.0;
+    }
+    let mut d = le0;
+    while d <= le1 + 1e-9 {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">1e{d:.0}</text>",
+            x0 - 6.0,
+            py(10f64.powf(d)) + 4.0
+        );
+        d += 1.0;
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">wall time of the step loop (s)</text>",
+        0.5 * (x0 + x1),
+        y0 + 36.0
+    );
+    let _ = writeln!(s, "<text x=\"16\" y=\"{0}\" transform=\"rotate(-90 16 {0})\" text-anchor=\"middle\">{ylabel}</text>", 0.5 * (y0 + y1));
+    for (i, (label, p)) in series.iter().enumerate() {
+        let c = COLORS[i % COLORS.len()];
+        let mut path = String::new();
+        for (k, &(t, e)) in p.iter().filter(|(t, e)| *t > 0.0 && *e > 0.0).enumerate() {
+            let _ = write!(
+                path,
+                "{}{:.1},{:.1} ",
+                if k == 0 { "M" } else { "L" },
+                px(t),
+                py(e)
+            );
+            let _ = writeln!(
+                s,
+                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{c}\"/>",
+                px(t),
+                py(e)
+            );
+        }
+        let _ = writeln!(s, "<path d=\"{path}\" fill=\"none\" stroke=\"{c}\"/>");
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" fill=\"{c}\">{label}</text>",
+            x1 + 10.0,
+            y1 + 16.0 + 18.0 * i as f64
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// The opening of a white `w` × `h` SVG chart.
+pub(crate) fn svg_begin(w: f64, h: f64) -> String {
+    format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n")
+}
+
+/// The plot frame `x0..x1` × `y1..y0` (SVG y grows downwards).
+pub(crate) fn frame(s: &mut String, x0: f64, x1: f64, y0: f64, y1: f64) {
+    let _ = writeln!(
+        s,
+        "<rect x=\"{x0}\" y=\"{y1}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444\"/>",
+        x1 - x0,
+        y0 - y1
+    );
 }
 
 fn xml(s: &str) -> String {

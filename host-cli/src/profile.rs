@@ -301,15 +301,9 @@ pub fn svg(p: &Profiles, title: &str) -> String {
         .flat_map(|q| q.rate.iter().flatten())
         .fold(1.0f64, |a, &b| a.max(b))
         * 1.05;
-    let mut s = String::new();
-    let _ = writeln!(s, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
+    let mut s = crate::plot::svg_begin(w, h);
     let _ = writeln!(s, "<text x=\"{x0}\" y=\"20\">{title}</text>");
-    let _ = writeln!(
-        s,
-        "<rect x=\"{x0}\" y=\"{y1}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#444\"/>",
-        x1 - x0,
-        y0 - y1
-    );
+    crate::plot::frame(&mut s, x0, x1, y0, y1);
     let px = |x: f64| x0 + (x - xmin) / (xmax - xmin) * (x1 - x0);
     let py = |v: f64| y0 - v / vmax * (y0 - y1);
     for k in 0..=4 {
@@ -342,7 +336,7 @@ pub fn svg(p: &Profiles, title: &str) -> String {
     );
     let _ = writeln!(s, "<text x=\"14\" y=\"{}\" transform=\"rotate(-90 14 {})\" text-anchor=\"middle\">plastic strain rate (1/s)</text>", 0.5 * (y0 + y1), 0.5 * (y0 + y1));
     for (i, q) in p.profiles.iter().enumerate() {
-        let c = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd"][i % 5];
+        let c = crate::plot::COLORS[i % crate::plot::COLORS.len()];
         let mut d = String::new();
         let mut pen = false;
         for (b, x) in p.xi.iter().enumerate() {
