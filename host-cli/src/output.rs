@@ -103,37 +103,46 @@ pub struct LayerFront {
 /// Temperature rise that marks the band front in `layers.csv` (the tracker's default).
 pub const FRONT_DT: f64 = 50.0;
 
-/// Front data of `layer`; "ahead" is measured from `ahead_of` (m; the mid-plane front, so the
-/// two layers are compared at the same places).
-pub fn layer_front(
-    sim: &Sim<'_>,
-    f: &ParticleFields,
-    layer: Layer,
-    tip_y: f64,
-    ahead_of: Option<f64>,
-) -> LayerFront {
+/// Front data of the mid-plane and the free-surface layers (in that order). "Ahead" is
+/// measured for both from the mid-plane front, so the two layers are compared at the same
+/// places. Two passes: the fronts first, then the temperatures ahead of the mid-plane one.
+pub fn layer_fronts(sim: &Sim<'_>, f: &ParticleFields, tip_y: f64) -> (LayerFront, LayerFront) {
     let x0 = sim.reference_positions();
-    let mut r = LayerFront {
+    let mut r = [LayerFront {
         tip_x: f64::NAN,
         ..Default::default()
-    };
-    for i in 0..sim.particles() {
-        if !layer.contains(sim, i) {
-            continue;
-        }
+    }; 2];
+    // bit 0: mid-plane, bit 1: surface (a thin plate's particle can be in both)
+    let member: Vec<u8> = (0..sim.particles())
+        .map(|i| Layer::Mid.contains(sim, i) as u8 | (Layer::Surface.contains(sim, i) as u8) << 1)
+        .collect();
+    for (i, &m) in member.iter().enumerate() {
         let (x, y) = (x0[3 * i], x0[3 * i + 1]);
         let dt = f.dtemp[i] as f64;
-        r.peak_dt = r.peak_dt.max(dt);
-        if dt >= FRONT_DT && (y - tip_y).abs() < 5e-3 && (r.tip_x.is_nan() || x > r.tip_x) {
-            r.tip_x = x;
-        }
-        if let Some(a) = ahead_of {
-            if x > a && x <= a + 3e-3 && (y - tip_y).abs() < 1.5e-3 {
-                r.ahead_dt = r.ahead_dt.max(dt);
+        for (k, l) in r.iter_mut().enumerate() {
+            if m >> k & 1 == 0 {
+                continue;
+            }
+            l.peak_dt = l.peak_dt.max(dt);
+            if dt >= FRONT_DT && (y - tip_y).abs() < 5e-3 && (l.tip_x.is_nan() || x > l.tip_x) {
+                l.tip_x = x;
             }
         }
     }
-    r
+    let a = r[0].tip_x;
+    if a.is_finite() {
+        for (i, &m) in member.iter().enumerate() {
+            let (x, y) = (x0[3 * i], x0[3 * i + 1]);
+            if x > a && x <= a + 3e-3 && (y - tip_y).abs() < 1.5e-3 {
+                for (k, l) in r.iter_mut().enumerate() {
+                    if m >> k & 1 == 1 {
+                        l.ahead_dt = l.ahead_dt.max(f.dtemp[i] as f64);
+                    }
+                }
+            }
+        }
+    }
+    (r[0], r[1])
 }
 
 /// Gather [`ParticleFields`] from the solver.
@@ -366,10 +375,7 @@ impl Outputs {
         if want_vtu || want_mcap || self.spec.plots || self.layers.is_some() {
             let f = particle_fields(sim);
             if let Some(l) = &mut self.layers {
-                let mid = layer_front(sim, &f, Layer::Mid, b.tip[1], None);
-                let ahead = mid.tip_x.is_finite().then_some(mid.tip_x);
-                let mid = layer_front(sim, &f, Layer::Mid, b.tip[1], ahead);
-                let sur = layer_front(sim, &f, Layer::Surface, b.tip[1], ahead);
+                let (mid, sur) = layer_fronts(sim, &f, b.tip[1]);
                 writeln!(
                     l,
                     "{:.6},{:.4},{:.4},{:.2},{:.2},{:.2},{:.2}",
