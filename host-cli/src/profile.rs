@@ -53,24 +53,30 @@ fn between<'a>(s: &'a str, a: &str, b: &str) -> Option<&'a str> {
 /// Positions (3 per point) and the named point-data array of an ASCII `.vtu` written by
 /// `shearband run`.
 pub fn read_vtu(text: &str, field: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let tag = format!("Name=\"{field}\" format=\"ascii\">");
-    let vals = between(text, &tag, "</DataArray>").ok_or(format!("no {field} array"))?;
     let pts = between(
         text,
         "NumberOfComponents=\"3\" format=\"ascii\">",
         "</DataArray>",
     )
     .ok_or("no Points array")?;
-    let parse = |s: &str| -> Result<Vec<f64>, String> {
-        s.split_whitespace()
-            .map(|v| v.parse::<f64>().map_err(|e| format!("{v}: {e}")))
-            .collect()
-    };
-    let (p, v) = (parse(pts)?, parse(vals)?);
+    let p = parse_floats(pts)?;
+    let v = read_vtu_field(text, field)?;
     if p.len() != 3 * v.len() {
         return Err(format!("{} positions for {} values", p.len() / 3, v.len()));
     }
     Ok((p, v))
+}
+
+/// One named point-data array of such a `.vtu`.
+pub fn read_vtu_field(text: &str, field: &str) -> Result<Vec<f64>, String> {
+    let tag = format!("Name=\"{field}\" format=\"ascii\">");
+    parse_floats(between(text, &tag, "</DataArray>").ok_or(format!("no {field} array"))?)
+}
+
+fn parse_floats(s: &str) -> Result<Vec<f64>, String> {
+    s.split_whitespace()
+        .map(|v| v.parse::<f64>().map_err(|e| format!("{v}: {e}")))
+        .collect()
 }
 
 /// `(time, tip x, tip y, speed)` rows of a run's `history.csv` (SI).
@@ -194,7 +200,12 @@ pub fn profiles(
     for (t, file) in chosen {
         let text = rd(&file)?;
         let (pos, rate) = read_vtu(&text, "strain_rate")?;
-        let (_, dtemp) = read_vtu(&text, "temperature_rise")?;
+        let dtemp = read_vtu_field(&text, "temperature_rise")?;
+        if dtemp.len() != rate.len() {
+            return Err(format!(
+                "{file}: temperature_rise and strain_rate differ in length"
+            ));
+        }
         let h = interp(&hist, t);
         let Some(tip) = (0..dtemp.len())
             .filter(|&i| dtemp[i] >= 50.0)

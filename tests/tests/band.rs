@@ -87,38 +87,37 @@ fn crack_at_the_tip_of_a_grown_band_is_the_mode_switch() {
 #[test]
 fn a_tip_crack_just_before_the_arrest_is_seen_is_the_mode_switch() {
     let us = 1e-6;
-    let tip = |l: f64| [50e-3 + l, 49e-3];
-    // the band runs at 1 km/s from 40 µs, stops at 52 µs at 12 mm; crack at its tip at 52.5 µs
-    with_tracker(|tr| {
-        tr.initiation = Some(30.0 * us);
-        for k in 0..=16 {
-            let t = (40.0 + k as f64) * us;
-            let l = (t / us - 40.0).min(12.0) * 1e-3;
-            if k == 13 {
-                tr.on_event(&cleavage(52.5 * us, 62.4e-3, 49.3e-3));
-                assert_eq!(
-                    tr.outcome,
-                    Outcome::Undecided,
-                    "not yet: the band looked running"
-                );
+    // the band runs at 1 km/s from 40 µs up to `stop_mm`, output every µs to `end_us`; a crack
+    // at its tip at 52.5 µs (fed before the 53 µs output, as the run loop does)
+    let run = |stop_mm: f64, end_us: u32, f: &dyn Fn(&mut BandTracker)| {
+        with_tracker(|tr| {
+            tr.initiation = Some(30.0 * us);
+            for k in 0..=end_us - 40 {
+                let t = (40 + k) as f64 * us;
+                let l = (t / us - 40.0).min(stop_mm) * 1e-3;
+                if k == 13 {
+                    tr.on_event(&cleavage(52.5 * us, 62.4e-3, 49.3e-3));
+                    if stop_mm == 12.0 {
+                        assert_eq!(
+                            tr.outcome,
+                            Outcome::Undecided,
+                            "not yet: the band looked running"
+                        );
+                    }
+                }
+                tr.advance(t, 10, l, [50e-3 + l, 49e-3]);
             }
-            tr.advance(t, 10, l, tip(l));
-        }
+            f(tr);
+        })
+    };
+    // it stops at 52 µs at 12 mm: the crack is the mode switch once the arrest is seen
+    run(12.0, 56, &|tr| {
         assert_eq!(tr.outcome, Outcome::ModeSwitch);
         assert_eq!(tr.decided_at, Some(52.5 * us));
         assert!(tr.arrest.is_some());
     });
-    // the same crack while the band runs on for 8 µs more: not the mode switch
-    with_tracker(|tr| {
-        tr.initiation = Some(30.0 * us);
-        for k in 0..=24 {
-            let t = (40.0 + k as f64) * us;
-            let l = (t / us - 40.0).min(20.0) * 1e-3;
-            if k == 13 {
-                tr.on_event(&cleavage(52.5 * us, 62.4e-3, 49.3e-3));
-            }
-            tr.advance(t, 10, l, tip(l));
-        }
+    // it runs on for 8 µs more: not the mode switch
+    run(20.0, 64, &|tr| {
         assert_eq!(tr.outcome, Outcome::Undecided, "{:?}", tr.outcome);
         assert_eq!(tr.running_tip_cleavage.map(|c| c.0), Some(52.5 * us));
         assert!(
