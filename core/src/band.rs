@@ -288,11 +288,20 @@ impl Sim<'_> {
     /// the solver's scratch of two words per lattice site).
     pub fn track_band(&mut self, tr: &mut BandTracker) {
         let sites = self.scene.sites() as usize;
-        let (flags, queue) = self.scratch.split_at_mut(sites);
-        flags.fill(0);
+        self.scratch[..sites].fill(0);
+        let peak = self.band_cells(tr, |s, flags| flags[s as usize] = 1);
+        self.track_band_flagged(tr, peak);
+    }
+
+    /// The band cells of the own Gauss points: `f(site, flags)` for each (repeats possible),
+    /// with the solver's site flags to write into; returns the largest own temperature
+    /// (at least `tr.peak_temperature`).
+    pub fn band_cells(&mut self, tr: &BandTracker, mut f: impl FnMut(u32, &mut [u32])) -> f64 {
+        let sites = self.scene.sites() as usize;
+        let flags = &mut self.scratch[..sites];
         let t0 = self.mat.t0;
         let mut peak_t = tr.peak_temperature;
-        for q in 0..self.wq.len() {
+        for q in self.own_q.0 as usize..self.own_q.1 as usize {
             if self.phase[q] == Phase::Cleaved as u32 {
                 continue;
             }
@@ -305,9 +314,30 @@ impl Sim<'_> {
                 Criterion::Strain(e) => self.ebar[q] >= e,
             };
             if inb {
-                flags[self.qp_cell[q] as usize] = 1;
+                f(self.qp_cell[q], flags);
             }
         }
+        peak_t
+    }
+
+    /// Update `tr` from band cells gathered elsewhere (a distributed run: every part's
+    /// [`Sim::band_cells`]) and the largest temperature over all parts.
+    pub fn track_band_with(&mut self, tr: &mut BandTracker, cells: &[u32], peak: f64) {
+        let sites = self.scene.sites() as usize;
+        let flags = &mut self.scratch[..sites];
+        flags.fill(0);
+        for &s in cells {
+            if let Some(f) = flags.get_mut(s as usize) {
+                *f = 1;
+            }
+        }
+        self.track_band_flagged(tr, peak);
+    }
+
+    /// The band search from the flags in the first half of the scratch.
+    fn track_band_flagged(&mut self, tr: &mut BandTracker, peak_t: f64) {
+        let sites = self.scene.sites() as usize;
+        let (flags, queue) = self.scratch.split_at_mut(sites);
         tr.peak_temperature = peak_t;
         // Seeds: band cells within `reach` of the origin.
         let scene = &self.scene;

@@ -43,6 +43,19 @@ pub enum BuildError {
         /// Group index in the spec.
         group: u32,
     },
+    /// A distributed run asked for more parts than the scene has particle chunks (or for an
+    /// invalid rank).
+    Partition {
+        /// Parts asked for.
+        ranks: u32,
+        /// Particle chunks of the scene (the most parts it can be split into).
+        chunks: u32,
+    },
+    /// The scratch given to [`crate::Plan::new_part`] is shorter than two words per site.
+    Scratch {
+        /// Words needed.
+        needed: u64,
+    },
 }
 
 impl core::fmt::Display for BuildError {
@@ -60,6 +73,14 @@ impl core::fmt::Display for BuildError {
             BuildError::Mass { particle } => write!(f, "particle {particle}: lumped mass is not positive"),
             BuildError::Boundary { group } => {
                 write!(f, "boundaries[{group}]: transformation matrix is singular")
+            }
+            BuildError::Partition { ranks, chunks } => write!(
+                f,
+                "cannot split the scene into {ranks} parts: it has {chunks} particle chunks of {} particles (use at most {chunks} ranks)",
+                crate::exec::PARTICLE_CHUNK
+            ),
+            BuildError::Scratch { needed } => {
+                write!(f, "the partition scratch needs {needed} words")
             }
         }
     }

@@ -32,6 +32,7 @@ pub mod event;
 pub mod exec;
 pub mod linalg;
 pub mod material;
+pub mod part;
 pub mod plan;
 pub mod point;
 pub mod presets;
@@ -44,6 +45,7 @@ pub use error::{BuildError, Quantity, StepError, Storage};
 pub use event::{Event, EventKind};
 pub use exec::{Executor, Serial};
 pub use material::{Material, Model, Phase};
+pub use part::{Part, Share};
 pub use plan::Plan;
 pub use rk::Basis;
 pub use scene::{

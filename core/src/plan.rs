@@ -5,6 +5,8 @@
 //! The caller then provides two word arenas of [`Plan::f64_words`] and [`Plan::u32_words`];
 //! [`crate::Sim::new`] carves them into the solver's arrays.
 
+use crate::error::BuildError;
+use crate::part::{self, Part, Share};
 use crate::scene::{Scene, MAX_BOUNDARIES};
 
 /// Sizes of everything the solver stores for one scene.
@@ -34,12 +36,14 @@ pub struct Plan {
     pub bc_dense: u64,
     /// Whether the backstress is stored.
     pub backstress: bool,
+    /// What this part owns ([`Part::WHOLE`] for a single-process run). `particles`,
+    /// `qpoints`, `cells`, `width` and `pairs` above count the part's own and halo entries.
+    pub share: Share,
 }
 
 impl Plan {
-    /// Count what `scene` needs.
+    /// Count what `scene` needs (the whole scene in one process).
     pub fn new(scene: &Scene) -> Plan {
-        let dim = scene.dim();
         let sites = scene.sites();
         let mut particles = 0u32;
         for s in 0..sites {
@@ -62,6 +66,48 @@ impl Plan {
                 cells += 1;
             }
         }
+        let share = part::share_unchecked(scene, Part::WHOLE);
+        Self::with_counts(scene, share, particles, qpoints, cells, width, pairs)
+    }
+
+    /// Count what part `part` of `scene` needs: its own particles and Gauss points plus its
+    /// halo ([`crate::part`]). `scratch` holds at least `2 · scene.sites()` words (the host
+    /// lends it for the count; it is not kept). `Part::WHOLE` gives [`Plan::new`].
+    pub fn new_part(scene: &Scene, part: Part, scratch: &mut [u32]) -> Result<Plan, BuildError> {
+        let sh = part::share(scene, part)?;
+        if part.ranks == 1 {
+            return Ok(Plan::new(scene));
+        }
+        let sites = scene.sites() as usize;
+        if scratch.len() < 2 * sites {
+            return Err(BuildError::Scratch {
+                needed: 2 * sites as u64,
+            });
+        }
+        let (gid, flags) = scratch[..2 * sites].split_at_mut(sites);
+        let c = part::mark(scene, &sh, gid, flags);
+        Ok(Self::with_counts(
+            scene,
+            sh,
+            c.particles,
+            c.qpoints,
+            c.cells,
+            c.width,
+            c.pairs,
+        ))
+    }
+
+    fn with_counts(
+        scene: &Scene,
+        share: Share,
+        particles: u32,
+        qpoints: u32,
+        cells: u32,
+        width: u32,
+        pairs: u64,
+    ) -> Plan {
+        let dim = scene.dim();
+        let sites = scene.sites();
         let mut bc_rows = [0u32; MAX_BOUNDARIES];
         let mut bc_entries = 0u32;
         let mut bc_dense = 0u64;
@@ -78,7 +124,6 @@ impl Plan {
             bc_band[g] = band;
             bc_dense += rows as u64 * (2 * band as u64 + 1);
         }
-        let _ = dim;
         let width = width.max(1);
         Plan {
             dim: dim as u32,
@@ -93,7 +138,13 @@ impl Plan {
             bc_band,
             bc_dense,
             backstress: scene.spec().material.backstress != 0.0,
+            share,
         }
+    }
+
+    /// Whether the part stores its local-to-global index maps (only split scenes do).
+    pub fn has_maps(&self) -> bool {
+        self.share.part.ranks > 1
     }
 
     /// Total constrained particles over all groups.
@@ -136,6 +187,7 @@ impl Plan {
             + bt
             + self.bc_entries as usize
             + (bt + 1)
+            + if self.has_maps() { n + q } else { 0 }
     }
 
     /// Total bytes of the two arenas.

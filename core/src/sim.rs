@@ -18,9 +18,10 @@
 use crate::arena::Carver;
 use crate::error::{BuildError, Quantity, StepError, Storage};
 use crate::event::{Event, EventKind, CHUNK_EVENTS, EVENT_LOG};
-use crate::exec::{Executor, MAX_CHUNKS, PARTICLE_CHUNK, QP_CHUNK};
+use crate::exec::{Executor, MAX_CHUNKS, QP_CHUNK};
 use crate::linalg::{band_factor, band_solve, inverse, sym_dot, von_mises, Sym, M3};
 use crate::material::{self, Material, Path, Phase, PointState, Transition};
+use crate::part::{self, Share, CELL, LOCAL};
 use crate::plan::Plan;
 use crate::rk::shape_functions;
 use crate::scene::{Scene, MAX_BOUNDARIES};
@@ -31,6 +32,10 @@ pub const MAX_WIDTH: usize = 512;
 pub const MASS_FLOOR: f64 = 0.25;
 /// Flag marking a boundary-row entry whose particle belongs to the row's own group.
 const IN_GROUP: u32 = 1 << 31;
+/// Most chunks the halo points before (and after) a part's own points are split into.
+const HALO_CHUNKS: usize = 8;
+/// Capacity of the Gauss-point chunk list: the global chunks plus the two halo runs.
+const QP_CHUNKS: usize = MAX_CHUNKS + 2 * HALO_CHUNKS;
 
 /// Counts of the material paths taken in the last step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -64,6 +69,27 @@ pub struct Energy {
 }
 
 impl Energy {
+    /// Sum per-chunk parts in order ([`Sim::energy_parts`]).
+    pub fn from_parts(
+        external: f64,
+        kinetic: impl IntoIterator<Item = f64>,
+        points: impl IntoIterator<Item = [f64; 3]>,
+    ) -> Energy {
+        let mut e = Energy {
+            external,
+            ..Energy::default()
+        };
+        for k in kinetic {
+            e.kinetic += k;
+        }
+        for w in points {
+            e.internal += w[0];
+            e.dissipated += w[1];
+            e.eroded += w[2];
+        }
+        e
+    }
+
     /// `kinetic + internal − external`, which is zero for an exact integration.
     pub fn balance(&self) -> f64 {
         self.kinetic + self.internal - self.external
@@ -122,8 +148,18 @@ pub struct Sim<'a> {
     pub(crate) bc_group_row: [u32; MAX_BOUNDARIES + 1],
     pub(crate) bc_group_lu: [usize; MAX_BOUNDARIES + 1],
     pub(crate) bc_shared: bool,
-    pub(crate) qp_chunks: heapless::Vec<u32, { MAX_CHUNKS + 1 }>,
+    pub(crate) qp_chunks: heapless::Vec<u32, { QP_CHUNKS + 1 }>,
+    /// The chunks of `qp_chunks` with the part's own points, `[first, end)` (all of them in
+    /// a single-process run); the others are halo points.
+    pub(crate) qp_own_chunks: (u32, u32),
     pub(crate) p_chunks: heapless::Vec<u32, { MAX_CHUNKS + 1 }>,
+    /// Global index of each local particle and Gauss point (empty in a single-process run,
+    /// where they are the identity).
+    pub(crate) p_global: &'a mut [u32],
+    pub(crate) q_global: &'a mut [u32],
+    /// Local ranges of the own particles and points.
+    pub(crate) own_p: (u32, u32),
+    pub(crate) own_q: (u32, u32),
     pub(crate) events: heapless::Deque<Event, EVENT_LOG>,
     pub(crate) events_dropped: u64,
     pub(crate) paths: PathCounts,
@@ -156,24 +192,6 @@ fn check(what: Storage, needed: usize, available: usize) -> Result<(), BuildErro
     }
 }
 
-fn chunk_bounds<const C: usize>(
-    n: usize,
-    target: usize,
-    align: impl Fn(usize) -> usize,
-) -> heapless::Vec<u32, C> {
-    let mut v = heapless::Vec::new();
-    let per = target.max(n.div_ceil(C - 1)).max(1);
-    let mut s = 0usize;
-    let _ = v.push(0);
-    while s < n {
-        let e = align((s + per).min(n));
-        let e = e.max(s + 1).min(n);
-        let _ = v.push(e as u32);
-        s = e;
-    }
-    v
-}
-
 impl<'a> Sim<'a> {
     /// Build the solver for `scene` in the caller's arenas, sized by [`Plan::new`].
     pub fn new(
@@ -182,6 +200,17 @@ impl<'a> Sim<'a> {
         u32s: &'a mut [u32],
     ) -> Result<Sim<'a>, BuildError> {
         let plan = Plan::new(&scene);
+        Self::with_plan(scene, plan, f64s, u32s)
+    }
+
+    /// Build the solver for one part of `scene` (a distributed run): `plan` comes from
+    /// [`Plan::new_part`] (or [`Plan::new`] for the whole scene), the arenas are sized by it.
+    pub fn with_plan(
+        scene: Scene,
+        plan: Plan,
+        f64s: &'a mut [f64],
+        u32s: &'a mut [u32],
+    ) -> Result<Sim<'a>, BuildError> {
         check(Storage::F64Words, plan.f64_words(), f64s.len())?;
         check(Storage::U32Words, plan.u32_words(), u32s.len())?;
         if plan.pairs >= (IN_GROUP as u64) || plan.width as usize > MAX_WIDTH {
@@ -238,6 +267,11 @@ impl<'a> Sim<'a> {
             bc_list: cu.take(bt),
             bc_nbr: cu.take(plan.bc_entries as usize),
             bc_row_off: cu.take(bt + 1),
+            p_global: cu.take(if plan.has_maps() { n } else { 0 }),
+            q_global: cu.take(if plan.has_maps() { q } else { 0 }),
+            own_p: (0, n as u32),
+            own_q: (0, q as u32),
+            qp_own_chunks: (0, 0),
             bc_group_row: [0; MAX_BOUNDARIES + 1],
             bc_group_lu: [0; MAX_BOUNDARIES + 1],
             bc_shared: false,
@@ -278,19 +312,38 @@ impl<'a> Sim<'a> {
         let dim = self.dim;
         let scene = &self.scene;
         let basis = scene.spec().kernel.basis;
-        // Particles, numbered in site order.
+        let sh: Share = self.plan.share;
+        let whole = !self.plan.has_maps();
+        let sites = scene.sites() as usize;
+        if !whole {
+            // gid and flags of every site (the scratch is free until the first band track)
+            let (gid, flags) = self.scratch.split_at_mut(sites);
+            part::mark(scene, &sh, gid, flags);
+        }
+        // Particles, numbered in site order (a part: its own and ghost particles, still in
+        // global order, so every gather below sees its entries in the single-process order).
         let mut np = 0usize;
+        let mut below = 0u32; // kept particles before the own ones
         for s in 0..scene.sites() {
-            match scene.particle_at(s) {
+            let keep = whole || self.scratch[sites + s as usize] & LOCAL != 0;
+            match scene.particle_at(s).filter(|_| keep) {
                 Some(x) => {
                     self.site_particle[s as usize] = np as u32;
                     self.particle_site[np] = s;
                     self.x0[3 * np..3 * np + 3].copy_from_slice(&x);
+                    if !whole {
+                        let g = self.scratch[s as usize];
+                        self.p_global[np] = g;
+                        if g < sh.particles.0 {
+                            below += 1;
+                        }
+                    }
                     np += 1;
                 }
                 None => self.site_particle[s as usize] = u32::MAX,
             }
         }
+        self.own_p = (below, below + (sh.particles.1 - sh.particles.0));
         self.mass.fill(0.0);
         self.disp.fill(0.0);
         self.vel.fill(0.0);
@@ -303,8 +356,22 @@ impl<'a> Sim<'a> {
         let mut phi = [0.0f64; MAX_WIDTH];
         let mut ids = [0u32; MAX_WIDTH];
         let mut err: Option<BuildError> = None;
+        let mut gq = 0u32; // global index of the next point
+        let mut q_below = 0u32; // kept points before the own ones
         for s in 0..scene.sites() {
+            if !whole && self.scratch[sites + s as usize] & CELL == 0 {
+                scene.for_cell_gauss(s, |_, _| gq += 1);
+                continue;
+            }
+            let q_global = &mut *self.q_global;
             scene.for_cell_gauss(s, |x, w| {
+                if !whole {
+                    q_global[qi] = gq;
+                    if gq < sh.qpoints.0 {
+                        q_below += 1;
+                    }
+                }
+                gq += 1;
                 if err.is_some() {
                     return;
                 }
@@ -358,18 +425,23 @@ impl<'a> Sim<'a> {
                 return Err(e);
             }
         }
+        self.own_q = (q_below, q_below + (sh.qpoints.1 - sh.qpoints.0));
         // Row-sum masses can turn small or negative where the corrected shape functions
         // are negative (a particle just across a cut from most of its support). There the
-        // particle gets its own cell's mass ρ V_cell instead; the count is reported.
+        // particle gets its own cell's mass ρ V_cell instead; the count is reported. (A
+        // part's ghosts have partial sums here: their owners send the masses,
+        // [`Sim::masses_mut`].)
         self.mass_fallbacks = 0;
-        for i in 0..np {
+        for i in self.own_p.0 as usize..self.own_p.1 as usize {
             let cell_mass = rho * self.acc[i * dim];
             if !(self.mass[i] >= MASS_FLOOR * cell_mass) {
                 self.mass[i] = cell_mass;
                 self.mass_fallbacks += 1;
             }
             if !(self.mass[i] > 0.0 && self.mass[i].is_finite()) {
-                return Err(BuildError::Mass { particle: i as u32 });
+                return Err(BuildError::Mass {
+                    particle: self.global_particle(i),
+                });
             }
         }
         self.acc.fill(0.0);
@@ -489,14 +561,45 @@ impl<'a> Sim<'a> {
         self.bc_group_row[ng] = row as u32;
         self.bc_group_lu[ng] = lu_off;
         // Chunks: Gauss-point chunks end on a cell boundary (cell erosion stays in a chunk).
+        // The own points and particles are split as the single-process solver splits the
+        // whole scene (so per-chunk partial sums are the same); a part's halo points before
+        // and after its own ones get up to HALO_CHUNKS chunks each.
         let qc = &self.qp_cell;
-        self.qp_chunks = chunk_bounds::<{ MAX_CHUNKS + 1 }>(qi, QP_CHUNK, |mut e| {
+        let cell_start = |mut e: usize| {
             while e < qi && e > 0 && qc[e] == qc[e - 1] {
                 e += 1;
             }
             e
+        };
+        let (lq0, lq1) = (self.own_q.0 as usize, self.own_q.1 as usize);
+        let mut qv: heapless::Vec<u32, { QP_CHUNKS + 1 }> = heapless::Vec::new();
+        let _ = qv.push(0);
+        part::chunk_ends(lq0, QP_CHUNK, HALO_CHUNKS, cell_start, |e| {
+            let _ = qv.push(e as u32);
         });
-        self.p_chunks = chunk_bounds::<{ MAX_CHUNKS + 1 }>(np, PARTICLE_CHUNK, |e| e);
+        let first_own = qv.len() as u32 - 1;
+        let mut k = 0u32;
+        part::for_qp_chunks(&self.scene, sh.global_qpoints, |q, _| {
+            if k > sh.q_chunks.0 && k < sh.q_chunks.1 {
+                let _ = qv.push((q - sh.qpoints.0) + lq0 as u32);
+            }
+            k += 1;
+        });
+        if sh.q_chunks.1 > sh.q_chunks.0 {
+            let _ = qv.push(lq1 as u32);
+        }
+        let end_own = qv.len() as u32 - 1;
+        part::chunk_ends(qi - lq1, QP_CHUNK, HALO_CHUNKS, |e| cell_start(e + lq1) - lq1, |e| {
+            let _ = qv.push((e + lq1) as u32);
+        });
+        self.qp_chunks = qv;
+        self.qp_own_chunks = (first_own, end_own);
+        let pc = part::particle_chunks(sh.global_particles as usize);
+        let mut pv: heapless::Vec<u32, { MAX_CHUNKS + 1 }> = heapless::Vec::new();
+        for &e in &pc[sh.p_chunks.0 as usize..=sh.p_chunks.1 as usize] {
+            let _ = pv.push(e - sh.particles.0 + self.own_p.0);
+        }
+        self.p_chunks = pv;
         Ok(())
     }
 
@@ -537,7 +640,61 @@ impl<'a> Sim<'a> {
     pub fn steps(&self) -> u64 {
         self.step
     }
-    /// Number of particles.
+    /// What this solver owns of the scene ([`crate::Part::WHOLE`] in a single-process run).
+    pub fn share(&self) -> &Share {
+        &self.plan.share
+    }
+
+    /// Local indices of the own particles (all of them in a single-process run).
+    pub fn owned_particles(&self) -> core::ops::Range<usize> {
+        self.own_p.0 as usize..self.own_p.1 as usize
+    }
+
+    /// Local indices of the own Gauss points.
+    pub fn owned_qpoints(&self) -> core::ops::Range<usize> {
+        self.own_q.0 as usize..self.own_q.1 as usize
+    }
+
+    /// Global index of local particle `i`.
+    pub fn global_particle(&self, i: usize) -> u32 {
+        if self.p_global.is_empty() {
+            i as u32
+        } else {
+            self.p_global[i]
+        }
+    }
+
+    /// Global index of local Gauss point `q`.
+    pub fn global_qpoint(&self, q: usize) -> u32 {
+        if self.q_global.is_empty() {
+            q as u32
+        } else {
+            self.q_global[q]
+        }
+    }
+
+    /// Accelerations `a^n` (`dim` per particle).
+    pub fn accelerations(&self) -> &[f64] {
+        self.acc
+    }
+
+    /// Mutable accelerations: a distributed host writes its ghosts' from their owners.
+    pub fn accelerations_mut(&mut self) -> &mut [f64] {
+        self.acc
+    }
+
+    /// Mutable lumped masses: a distributed host writes its ghosts' from their owners once
+    /// after set-up (their local sums miss the points only the owner has).
+    pub fn masses_mut(&mut self) -> &mut [f64] {
+        self.mass
+    }
+
+    /// Work done by the prescribed velocities so far.
+    pub fn external_work(&self) -> f64 {
+        self.w_ext
+    }
+
+    /// Particles stored (a part: own and ghost).
     pub fn particles(&self) -> usize {
         self.mass.len()
     }
@@ -673,28 +830,48 @@ impl<'a> Sim<'a> {
 
     /// Energy terms at the current step. The kinetic energy uses the velocities synchronised
     /// to the step, `v^{n} = v^{n−½} + ½Δt a^{n}`, so it is second-order accurate in time.
+    ///
+    /// Summed per chunk, then over the chunks in order ([`Sim::energy_parts`]), so a
+    /// distributed run reduces the parts' chunk sums to the same bits.
     pub fn energy(&self) -> Energy {
-        let mut e = Energy {
-            external: self.w_ext,
-            ..Energy::default()
-        };
-        for i in 0..self.mass.len() {
-            let mut v2 = 0.0;
-            for d in 0..self.dim {
-                let k = self.dim * i + d;
-                let v = self.vel[k] + 0.5 * self.dt * self.acc[k];
-                v2 += v * v;
+        let mut kin: heapless::Vec<f64, MAX_CHUNKS> = heapless::Vec::new();
+        let mut qp: heapless::Vec<[f64; 3], QP_CHUNKS> = heapless::Vec::new();
+        self.energy_parts(|k| {
+            let _ = kin.push(k);
+        }, |w| {
+            let _ = qp.push(w);
+        });
+        Energy::from_parts(self.w_ext, kin.iter().copied(), qp.iter().copied())
+    }
+
+    /// Per-chunk energy sums of the own particles and points, in chunk order: `kinetic(K_c)`
+    /// per particle chunk, `points([W_int, W_dissipated, W_eroded])` per point chunk.
+    pub fn energy_parts(&self, mut kinetic: impl FnMut(f64), mut points: impl FnMut([f64; 3])) {
+        for w in self.p_chunks.windows(2) {
+            let mut k = 0.0;
+            for i in w[0] as usize..w[1] as usize {
+                let mut v2 = 0.0;
+                for d in 0..self.dim {
+                    let j = self.dim * i + d;
+                    let v = self.vel[j] + 0.5 * self.dt * self.acc[j];
+                    v2 += v * v;
+                }
+                k += 0.5 * self.mass[i] * v2;
             }
-            e.kinetic += 0.5 * self.mass[i] * v2;
+            kinetic(k);
         }
-        for q in 0..self.wq.len() {
-            e.internal += self.work[q];
-            e.dissipated += self.dissip[q];
-            if self.phase[q] == Phase::Cleaved as u32 {
-                e.eroded += self.work[q] - self.dissip[q];
+        let (c0, c1) = (self.qp_own_chunks.0 as usize, self.qp_own_chunks.1 as usize);
+        for w in self.qp_chunks[c0..=c1].windows(2) {
+            let mut s = [0.0f64; 3];
+            for q in w[0] as usize..w[1] as usize {
+                s[0] += self.work[q];
+                s[1] += self.dissip[q];
+                if self.phase[q] == Phase::Cleaved as u32 {
+                    s[2] += self.work[q] - self.dissip[q];
+                }
             }
+            points(s);
         }
-        e
     }
 
     /// The interpolated velocity component `Σ_J Φ_J(X_I) v_J` at every constrained particle
@@ -809,10 +986,9 @@ impl<'a> Sim<'a> {
     pub fn step_with<E: Executor>(&mut self, exec: &E) -> Result<(), StepError> {
         let dt = self.dt;
         let dim = self.dim;
-        if self.step == 0 && self.energy_tol > 0.0 {
+        if self.step == 0 && self.energy_tol > 0.0 && !self.plan.has_maps() {
             let e = self.energy();
-            self.bal0 = e.balance();
-            self.scale0 = e.kinetic + libm::fabs(e.internal);
+            self.start_energy_check(&e);
         }
         // 1. kick and velocity check
         for i in 0..self.vel.len() {
@@ -825,7 +1001,7 @@ impl<'a> Sim<'a> {
                 let p = i / dim;
                 return Err(self.fail(
                     Quantity::Velocity,
-                    p as u32,
+                    self.global_particle(p),
                     [self.x0[3 * p], self.x0[3 * p + 1], self.x0[3 * p + 2]],
                     v,
                 ));
@@ -853,7 +1029,7 @@ impl<'a> Sim<'a> {
             disp: self.disp,
             vel: self.vel,
         };
-        let mut chunks: heapless::Vec<QpChunk<'_>, MAX_CHUNKS> = heapless::Vec::new();
+        let mut chunks: heapless::Vec<QpChunk<'_>, QP_CHUNKS> = heapless::Vec::new();
         {
             let mut tau = &mut *self.tau;
             let mut alpha = &mut *self.alpha;
@@ -911,18 +1087,30 @@ impl<'a> Sim<'a> {
         let mut first_err: Option<(Quantity, u32, f64)> = None;
         let mut new_events: heapless::Vec<Event, { CHUNK_EVENTS * 4 }> = heapless::Vec::new();
         let mut dropped = 0u64;
-        for c in chunks.iter() {
+        let (own0, own1) = (self.qp_own_chunks.0 as usize, self.qp_own_chunks.1 as usize);
+        for (k, c) in chunks.iter().enumerate() {
+            // the error at the lowest point (the first in chunk order; halo chunks too, whose
+            // errors their owners see as well)
+            if let Some(e) = c.error {
+                if first_err.is_none_or(|f| e.1 < f.1) {
+                    first_err = Some(e);
+                }
+            }
+            if k < own0 || k >= own1 {
+                continue;
+            }
             paths.elastic += c.paths.elastic;
             paths.viscoplastic += c.paths.viscoplastic;
             paths.fluid += c.paths.fluid;
             paths.eroded += c.paths.eroded;
             paths.quiescent += c.paths.quiescent;
-            if first_err.is_none() {
-                first_err = c.error;
-            }
             dropped += c.dropped as u64;
             for e in c.events.iter() {
-                if new_events.push(*e).is_err() {
+                let mut e = *e;
+                if !self.q_global.is_empty() {
+                    e.point = self.q_global[e.point as usize];
+                }
+                if new_events.push(e).is_err() {
                     dropped += 1;
                 }
             }
@@ -941,7 +1129,7 @@ impl<'a> Sim<'a> {
                 self.xq[3 * q as usize + 1],
                 self.xq[3 * q as usize + 2],
             ];
-            return Err(self.fail(qty, q, at, v));
+            return Err(self.fail(qty, self.global_qpoint(q as usize), at, v));
         }
         // 4. forces by gather
         let fctx = ForceCtx {
@@ -977,11 +1165,19 @@ impl<'a> Sim<'a> {
                 self.x0[3 * p as usize + 1],
                 self.x0[3 * p as usize + 2],
             ];
-            return Err(self.fail(Quantity::Acceleration, p, at, v));
+            return Err(self.fail(
+                Quantity::Acceleration,
+                self.global_particle(p as usize),
+                at,
+                v,
+            ));
         }
         self.time = t_new;
         self.step += 1;
+        // (a part cannot judge the global balance alone: its host checks the reduced
+        // energies with `check_energy_with`)
         if self.energy_tol > 0.0
+            && !self.plan.has_maps()
             && self.step >= ENERGY_GRACE
             && self.step.is_multiple_of(ENERGY_EVERY)
         {
@@ -1014,6 +1210,32 @@ impl<'a> Sim<'a> {
     /// Reports the particle with the largest speed (where the growth is) and the imbalance.
     fn check_energy(&mut self) -> Result<(), StepError> {
         let e = self.energy();
+        match self.check_energy_with(&e) {
+            None => Ok(()),
+            Some(rel) => {
+                let (p, _) = self.fastest_particle();
+                Err(StepError {
+                    step: self.step,
+                    time: self.time,
+                    quantity: Quantity::Energy,
+                    index: p as u32,
+                    at: [self.x0[3 * p], self.x0[3 * p + 1], self.x0[3 * p + 2]],
+                    value: rel,
+                })
+            }
+        }
+    }
+
+    /// Record the balance and total energy before the first step (the energy check measures
+    /// the change from them). A distributed host calls this with the reduced energy.
+    pub fn start_energy_check(&mut self, e: &Energy) {
+        self.bal0 = e.balance();
+        self.scale0 = e.kinetic + libm::fabs(e.internal);
+    }
+
+    /// The energy-balance rule on `e` (the whole scene's energy; a distributed host reduces
+    /// it from the parts): `Some(relative imbalance)` if it exceeds the tolerance.
+    pub fn check_energy_with(&mut self, e: &Energy) -> Option<f64> {
         self.ext_peak = self.ext_peak.max(libm::fabs(e.external));
         let scale = self.ext_peak.max(self.scale0);
         let rel = if scale > 0.0 {
@@ -1021,29 +1243,29 @@ impl<'a> Sim<'a> {
         } else {
             0.0
         };
-        if !(rel <= self.energy_tol) {
-            let mut best = (0usize, -1.0f64);
-            for p in 0..self.mass.len() {
-                let mut v2 = 0.0;
-                for d in 0..self.dim {
-                    let v = self.vel[self.dim * p + d];
-                    v2 += v * v;
-                }
-                if v2 > best.1 {
-                    best = (p, v2);
-                }
+        (!(rel <= self.energy_tol)).then_some(rel)
+    }
+
+    /// Whether the energy check is due after the current step (every [`ENERGY_EVERY`] steps
+    /// from [`ENERGY_GRACE`], when enabled).
+    pub fn energy_check_due(&self) -> bool {
+        self.energy_tol > 0.0 && self.step >= ENERGY_GRACE && self.step.is_multiple_of(ENERGY_EVERY)
+    }
+
+    /// The own particle with the largest speed: local index and `|v|²` (the first of equals).
+    pub fn fastest_particle(&self) -> (usize, f64) {
+        let mut best = (self.own_p.0 as usize, -1.0f64);
+        for p in self.own_p.0 as usize..self.own_p.1 as usize {
+            let mut v2 = 0.0;
+            for d in 0..self.dim {
+                let v = self.vel[self.dim * p + d];
+                v2 += v * v;
             }
-            let p = best.0;
-            return Err(StepError {
-                step: self.step,
-                time: self.time,
-                quantity: Quantity::Energy,
-                index: p as u32,
-                at: [self.x0[3 * p], self.x0[3 * p + 1], self.x0[3 * p + 2]],
-                value: rel,
-            });
+            if v2 > best.1 {
+                best = (p, v2);
+            }
         }
-        Ok(())
+        best
     }
 
     fn fail(&self, quantity: Quantity, index: u32, at: [f64; 3], value: f64) -> StepError {

@@ -1,0 +1,281 @@
+//! Splitting a scene between processes (distributed runs): which particles and Gauss points
+//! a part owns, and which others it keeps as a halo.
+//!
+//! Ownership is in whole **global chunks**: the particle chunks and Gauss-point chunks the
+//! single-process solver would make ([`crate::exec`]), so a part's per-chunk partial sums
+//! (energies) are the single-process ones and combine, in chunk order, to the same bits for
+//! any number of parts. Rank `r` of `R` owns particle chunks `⌊r C/R⌋ .. ⌊(r+1) C/R⌋` (a
+//! contiguous range of particles in site order) and the Gauss-point chunks whose first cell
+//! lies in its particles' site range.
+//!
+//! A part computes, besides its own points, the whole cells of every Gauss point in the
+//! support of an owned particle (the **halo points**, updated redundantly from the same
+//! inputs, hence with the same bits as on their owner), and keeps as **ghosts** every other
+//! particle those points see plus every particle of the boundary groups and their
+//! collocation neighbours (the velocity constraints are solved identically by every part).
+//! Each step, the owners send their ghosts' accelerations; each part then kicks and drifts
+//! its ghosts itself, with the same arithmetic as the owner.
+
+use crate::error::BuildError;
+use crate::exec::{MAX_CHUNKS, PARTICLE_CHUNK, QP_CHUNK};
+use crate::scene::Scene;
+
+/// Rank `rank` of `ranks` parts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Part {
+    /// This part, `0..ranks`.
+    pub rank: u32,
+    /// Number of parts (≥ 1).
+    pub ranks: u32,
+}
+
+impl Part {
+    /// The whole scene in one process.
+    pub const WHOLE: Part = Part { rank: 0, ranks: 1 };
+}
+
+/// What one part owns, in global indices (half-open ranges).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Share {
+    /// The part.
+    pub part: Part,
+    /// Particles of the whole scene.
+    pub global_particles: u32,
+    /// Gauss points of the whole scene.
+    pub global_qpoints: u32,
+    /// Owned particles.
+    pub particles: (u32, u32),
+    /// Owned Gauss points (whole cells).
+    pub qpoints: (u32, u32),
+    /// Owned particle chunks (indices into the global chunk list).
+    pub p_chunks: (u32, u32),
+    /// Owned Gauss-point chunks.
+    pub q_chunks: (u32, u32),
+    /// Lattice sites of the owned particles, `[lo, hi)`.
+    pub sites: (u32, u32),
+}
+
+/// Chunk ends over `n` items: `per = max(target, ⌈n / MAX_CHUNKS⌉)` items each, every end moved
+/// up to the next admissible index by `align` (the single-process chunking of
+/// [`crate::Sim`]); `f(end)` for each end after the first `0`.
+pub(crate) fn chunk_ends(
+    n: usize,
+    target: usize,
+    max_chunks: usize,
+    align: impl Fn(usize) -> usize,
+    mut f: impl FnMut(usize),
+) {
+    let per = target.max(n.div_ceil(max_chunks)).max(1);
+    let mut s = 0usize;
+    while s < n {
+        let e = align((s + per).min(n));
+        let e = e.max(s + 1).min(n);
+        f(e);
+        s = e;
+    }
+}
+
+/// The global particle chunk bounds (`0` first) of a scene with `n` particles.
+pub(crate) fn particle_chunks(n: usize) -> heapless::Vec<u32, { MAX_CHUNKS + 1 }> {
+    let mut v = heapless::Vec::new();
+    let _ = v.push(0);
+    chunk_ends(n, PARTICLE_CHUNK, MAX_CHUNKS, |e| e, |e| {
+        let _ = v.push(e as u32);
+    });
+    v
+}
+
+/// Streams the global Gauss-point chunks of `scene` (`qn` points): `f(first qp, first
+/// cell's site)` per chunk, in order. Chunks end at the first cell start at or past
+/// `start + per`, `per = max(QP_CHUNK, ⌈qn / MAX_CHUNKS⌉)`: the single-process chunking
+/// (cell erosion stays inside a chunk).
+pub(crate) fn for_qp_chunks(scene: &Scene, qn: u32, mut f: impl FnMut(u32, u32)) {
+    let per = QP_CHUNK.max((qn as usize).div_ceil(MAX_CHUNKS)).max(1) as u32;
+    let mut target = 0u32;
+    let mut q = 0u32;
+    for s in 0..scene.sites() {
+        let mut m = 0u32;
+        scene.for_cell_gauss(s, |_, _| m += 1);
+        if m == 0 {
+            continue;
+        }
+        if q >= target {
+            f(q, s);
+            target = (q + per).min(qn);
+        }
+        q += m;
+    }
+}
+
+/// Compute what `part` owns of `scene` (streams over the lattice; no storage): an error if
+/// the rank is out of range or the scene has fewer particle chunks than parts.
+pub fn share(scene: &Scene, part: Part) -> Result<Share, BuildError> {
+    let mut n = 0u32;
+    for s in 0..scene.sites() {
+        if scene.particle_at(s).is_some() {
+            n += 1;
+        }
+    }
+    let chunks = particle_chunks(n as usize).len() as u32 - 1;
+    if part.ranks == 0 || part.rank >= part.ranks || (part.ranks > 1 && part.ranks > chunks) {
+        return Err(BuildError::Partition {
+            ranks: part.ranks,
+            chunks,
+        });
+    }
+    Ok(share_unchecked(scene, part))
+}
+
+/// [`share`] for a part known to be valid (`Part::WHOLE` always is).
+pub(crate) fn share_unchecked(scene: &Scene, part: Part) -> Share {
+    let part = if part.ranks == 0 || part.rank >= part.ranks {
+        Part::WHOLE
+    } else {
+        part
+    };
+    let sites = scene.sites();
+    let mut n = 0u32;
+    for s in 0..sites {
+        if scene.particle_at(s).is_some() {
+            n += 1;
+        }
+    }
+    let pc = particle_chunks(n as usize);
+    let chunks = pc.len() as u32 - 1;
+    let split = |r: u32| (r as u64 * chunks as u64 / part.ranks as u64) as u32;
+    let (c0, c1) = (split(part.rank), split(part.rank + 1));
+    let (p0, p1) = (pc[c0 as usize], pc[c1 as usize]);
+    // Sites of the first owned particle and of the next part's first particle.
+    let (mut s_lo, mut s_hi) = (0u32, sites);
+    let mut k = 0u32;
+    for s in 0..sites {
+        if scene.particle_at(s).is_some() {
+            if k == p0 && part.rank > 0 {
+                s_lo = s;
+            }
+            if k == p1 && part.rank + 1 < part.ranks {
+                s_hi = s;
+            }
+            k += 1;
+        }
+    }
+    // Gauss-point chunks, cell-aligned as in the single-process solver: the chunk ends are
+    // the first cell starts at or past each target. A chunk is owned if its first cell is.
+    let mut qn = 0u32;
+    for s in 0..sites {
+        scene.for_cell_gauss(s, |_, _| qn += 1);
+    }
+    let (mut q_lo, mut q_hi) = (qn, qn);
+    let (mut k_lo, mut k_hi) = (u32::MAX, u32::MAX);
+    let mut chunk = 0u32;
+    for_qp_chunks(scene, qn, |q, s| {
+        if s >= s_lo && k_lo == u32::MAX {
+            k_lo = chunk;
+            q_lo = q;
+        }
+        if s >= s_hi && k_hi == u32::MAX {
+            k_hi = chunk;
+            q_hi = q;
+        }
+        chunk += 1;
+    });
+    if k_lo == u32::MAX {
+        k_lo = chunk;
+    }
+    if k_hi == u32::MAX {
+        k_hi = chunk;
+    }
+    Share {
+        part,
+        global_particles: n,
+        global_qpoints: qn,
+        particles: (p0, p1),
+        qpoints: (q_lo, q_hi),
+        p_chunks: (c0, c1),
+        q_chunks: (k_lo, k_hi),
+        sites: (s_lo, s_hi),
+    }
+}
+
+/// Flag bit: the site's particle is kept by the part (owned or ghost).
+pub(crate) const LOCAL: u32 = 1;
+/// Flag bit: the site's cell is computed by the part (owned or halo points).
+pub(crate) const CELL: u32 = 2;
+
+/// Local sizes of a part.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct LocalCounts {
+    pub particles: u32,
+    pub qpoints: u32,
+    pub cells: u32,
+    pub width: u32,
+    pub pairs: u64,
+}
+
+/// Mark what `share`'s part keeps: `gid[s]` is the global particle index of site `s`
+/// (`u32::MAX` for none), `flags[s]` has [`LOCAL`] and [`CELL`] bits. Both slices are
+/// `scene.sites()` long.
+pub(crate) fn mark(scene: &Scene, sh: &Share, gid: &mut [u32], flags: &mut [u32]) -> LocalCounts {
+    let sites = scene.sites();
+    let mut k = 0u32;
+    for s in 0..sites {
+        gid[s as usize] = if scene.particle_at(s).is_some() {
+            k += 1;
+            k - 1
+        } else {
+            u32::MAX
+        };
+    }
+    flags.fill(0);
+    let owned = |g: u32| g >= sh.particles.0 && g < sh.particles.1;
+    // cells: owned, an owned particle's own cell, or seen by an owned particle
+    let mut q = 0u32;
+    for s in 0..sites {
+        let q_start = q;
+        let mut need = owned(gid[s as usize]);
+        scene.for_cell_gauss(s, |x, _| {
+            q += 1;
+            if !need {
+                scene.for_neighbours(&x, |site, _| need |= owned(gid[site as usize]));
+            }
+        });
+        if q > q_start && (need || (q_start >= sh.qpoints.0 && q_start < sh.qpoints.1)) {
+            flags[s as usize] |= CELL;
+        }
+    }
+    // particles: owned, seen by a kept point, or on a boundary row
+    let mut c = LocalCounts::default();
+    for s in 0..sites {
+        if owned(gid[s as usize]) {
+            flags[s as usize] |= LOCAL;
+        }
+        if flags[s as usize] & CELL == 0 {
+            continue;
+        }
+        c.cells += 1;
+        scene.for_cell_gauss(s, |x, _| {
+            c.qpoints += 1;
+            let mut m = 0u32;
+            scene.for_neighbours(&x, |site, _| {
+                flags[site as usize] |= LOCAL;
+                m += 1;
+            });
+            c.width = c.width.max(m);
+            c.pairs += m as u64;
+        });
+    }
+    for b in scene.spec().boundaries.iter() {
+        scene.for_boundary_sites(b, |s| {
+            flags[s as usize] |= LOCAL;
+            let x = scene.collocation_point(b, s);
+            scene.for_neighbours(&x, |site, _| flags[site as usize] |= LOCAL);
+        });
+    }
+    for s in 0..sites as usize {
+        if flags[s] & LOCAL != 0 && gid[s] != u32::MAX {
+            c.particles += 1;
+        }
+    }
+    c.width = c.width.max(1);
+    c
+}
