@@ -79,9 +79,15 @@ pub(crate) fn chunk_ends(
 pub(crate) fn particle_chunks(n: usize) -> heapless::Vec<u32, { MAX_CHUNKS + 1 }> {
     let mut v = heapless::Vec::new();
     let _ = v.push(0);
-    chunk_ends(n, PARTICLE_CHUNK, MAX_CHUNKS, |e| e, |e| {
-        let _ = v.push(e as u32);
-    });
+    chunk_ends(
+        n,
+        PARTICLE_CHUNK,
+        MAX_CHUNKS,
+        |e| e,
+        |e| {
+            let _ = v.push(e as u32);
+        },
+    );
     v
 }
 

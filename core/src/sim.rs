@@ -589,9 +589,15 @@ impl<'a> Sim<'a> {
             let _ = qv.push(lq1 as u32);
         }
         let end_own = qv.len() as u32 - 1;
-        part::chunk_ends(qi - lq1, QP_CHUNK, HALO_CHUNKS, |e| cell_start(e + lq1) - lq1, |e| {
-            let _ = qv.push((e + lq1) as u32);
-        });
+        part::chunk_ends(
+            qi - lq1,
+            QP_CHUNK,
+            HALO_CHUNKS,
+            |e| cell_start(e + lq1) - lq1,
+            |e| {
+                let _ = qv.push((e + lq1) as u32);
+            },
+        );
         self.qp_chunks = qv;
         self.qp_own_chunks = (first_own, end_own);
         let pc = part::particle_chunks(sh.global_particles as usize);
@@ -836,11 +842,14 @@ impl<'a> Sim<'a> {
     pub fn energy(&self) -> Energy {
         let mut kin: heapless::Vec<f64, MAX_CHUNKS> = heapless::Vec::new();
         let mut qp: heapless::Vec<[f64; 3], QP_CHUNKS> = heapless::Vec::new();
-        self.energy_parts(|k| {
-            let _ = kin.push(k);
-        }, |w| {
-            let _ = qp.push(w);
-        });
+        self.energy_parts(
+            |k| {
+                let _ = kin.push(k);
+            },
+            |w| {
+                let _ = qp.push(w);
+            },
+        );
         Energy::from_parts(self.w_ext, kin.iter().copied(), qp.iter().copied())
     }
 
@@ -909,27 +918,44 @@ impl<'a> Sim<'a> {
         h.u64(self.step);
         h.f64(self.time);
         h.f64(self.w_ext);
-        for s in [
-            &*self.disp,
-            &*self.vel,
-            &*self.acc,
-            &*self.tau,
-            &*self.alpha,
-            &*self.ebar,
-            &*self.temp,
-            &*self.rate,
-            &*self.work,
-            &*self.dissip,
-        ] {
-            h.f64s(s);
-        }
-        h.u32s(self.phase);
+        let phase = self.digest_slices(|v| h.f64s(v));
+        h.u32s(phase);
         for e in self.events.iter() {
             h.f64(e.time);
             h.u32(e.point);
             h.u32(e.kind as u32);
         }
         (h.count(), h.finish())
+    }
+
+    /// The own state arrays in the order [`Sim::digest`] hashes them: `f64s` gets ten
+    /// slices, the phases are returned. A distributed host hashes every part's slices in rank
+    /// order after the step, time and external work, then the merged event log.
+    pub fn digest_slices(&self, mut f64s: impl FnMut(&[f64])) -> &[u32] {
+        let (p0, p1) = (
+            self.own_p.0 as usize * self.dim,
+            self.own_p.1 as usize * self.dim,
+        );
+        let (q0, q1) = (self.own_q.0 as usize, self.own_q.1 as usize);
+        f64s(&self.disp[p0..p1]);
+        f64s(&self.vel[p0..p1]);
+        f64s(&self.acc[p0..p1]);
+        f64s(&self.tau[6 * q0..6 * q1]);
+        f64s(if self.alpha.is_empty() {
+            &[]
+        } else {
+            &self.alpha[6 * q0..6 * q1]
+        });
+        for a in [
+            &*self.ebar,
+            &*self.temp,
+            &*self.rate,
+            &*self.work,
+            &*self.dissip,
+        ] {
+            f64s(&a[q0..q1]);
+        }
+        &self.phase[q0..q1]
     }
 
     /// Enforce the velocity constraints at time `t` (transformation method): for each active
@@ -1143,7 +1169,9 @@ impl<'a> Sim<'a> {
         };
         let mut pchunks: heapless::Vec<ForceChunk<'_>, MAX_CHUNKS> = heapless::Vec::new();
         {
-            let mut acc = &mut *self.acc;
+            // (a part's own particles start after its ghosts of lower index)
+            let first = self.p_chunks.first().copied().unwrap_or(0) as usize;
+            let mut acc = &mut self.acc[dim * first..];
             for w in self.p_chunks.windows(2) {
                 let (s, e) = (w[0] as usize, w[1] as usize);
                 let (a, b) = core::mem::take(&mut acc).split_at_mut(dim * (e - s));

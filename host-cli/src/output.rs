@@ -542,7 +542,7 @@ pub fn summary_json(s: &Summary) -> String {
     let mut j = String::new();
     let _ = write!(
         j,
-        "{{\n  \"case\": {:?},\n  \"velocity_m_s\": {},\n  \"stop\": {stop},\n  \"outcome\": {:?},\n  \"decided_at_us\": {},\n  \"band_initiation_us\": {},\n  \"band_arrest_us\": {},\n  \"band_arrest_length_mm\": {},\n  \"first_cleavage_us\": {},\n  \"first_cleavage_at_mm\": {},\n  \"cleavage_angle_deg\": {},\n  \"running_tip_cleavage_us\": {},\n  \"running_tip_cleavage_at_mm\": {},\n  \"band_length_mm\": {},\n  \"band_tip_mm\": [{}, {}],\n  \"peak_band_speed_m_s\": {},\n  \"peak_temperature_K\": {},\n  \"energy_J\": {{\"kinetic\": {}, \"internal\": {}, \"dissipated\": {}, \"eroded\": {}, \"external\": {}}},\n  \"worst_energy_balance_rel\": {},\n  \"particles\": {},\n  \"gauss_points\": {},\n  \"steps\": {},\n  \"dt_s\": {},\n  \"time_us\": {},\n  \"wall_s\": {},\n  \"setup_wall_s\": {},\n  \"storage_bytes\": {},\n  \"events_dropped\": {}\n}}\n",
+        "{{\n  \"case\": {:?},\n  \"velocity_m_s\": {},\n  \"stop\": {stop},\n  \"outcome\": {:?},\n  \"decided_at_us\": {},\n  \"band_initiation_us\": {},\n  \"band_arrest_us\": {},\n  \"band_arrest_length_mm\": {},\n  \"first_cleavage_us\": {},\n  \"first_cleavage_at_mm\": {},\n  \"cleavage_angle_deg\": {},\n  \"running_tip_cleavage_us\": {},\n  \"running_tip_cleavage_at_mm\": {},\n  \"band_length_mm\": {},\n  \"band_tip_mm\": [{}, {}],\n  \"peak_band_speed_m_s\": {},\n  \"peak_temperature_K\": {},\n  \"energy_J\": {{\"kinetic\": {}, \"internal\": {}, \"dissipated\": {}, \"eroded\": {}, \"external\": {}}},\n  \"worst_energy_balance_rel\": {},\n  \"particles\": {},\n  \"gauss_points\": {},\n  \"steps\": {},\n  \"dt_s\": {},\n  \"time_us\": {},\n  \"wall_s\": {},\n  \"setup_wall_s\": {},\n  \"storage_bytes\": {},\n  \"events_dropped\": {}{}{}\n}}\n",
         s.case,
         s.velocity,
         b.outcome.name(),
@@ -580,7 +580,26 @@ pub fn summary_json(s: &Summary) -> String {
         s.wall,
         s.setup_wall,
         s.bytes,
-        s.events_dropped
+        s.events_dropped,
+        match s.digest {
+            Some((n, d)) => format!(",\n  \"digest\": \"{n}:{d:016x}\""),
+            None => String::new(),
+        },
+        match &s.dist {
+            Some(d) => format!(
+                ",\n  \"ranks\": {},\n  \"per_rank\": [{}]",
+                d.ranks,
+                d.per_rank
+                    .iter()
+                    .map(|r| format!(
+                        "{{\"particles_kept\": {}, \"particles_owned\": {}, \"gauss_points_kept\": {}, \"storage_bytes\": {}, \"halo_bytes_per_step\": {}}}",
+                        r[0], r[1], r[2], r[3], r[4]
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            None => String::new(),
+        }
     );
     j
 }

@@ -82,6 +82,11 @@ pub struct Summary {
     pub bytes: usize,
     /// Events dropped by a full log.
     pub events_dropped: u64,
+    /// The state digest at the end ([`Sim::digest`]; a distributed run's equals the
+    /// single-process one), on rank 0.
+    pub digest: Option<(u64, u64)>,
+    /// Ranks, per-rank sizes and halo traffic of a distributed run.
+    pub dist: Option<crate::dist::DistInfo>,
 }
 
 /// Set by the Ctrl-C handler; checked between steps.
@@ -237,6 +242,8 @@ pub fn run(
         bytes,
         events_dropped: sim.events_dropped(),
         band: tracker,
+        digest: Some(sim.digest()),
+        dist: None,
     };
     out.finish(&s).map_err(|e| format!("output: {e}"))?;
     Ok(s)

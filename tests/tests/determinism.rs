@@ -9,62 +9,13 @@
 //! still agrees with every other (the cross-target tests below compare against the same
 //! constant, so they all move together), and paste the printed pair into the constant.
 
-use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Scene, SceneSpec, Sim};
 use shearband_host::{pool, Buffers, Rayon};
 use std::path::PathBuf;
 use std::process::Command;
 
-/// `plane-wave` at 4 mm spacing, 20 steps: the bare-metal program's case.
-const TINY_PLANE_WAVE: (u64, u64) = (6753, 0x9e5b_5e86_e990_73ad);
-
-/// `zrr` at 2 mm, 33 m/s, 300 steps (51 µs): viscoplastic, past band initiation (~42 µs).
-const ZRR33: (u64, u64) = (135003, 0x9eb7_27cc_f9b9_c786);
-/// `smoke` with σ_cr = 2.5 GPa, 35 steps: past cleavage (the erosion path).
-const CLEAVE: (u64, u64) = (5415, 0x1ee0_3081_9e52_e0e6);
-/// `plane-wave` in 3D at 4 mm (a 25 × 5 × 4 block with rollers), 10 steps.
-const BLOCK3D: (u64, u64) = (52503, 0xf523_b630_d4fb_fb53);
-
-fn zrr33() -> SceneSpec {
-    preset(
-        "zrr",
-        PresetOptions {
-            spacing: Some(2e-3),
-            velocity: Some(33.0),
-            ..Default::default()
-        },
-    )
-    .unwrap()
-}
-
-fn cleave() -> SceneSpec {
-    let mut s = preset("smoke", PresetOptions::default()).unwrap();
-    s.material.sigma_cr = 2.5e9;
-    s
-}
-
-fn block3d() -> SceneSpec {
-    preset(
-        "plane-wave",
-        PresetOptions {
-            spacing: Some(4e-3),
-            dim: 3,
-            ..Default::default()
-        },
-    )
-    .unwrap()
-}
-
-fn tiny() -> SceneSpec {
-    preset(
-        "plane-wave",
-        PresetOptions {
-            spacing: Some(4e-3),
-            ..Default::default()
-        },
-    )
-    .unwrap()
-}
+use shearband_core::presets::{preset, PresetOptions};
+use shearband_tests::cases::*;
 
 fn digest_after(spec: SceneSpec, steps: u64, threads: usize) -> (u64, u64) {
     let scene = Scene::new_checked(spec).unwrap();

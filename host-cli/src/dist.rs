@@ -1,0 +1,749 @@
+//! Distributed runs: the scene split into parts ([`shearband_core::part`]), one per rank,
+//! over any [`Comm`] (MPI under `mpirun` with the `mpi` feature, or threads in one process
+//! for `--ranks N` and the tests).
+//!
+//! Per step each part kicks, drifts and updates its own and halo points, gathers the forces
+//! of its own particles (the single-process fixed-order gather, so the same bits), then:
+//! 1. the ranks agree on the step's outcome (one small all-gather: the first error in the
+//!    single-process order wins, so every rank stops with the same report);
+//! 2. owners send their ghosts' accelerations (`dim` words per ghost, to the ranks that keep
+//!    them); each part then kicks and drifts its ghosts itself, bit for bit as the owner.
+//!
+//! Energies are reduced from per-chunk sums in chunk order ([`Energy::from_parts`]), the band
+//! is tracked from every part's band cells, events are merged in (time, point) order (the
+//! single-process order), and the digest hashes the parts' slices in rank order: all give
+//! the same answer for any number of ranks.
+
+use crate::run::{RunOptions, Stop, Summary};
+use crate::{pool, Rayon};
+use shearband_core::{
+    BandTracker, Energy, Event, EventKind, Part, Plan, Quantity, Scene, SceneSpec, Sim, StepError,
+};
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+/// The message passing a distributed run needs: point-to-point exchange and two
+/// collectives, all of `f64` words (bit-exact; indices travel as exact integers).
+pub trait Comm {
+    /// This rank.
+    fn rank(&self) -> usize;
+    /// Number of ranks.
+    fn size(&self) -> usize;
+    /// Send each `(to, data)` and receive each `(from, buffer)` (lengths agreed beforehand).
+    fn exchange(&self, sends: &[(usize, &[f64])], recvs: &mut [(usize, &mut [f64])]);
+    /// Every rank's `mine`, in rank order, on every rank.
+    fn allgather(&self, mine: &[f64]) -> Vec<Vec<f64>>;
+    /// Every rank's `mine`, in rank order, on rank 0 (empty elsewhere).
+    fn gather(&self, mine: &[f64]) -> Vec<Vec<f64>>;
+}
+
+/// Halo traffic of one part.
+#[derive(Clone, Debug, Default)]
+pub struct Halo {
+    /// (rank, local indices of own particles it keeps as ghosts).
+    pub sends: Vec<(usize, Vec<u32>)>,
+    /// (rank, local indices of ghosts it owns).
+    pub recvs: Vec<(usize, Vec<u32>)>,
+}
+
+impl Halo {
+    /// Words sent per step (`dim` per ghost served).
+    pub fn words_sent(&self, dim: usize) -> usize {
+        self.sends.iter().map(|(_, v)| v.len() * dim).sum()
+    }
+
+    /// Ghost particles kept.
+    pub fn ghosts(&self) -> usize {
+        self.recvs.iter().map(|(_, v)| v.len()).sum()
+    }
+}
+
+/// What a distributed run adds to the summary.
+#[derive(Clone, Debug, Default)]
+pub struct DistInfo {
+    /// Ranks.
+    pub ranks: usize,
+    /// Per rank: particles kept (own + ghost), own particles, points kept, storage bytes,
+    /// halo bytes sent per step.
+    pub per_rank: Vec<[u64; 5]>,
+}
+
+/// Find the owner of global particle `g` from the ranks' own ranges.
+fn owner(ranges: &[(u32, u32)], g: u32) -> usize {
+    ranges.partition_point(|r| r.1 <= g)
+}
+
+/// Work out who sends which particles to whom (once, after set-up).
+pub fn halo(sim: &Sim<'_>, comm: &dyn Comm) -> Halo {
+    let n = comm.size();
+    let own = sim.owned_particles();
+    let sh = *sim.share();
+    let all = comm.allgather(&[sh.particles.0 as f64, sh.particles.1 as f64]);
+    let ranges: Vec<(u32, u32)> = all.iter().map(|v| (v[0] as u32, v[1] as u32)).collect();
+    // my requests, per owner, in global (= local) order
+    let mut want: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut lids: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for i in (0..sim.particles()).filter(|i| !own.contains(i)) {
+        let g = sim.global_particle(i);
+        let o = owner(&ranges, g);
+        want[o].push(g);
+        lids[o].push(i as u32);
+    }
+    // counts matrix: counts[r][o] = how many rank r asks of o
+    let counts = comm.allgather(&want.iter().map(|w| w.len() as f64).collect::<Vec<_>>());
+    let me = comm.rank();
+    let sends_req: Vec<(usize, Vec<f64>)> = (0..n)
+        .filter(|&o| !want[o].is_empty())
+        .map(|o| (o, want[o].iter().map(|&g| g as f64).collect()))
+        .collect();
+    let mut recv_req: Vec<(usize, Vec<f64>)> = (0..n)
+        .filter(|&r| counts[r][me] > 0.0)
+        .map(|r| (r, vec![0.0; counts[r][me] as usize]))
+        .collect();
+    {
+        let s: Vec<(usize, &[f64])> = sends_req.iter().map(|(o, v)| (*o, &v[..])).collect();
+        let mut r: Vec<(usize, &mut [f64])> =
+            recv_req.iter_mut().map(|(o, v)| (*o, &mut v[..])).collect();
+        comm.exchange(&s, &mut r);
+    }
+    let base = sh.particles.0;
+    let sends = recv_req
+        .into_iter()
+        .map(|(r, gs)| {
+            let l: Vec<u32> = gs
+                .iter()
+                .map(|&g| (g as u32 - base) + own.start as u32)
+                .collect();
+            (r, l)
+        })
+        .collect();
+    let recvs = lids
+        .into_iter()
+        .enumerate()
+        .filter(|(_, l)| !l.is_empty())
+        .collect();
+    Halo { sends, recvs }
+}
+
+/// Send the owners' values of `width` words per particle to the ghosts (`field` is
+/// `width` words per local particle).
+pub fn exchange_field(field: &mut [f64], width: usize, h: &Halo, comm: &dyn Comm) {
+    let packed: Vec<(usize, Vec<f64>)> = h
+        .sends
+        .iter()
+        .map(|(r, l)| {
+            let mut v = Vec::with_capacity(l.len() * width);
+            for &i in l {
+                v.extend_from_slice(&field[i as usize * width..(i as usize + 1) * width]);
+            }
+            (*r, v)
+        })
+        .collect();
+    let mut bufs: Vec<(usize, Vec<f64>)> = h
+        .recvs
+        .iter()
+        .map(|(o, l)| (*o, vec![0.0; l.len() * width]))
+        .collect();
+    {
+        let s: Vec<(usize, &[f64])> = packed.iter().map(|(o, v)| (*o, &v[..])).collect();
+        let mut r: Vec<(usize, &mut [f64])> =
+            bufs.iter_mut().map(|(o, v)| (*o, &mut v[..])).collect();
+        comm.exchange(&s, &mut r);
+    }
+    for ((_, l), (_, v)) in h.recvs.iter().zip(bufs.iter()) {
+        for (k, &i) in l.iter().enumerate() {
+            field[i as usize * width..(i as usize + 1) * width]
+                .copy_from_slice(&v[k * width..(k + 1) * width]);
+        }
+    }
+}
+
+/// The whole scene's energy from every part's chunk sums.
+pub fn energy(sim: &Sim<'_>, comm: &dyn Comm) -> Energy {
+    let mut mine = Vec::new();
+    let mut pts = Vec::new();
+    sim.energy_parts(|k| mine.push(k), |w| pts.extend_from_slice(&w));
+    // [n_kinetic, kinetic..., points...]
+    let mut msg = vec![mine.len() as f64];
+    msg.extend_from_slice(&mine);
+    msg.extend_from_slice(&pts);
+    let all = comm.allgather(&msg);
+    let mut kin = Vec::new();
+    let mut w = Vec::new();
+    for v in &all {
+        let nk = v[0] as usize;
+        kin.extend_from_slice(&v[1..1 + nk]);
+        for c in v[1 + nk..].chunks_exact(3) {
+            w.push([c[0], c[1], c[2]]);
+        }
+    }
+    Energy::from_parts(sim.external_work(), kin, w)
+}
+
+fn quantity_code(q: Quantity) -> f64 {
+    match q {
+        Quantity::Acceleration => 0.0,
+        Quantity::Stress => 1.0,
+        Quantity::Jacobian => 2.0,
+        Quantity::Velocity => 3.0,
+        Quantity::Energy => 4.0,
+        Quantity::Temperature => 5.0,
+    }
+}
+
+fn quantity_of(c: f64) -> Quantity {
+    match c as u32 {
+        0 => Quantity::Acceleration,
+        1 => Quantity::Stress,
+        2 => Quantity::Jacobian,
+        3 => Quantity::Velocity,
+        4 => Quantity::Energy,
+        _ => Quantity::Temperature,
+    }
+}
+
+/// Where in the step an error arises (the single-process step stops at the first).
+fn stage(q: Quantity) -> f64 {
+    match q {
+        Quantity::Velocity => 0.0,
+        Quantity::Acceleration => 2.0,
+        Quantity::Energy => 3.0,
+        _ => 1.0, // the Gauss-point stage
+    }
+}
+
+/// Agree on a step's outcome: the error that comes first in the single-process step (stage,
+/// then lowest index), identical on every rank.
+pub fn agree(r: Result<(), StepError>, comm: &dyn Comm) -> Result<(), StepError> {
+    let msg = match &r {
+        Ok(()) => vec![0.0; 10],
+        Err(e) => vec![
+            1.0,
+            stage(e.quantity),
+            e.index as f64,
+            e.step as f64,
+            e.time,
+            quantity_code(e.quantity),
+            e.at[0],
+            e.at[1],
+            e.at[2],
+            e.value,
+        ],
+    };
+    let all = comm.allgather(&msg);
+    let first = all.iter().filter(|v| v[0] == 1.0).min_by(|a, b| {
+        (a[1], a[2])
+            .partial_cmp(&(b[1], b[2]))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    match first {
+        None => Ok(()),
+        Some(v) => Err(StepError {
+            step: v[3] as u64,
+            time: v[4],
+            quantity: quantity_of(v[5]),
+            index: v[2] as u32,
+            at: [v[6], v[7], v[8]],
+            value: v[9],
+        }),
+    }
+}
+
+/// Every part's events since the last call, merged in the single-process order.
+pub fn events(sim: &mut Sim<'_>, comm: &dyn Comm) -> Vec<Event> {
+    let mut msg = Vec::new();
+    sim.drain_events(|e| {
+        msg.extend_from_slice(&[
+            e.time,
+            e.point as f64,
+            e.kind as u32 as f64,
+            e.at[0],
+            e.at[1],
+            e.at[2],
+        ])
+    });
+    let mut all: Vec<Event> = comm
+        .allgather(&msg)
+        .iter()
+        .flat_map(|v| {
+            v.chunks_exact(6)
+                .map(|c| Event {
+                    time: c[0],
+                    point: c[1] as u32,
+                    kind: if c[2] as u32 == EventKind::Cleavage as u32 {
+                        EventKind::Cleavage
+                    } else {
+                        EventKind::BandOnset
+                    },
+                    at: [c[3], c[4], c[5]],
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    // within a step the single-process log is in point order; steps in time order
+    all.sort_by(|a, b| {
+        (a.time, a.point)
+            .partial_cmp(&(b.time, b.point))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    all
+}
+
+/// Track the band from every part's band cells.
+pub fn track(sim: &mut Sim<'_>, tr: &mut BandTracker, comm: &dyn Comm) {
+    let mut cells = Vec::new();
+    let peak = sim.band_cells(tr, |s, _| cells.push(s as f64));
+    cells.push(peak);
+    let all = comm.allgather(&cells);
+    let mut sites = Vec::new();
+    let mut peak = f64::NEG_INFINITY;
+    for v in &all {
+        let (last, rest) = v.split_last().expect("peak");
+        peak = peak.max(*last);
+        sites.extend(rest.iter().map(|&s| s as u32));
+    }
+    sim.track_band_with(tr, &sites, peak);
+}
+
+/// The single-process digest of the split state (collective; the value is on rank 0).
+pub fn digest(sim: &Sim<'_>, pending: &[Event], comm: &dyn Comm) -> (u64, u64) {
+    let mut slices: Vec<Vec<f64>> = Vec::new();
+    let phase = sim.digest_slices(|v| slices.push(v.to_vec()));
+    slices.push(phase.iter().map(|&p| p as f64).collect());
+    let mut h = shearband_core::digest::Fnv::new();
+    h.u64(sim.steps());
+    h.f64(sim.time());
+    h.f64(sim.external_work());
+    let last = slices.len() - 1;
+    for (k, s) in slices.iter().enumerate() {
+        for part in comm.gather(s) {
+            if k == last {
+                for p in part {
+                    h.u32(p as u32);
+                }
+            } else {
+                h.f64s(&part);
+            }
+        }
+    }
+    for e in pending {
+        h.f64(e.time);
+        h.u32(e.point);
+        h.u32(e.kind as u32);
+    }
+    (h.count(), h.finish())
+}
+
+/// Run `spec` split over `comm`'s ranks. Rank 0 writes `summary.json`, `history.csv` and
+/// `events.csv` into `dir` (when given) and returns the summary; the others return theirs
+/// with the same values.
+pub fn run(
+    case: &str,
+    spec: SceneSpec,
+    opts: &RunOptions,
+    comm: &dyn Comm,
+    dir: Option<&Path>,
+) -> Result<Summary, String> {
+    let me = comm.rank();
+    let velocity = spec
+        .boundaries
+        .iter()
+        .map(|b| b.amplitude)
+        .find(|a| *a != 0.0)
+        .unwrap_or(0.0);
+    let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
+    let t_setup = Instant::now();
+    let part = Part {
+        rank: me as u32,
+        ranks: comm.size() as u32,
+    };
+    let plan = {
+        let mut scratch = vec![0u32; 2 * scene.sites() as usize];
+        Plan::new_part(&scene, part, &mut scratch)
+    };
+    // every rank learns whether every other could build its part
+    let built = plan.map_err(|e| format!("set-up failed: {e}"));
+    let ok = comm.allgather(&[if built.is_ok() { 1.0 } else { 0.0 }]);
+    let plan = match built {
+        Err(e) => return Err(e),
+        Ok(_) if ok.iter().any(|v| v[0] == 0.0) => {
+            return Err("set-up failed on another rank".into())
+        }
+        Ok(p) => p,
+    };
+    let bytes = plan.bytes();
+    let mut f64s = vec![0.0f64; plan.f64_words()];
+    let mut u32s = vec![0u32; plan.u32_words()];
+    let built = Sim::with_plan(scene, plan, &mut f64s, &mut u32s);
+    let ok = comm.allgather(&[if built.is_ok() { 1.0 } else { 0.0 }]);
+    let mut sim = match built {
+        Err(e) => return Err(format!("set-up failed: {e}")),
+        Ok(_) if ok.iter().any(|v| v[0] == 0.0) => {
+            return Err("set-up failed on another rank".into())
+        }
+        Ok(s) => s,
+    };
+    let h = halo(&sim, comm);
+    exchange_field(sim.masses_mut(), 1, &h, comm);
+    let dim = sim.dim();
+    let setup_wall = t_setup.elapsed().as_secs_f64();
+    let sh = *sim.share();
+    let info = {
+        let mine = [
+            sim.particles() as f64,
+            sim.owned_particles().len() as f64,
+            sim.qpoints() as f64,
+            bytes as f64,
+            (h.words_sent(dim) * 8) as f64,
+        ];
+        DistInfo {
+            ranks: comm.size(),
+            per_rank: comm
+                .allgather(&mine)
+                .iter()
+                .map(|v| {
+                    [
+                        v[0] as u64,
+                        v[1] as u64,
+                        v[2] as u64,
+                        v[3] as u64,
+                        v[4] as u64,
+                    ]
+                })
+                .collect(),
+        }
+    };
+    let mut tracker = BandTracker::new(&sim, opts.track);
+    let end = sim.scene().spec().end_time;
+    let every = sim.scene().spec().output_interval;
+    let p = pool(opts.threads);
+    let ex = Rayon { pool: &p };
+    let mut files = match (me, dir) {
+        (0, Some(d)) => {
+            std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+            let open = |n: &str| {
+                std::fs::File::create(d.join(n))
+                    .map(std::io::BufWriter::new)
+                    .map_err(|e| format!("{}: {e}", d.join(n).display()))
+            };
+            let mut hist = open("history.csv")?;
+            let mut ev = open("events.csv")?;
+            writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome").map_err(|e| e.to_string())?;
+            writeln!(ev, "time_us,point,kind,x_mm,y_mm,z_mm").map_err(|e| e.to_string())?;
+            Some((hist, ev))
+        }
+        _ => None,
+    };
+    let e0 = energy(&sim, comm);
+    sim.start_energy_check(&e0);
+    let t0 = Instant::now();
+    let mut next_out = 0.0;
+    let mut worst = 0.0f64;
+    let mut last_print = Instant::now();
+    let mut output = |sim: &mut Sim<'_>, tracker: &mut BandTracker| -> Result<f64, String> {
+        let evs = events(sim, comm);
+        for e in &evs {
+            tracker.on_event(e);
+        }
+        track(sim, tracker, comm);
+        let e = energy(sim, comm);
+        if let Some((hist, ev)) = files.as_mut() {
+            let io = |r: std::io::Result<()>| r.map_err(|e| format!("output: {e}"));
+            io(writeln!(
+                hist,
+                "{},{},{},{},{},{},{},{},{},{},{}",
+                sim.time() * 1e6,
+                e.kinetic,
+                e.internal,
+                e.dissipated,
+                e.eroded,
+                e.external,
+                tracker.length * 1e3,
+                tracker.tip[0] * 1e3,
+                tracker.tip[1] * 1e3,
+                tracker.speed,
+                tracker.outcome.name()
+            ))?;
+            for x in &evs {
+                io(writeln!(
+                    ev,
+                    "{},{},{},{},{},{}",
+                    x.time * 1e6,
+                    x.point,
+                    match x.kind {
+                        EventKind::Cleavage => "cleavage",
+                        EventKind::BandOnset => "band-onset",
+                    },
+                    x.at[0] * 1e3,
+                    x.at[1] * 1e3,
+                    x.at[2] * 1e3
+                ))?;
+            }
+        }
+        Ok(if e.external.abs() > 0.0 {
+            e.balance().abs() / e.external.abs()
+        } else {
+            0.0
+        })
+    };
+    let stop = loop {
+        if sim.time() + 0.5 * sim.dt() >= next_out || sim.time() >= end - 0.5 * sim.dt() {
+            worst = worst.max(output(&mut sim, &mut tracker)?);
+            next_out += every;
+            if opts.stop_when_decided && tracker.decided_at.is_some() {
+                break Stop::Decided;
+            }
+        }
+        if sim.time() >= end - 0.5 * sim.dt() {
+            break Stop::Finished;
+        }
+        let r = if opts.threads > 1 {
+            sim.step_with(&ex)
+        } else {
+            sim.step()
+        };
+        let r = agree(r, comm).and_then(|()| {
+            exchange_field(sim.accelerations_mut(), dim, &h, comm);
+            if sim.energy_check_due() {
+                let e = energy(&sim, comm);
+                if let Some(rel) = sim.check_energy_with(&e) {
+                    // the fastest own particle over all ranks (ties: lowest index)
+                    let (i, v2) = sim.fastest_particle();
+                    let x = sim.reference_positions();
+                    let all = comm.allgather(&[
+                        v2,
+                        sim.global_particle(i) as f64,
+                        x[3 * i],
+                        x[3 * i + 1],
+                        x[3 * i + 2],
+                    ]);
+                    let b = all
+                        .iter()
+                        .filter(|v| v[1] < sh.global_particles as f64)
+                        .max_by(|a, b| {
+                            a[0].partial_cmp(&b[0])
+                                .unwrap_or(std::cmp::Ordering::Equal)
+                                .then(b[1].partial_cmp(&a[1]).unwrap_or(std::cmp::Ordering::Equal))
+                        })
+                        .cloned()
+                        .unwrap_or(vec![0.0; 5]);
+                    return Err(StepError {
+                        step: sim.steps(),
+                        time: sim.time(),
+                        quantity: Quantity::Energy,
+                        index: b[1] as u32,
+                        at: [b[2], b[3], b[4]],
+                        value: rel,
+                    });
+                }
+            }
+            Ok(())
+        });
+        if let Err(e) = r {
+            break Stop::Failed(e);
+        }
+        if opts.progress && me == 0 && last_print.elapsed().as_secs_f64() > 0.5 {
+            last_print = Instant::now();
+            eprint!(
+                "\r  t = {:7.2} us / {:.1} us  {:6.0} steps/s  band {:5.1} mm  {:11}",
+                sim.time() * 1e6,
+                end * 1e6,
+                sim.steps() as f64 / t0.elapsed().as_secs_f64(),
+                tracker.length * 1e3,
+                tracker.outcome.name()
+            );
+        }
+    };
+    if opts.progress && me == 0 {
+        eprintln!();
+    }
+    if matches!(stop, Stop::Failed(_)) {
+        worst = worst.max(output(&mut sim, &mut tracker)?);
+    }
+    tracker.finish();
+    let wall = t0.elapsed().as_secs_f64();
+    let pending = events(&mut sim, comm);
+    let digest = digest(&sim, &pending, comm);
+    let energy = energy(&sim, comm);
+    if let Some((mut hist, mut ev)) = files.take() {
+        hist.flush().map_err(|e| e.to_string())?;
+        ev.flush().map_err(|e| e.to_string())?;
+    }
+    let s = Summary {
+        case: case.to_string(),
+        dim,
+        velocity,
+        stop,
+        particles: sh.global_particles as usize,
+        qpoints: sh.global_qpoints as usize,
+        steps: sim.steps(),
+        dt: sim.dt(),
+        time: sim.time(),
+        wall,
+        setup_wall,
+        energy,
+        worst_balance: worst,
+        bytes: info.per_rank.iter().map(|r| r[3] as usize).sum(),
+        events_dropped: comm
+            .allgather(&[sim.events_dropped() as f64])
+            .iter()
+            .map(|v| v[0] as u64)
+            .sum(),
+        band: tracker,
+        digest: if me == 0 { Some(digest) } else { None },
+        dist: Some(info),
+    };
+    if let (0, Some(d)) = (me, dir) {
+        std::fs::write(d.join("summary.json"), crate::output::summary_json(&s))
+            .map_err(|e| format!("{}: {e}", d.join("summary.json").display()))?;
+    }
+    Ok(s)
+}
+
+/// Ranks as threads of one process, talking over channels (`--ranks N`, and the tests).
+pub mod local {
+    use super::Comm;
+    use std::cell::RefCell;
+    use std::sync::mpsc::{channel, Receiver, Sender};
+
+    /// One rank's end.
+    pub struct LocalComm {
+        rank: usize,
+        size: usize,
+        to: Vec<Sender<(usize, Vec<f64>)>>,
+        from: Receiver<(usize, Vec<f64>)>,
+        /// Messages that arrived ahead of the one awaited (per-sender order is kept).
+        early: RefCell<Vec<(usize, Vec<f64>)>>,
+    }
+
+    /// `n` connected ranks.
+    pub fn world(n: usize) -> Vec<LocalComm> {
+        let (txs, rxs): (Vec<_>, Vec<_>) = (0..n).map(|_| channel()).unzip();
+        rxs.into_iter()
+            .enumerate()
+            .map(|(rank, from)| LocalComm {
+                rank,
+                size: n,
+                to: txs.clone(),
+                from,
+                early: RefCell::new(Vec::new()),
+            })
+            .collect()
+    }
+
+    impl LocalComm {
+        fn send(&self, to: usize, v: Vec<f64>) {
+            // a closed receiver means that rank has already failed; its error is reported
+            let _ = self.to[to].send((self.rank, v));
+        }
+
+        fn recv(&self, from: usize) -> Vec<f64> {
+            let mut early = self.early.borrow_mut();
+            if let Some(k) = early.iter().position(|(f, _)| *f == from) {
+                return early.remove(k).1;
+            }
+            loop {
+                match self.from.recv() {
+                    Ok((f, v)) if f == from => return v,
+                    Ok(m) => early.push(m),
+                    Err(_) => return Vec::new(),
+                }
+            }
+        }
+    }
+
+    impl Comm for LocalComm {
+        fn rank(&self) -> usize {
+            self.rank
+        }
+        fn size(&self) -> usize {
+            self.size
+        }
+        fn exchange(&self, sends: &[(usize, &[f64])], recvs: &mut [(usize, &mut [f64])]) {
+            for (to, v) in sends {
+                self.send(*to, v.to_vec());
+            }
+            for (from, buf) in recvs.iter_mut() {
+                let v = self.recv(*from);
+                let n = v.len().min(buf.len());
+                buf[..n].copy_from_slice(&v[..n]);
+            }
+        }
+        fn allgather(&self, mine: &[f64]) -> Vec<Vec<f64>> {
+            for r in (0..self.size).filter(|&r| r != self.rank) {
+                self.send(r, mine.to_vec());
+            }
+            (0..self.size)
+                .map(|r| {
+                    if r == self.rank {
+                        mine.to_vec()
+                    } else {
+                        self.recv(r)
+                    }
+                })
+                .collect()
+        }
+        fn gather(&self, mine: &[f64]) -> Vec<Vec<f64>> {
+            if self.rank != 0 {
+                self.send(0, mine.to_vec());
+                return Vec::new();
+            }
+            (0..self.size)
+                .map(|r| if r == 0 { mine.to_vec() } else { self.recv(r) })
+                .collect()
+        }
+    }
+}
+
+/// Run `f(comm)` on `n` connected ranks, one thread each; rank 0's result.
+pub fn on_local_ranks<T: Send>(n: usize, f: impl Fn(&dyn Comm) -> T + Sync) -> T {
+    let comms = local::world(n);
+    std::thread::scope(|sc| {
+        let f = &f;
+        let hs: Vec<_> = comms.into_iter().map(|c| sc.spawn(move || f(&c))).collect();
+        let mut out: Vec<Option<T>> = hs.into_iter().map(|h| h.join().ok()).collect();
+        out.swap_remove(0).expect("rank 0 panicked")
+    })
+}
+
+/// Run `spec` split into `n` parts on `n` threads of this process (each part steps on one
+/// thread): rank 0's summary.
+pub fn run_local(
+    case: &str,
+    spec: SceneSpec,
+    opts: &RunOptions,
+    n: usize,
+    dir: Option<&Path>,
+) -> Result<Summary, String> {
+    let mut opts = opts.clone();
+    opts.threads = 1;
+    on_local_ranks(n, |c| run(case, spec.clone(), &opts, c, dir))
+}
+
+/// Build `spec` split over `comm` and take `steps` steps (no outputs): the digest (on rank 0)
+/// or the agreed error. The determinism tests' distributed counterpart of
+/// `Sim::new` + `step` + `digest`.
+pub fn digest_after(spec: SceneSpec, steps: u64, comm: &dyn Comm) -> Result<(u64, u64), String> {
+    let scene = Scene::new_checked(spec).map_err(|e| e.to_string())?;
+    let part = Part {
+        rank: comm.rank() as u32,
+        ranks: comm.size() as u32,
+    };
+    let mut scratch = vec![0u32; 2 * scene.sites() as usize];
+    let plan = Plan::new_part(&scene, part, &mut scratch).map_err(|e| e.to_string())?;
+    drop(scratch);
+    let mut f64s = vec![0.0f64; plan.f64_words()];
+    let mut u32s = vec![0u32; plan.u32_words()];
+    let mut sim = Sim::with_plan(scene, plan, &mut f64s, &mut u32s).map_err(|e| e.to_string())?;
+    let h = halo(&sim, comm);
+    exchange_field(sim.masses_mut(), 1, &h, comm);
+    let dim = sim.dim();
+    for _ in 0..steps {
+        let r = sim.step();
+        agree(r, comm).map_err(|e| e.to_string())?;
+        exchange_field(sim.accelerations_mut(), dim, &h, comm);
+    }
+    let pending = events(&mut sim, comm);
+    Ok(digest(&sim, &pending, comm))
+}

@@ -1,0 +1,207 @@
+//! Split runs (the distributed code path, with ranks as threads of this process): the same
+//! case gives the single-process bits for any number of parts, through the viscoplastic,
+//! band and erosion paths, in 2D and 3D. The MPI transport is checked by `host-cli/tests/mpi.rs`.
+
+use shearband_core::presets::{preset, PresetOptions};
+use shearband_core::{Part, Plan, Scene, SceneSpec, Sim};
+use shearband_host::dist::{self, Comm};
+use shearband_host::run::{self, RunOptions};
+use shearband_tests::cases::*;
+
+/// The single-process digest after `steps` steps and the number of eroded points.
+fn serial(spec: SceneSpec, steps: u64) -> ((u64, u64), usize) {
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = shearband_host::Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    for _ in 0..steps {
+        sim.step().unwrap();
+    }
+    let eroded = sim
+        .phases()
+        .iter()
+        .filter(|&&p| p == shearband_core::Phase::Cleaved as u32)
+        .count();
+    (sim.digest(), eroded)
+}
+
+fn split(spec: SceneSpec, steps: u64, n: usize) -> (u64, u64) {
+    dist::on_local_ranks(n, |c: &dyn Comm| dist::digest_after(spec.clone(), steps, c)).unwrap()
+}
+
+const SMOKE_DX: f64 = 0.2e-3;
+const SMOKE_STEPS: u64 = 176;
+
+fn block3d_fine() -> SceneSpec {
+    preset(
+        "plane-wave",
+        PresetOptions {
+            spacing: Some(1.5e-3),
+            dim: 3,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+fn chunks(spec: &SceneSpec) -> u32 {
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    shearband_core::part::share(&scene, Part::WHOLE)
+        .map(|s| s.p_chunks.1)
+        .unwrap()
+}
+
+#[test]
+fn one_part_is_the_pinned_single_process_run() {
+    // ranks = 1 takes the distributed driver (halo, agreement, gathered digest) over the
+    // whole scene: the pinned digests of tests/determinism.rs
+    assert_eq!(split(zrr33(), 300, 1), ZRR33);
+    assert_eq!(split(cleave(), 35, 1), CLEAVE);
+    assert_eq!(split(block3d(), 10, 1), BLOCK3D);
+}
+
+#[test]
+fn zrr_split_gives_the_pinned_bits_for_any_part_count() {
+    // 2 mm zrr, 300 steps: elastic, viscoplastic and band-onset paths, the impact boundary
+    // (solved by every part) and events merged across parts
+    let c = chunks(&zrr33());
+    assert!(c >= 3, "zrr at 2 mm has {c} particle chunks");
+    for n in [2, c as usize] {
+        assert_eq!(split(zrr33(), 300, n), ZRR33, "zrr split into {n} parts");
+    }
+}
+
+#[test]
+fn erosion_and_3d_split_match_the_single_process_run() {
+    // smoke at 1 mm with a low cleavage stress erodes cells (cell rule across a part's halo)
+    let mut spec = preset(
+        "smoke",
+        PresetOptions {
+            spacing: Some(SMOKE_DX),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    spec.material.sigma_cr = 2.5e9;
+    assert!(chunks(&spec) >= 3, "{} chunks", chunks(&spec));
+    let (want, eroded) = serial(spec.clone(), SMOKE_STEPS);
+    assert!(eroded > 0, "the case erodes");
+    for n in [2, 3] {
+        assert_eq!(
+            split(spec.clone(), SMOKE_STEPS, n),
+            want,
+            "eroding smoke in {n} parts"
+        );
+    }
+    let b = block3d_fine();
+    assert!(chunks(&b) >= 3);
+    let (want, _) = serial(b.clone(), 12);
+    for n in [2, 3] {
+        assert_eq!(split(b.clone(), 12, n), want, "3D block in {n} parts");
+    }
+    // the notched plate in 3D (the slot cuts through the thickness; impact face on a part)
+    let z = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(4e-3),
+            dim: 3,
+            velocity: Some(33.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(chunks(&z) >= 2);
+    let (want, _) = serial(z.clone(), 60);
+    assert_eq!(split(z, 60, 2), want, "3D zrr in 2 parts");
+}
+
+#[test]
+fn parts_own_every_particle_and_point_exactly_once() {
+    let scene = Scene::new_checked(zrr33()).unwrap();
+    let whole = Plan::new(&scene);
+    let n = 3u32;
+    let mut scratch = vec![0u32; 2 * scene.sites() as usize];
+    let (mut np, mut nq, mut kept) = (0u32, 0u32, 0u32);
+    let mut last = (0u32, 0u32);
+    for r in 0..n {
+        let p = Plan::new_part(&scene, Part { rank: r, ranks: n }, &mut scratch).unwrap();
+        let s = p.share;
+        assert_eq!(
+            (s.particles.0, s.qpoints.0),
+            last,
+            "rank {r} starts where {} ended",
+            r.max(1) - 1
+        );
+        last = (s.particles.1, s.qpoints.1);
+        np += s.particles.1 - s.particles.0;
+        nq += s.qpoints.1 - s.qpoints.0;
+        kept += p.particles;
+        assert!(p.particles >= s.particles.1 - s.particles.0);
+        assert!(p.qpoints >= s.qpoints.1 - s.qpoints.0);
+    }
+    assert_eq!((np, nq), (whole.particles, whole.qpoints));
+    // a halo exists, and it is not the whole plate on every part
+    assert!(kept > whole.particles && kept < n * whole.particles);
+}
+
+#[test]
+fn too_many_parts_is_a_clear_error() {
+    let scene = Scene::new_checked(tiny()).unwrap();
+    let mut scratch = vec![0u32; 2 * scene.sites() as usize];
+    let e = Plan::new_part(&scene, Part { rank: 0, ranks: 2 }, &mut scratch).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("cannot split the scene into 2 parts"), "{msg}");
+    let e = Plan::new_part(&scene, Part { rank: 2, ranks: 2 }, &mut scratch).unwrap_err();
+    assert!(matches!(e, shearband_core::BuildError::Partition { .. }));
+    let e = Plan::new_part(&scene, Part { rank: 0, ranks: 1 }, &mut []).map(|_| ());
+    assert!(e.is_ok(), "the whole scene needs no scratch");
+}
+
+#[test]
+fn a_split_run_reports_what_the_single_process_run_reports() {
+    // the full driver: outputs, band tracking, events, energies and the outcome
+    let mut spec = zrr33();
+    spec.end_time = 60e-6;
+    spec.output_interval = 10e-6;
+    let dir = std::env::temp_dir().join(format!("sb-split-{}", std::process::id()));
+    let mut out = shearband_host::output::Outputs::new(shearband_host::output::OutputSpec {
+        dir: dir.join("single"),
+        csv: false,
+        vtu_every: None,
+        plots: false,
+        mcap: None,
+        summary_json: None,
+        case_toml: String::new(),
+        dim3: false,
+    })
+    .unwrap();
+    let opts = RunOptions::default();
+    let one = run::run("zrr", spec.clone(), &opts, &mut out).unwrap();
+    let three = dist::run_local("zrr", spec, &opts, 3, Some(&dir)).unwrap();
+    assert_eq!(one.digest, three.digest);
+    assert_eq!(one.steps, three.steps);
+    assert_eq!(one.band.outcome, three.band.outcome);
+    assert_eq!(one.band.initiation, three.band.initiation);
+    assert_eq!(one.band.length, three.band.length);
+    assert_eq!(one.band.peak_temperature, three.band.peak_temperature);
+    // energies are summed per chunk and then in chunk order in both
+    assert_eq!(one.energy.kinetic.to_bits(), three.energy.kinetic.to_bits());
+    assert_eq!(
+        one.energy.internal.to_bits(),
+        three.energy.internal.to_bits()
+    );
+    let info = three.dist.unwrap();
+    assert_eq!(info.ranks, 3);
+    assert!(
+        info.per_rank.iter().all(|r| r[4] > 0),
+        "every part sends halo data"
+    );
+    let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    assert_eq!(
+        hist.lines().count(),
+        1 + 7,
+        "header + outputs at 0, 10, ..., 60 us"
+    );
+    let sum = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert!(sum.contains("\"ranks\": 3"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
