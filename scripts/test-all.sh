@@ -17,6 +17,11 @@ done
 need_apt=()
 command -v qemu-system-arm >/dev/null 2>&1 || need_apt+=(qemu-system-arm)
 [ -x /usr/bin/chromium ] || need_apt+=(chromium)
+# MPI for the distributed runs' test (host `mpi` feature: Open MPI, and libclang for the
+# bindings the mpi crate generates)
+command -v mpirun >/dev/null 2>&1 || need_apt+=(openmpi-bin)
+command -v mpicc >/dev/null 2>&1 || need_apt+=(libopenmpi-dev)
+ls /usr/lib/llvm-*/lib/libclang.so >/dev/null 2>&1 || need_apt+=(libclang-dev clang)
 if [ ${#need_apt[@]} -gt 0 ]; then
   step "apt: ${need_apt[*]}"
   if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
@@ -48,8 +53,8 @@ fi
 step "format"
 cargo fmt --all -- --check
 
-step "clippy (host crates, -D warnings)"
-cargo clippy --workspace --all-targets --quiet -- -D warnings
+step "clippy (host crates with the mpi feature, -D warnings)"
+cargo clippy --workspace --all-targets --features shearband-cli/mpi --quiet -- -D warnings
 
 step "core for wasm32 and thumbv7em (never --workspace: host crates need std)"
 cargo build --quiet -p shearband-core --target wasm32-unknown-unknown --release
@@ -69,4 +74,4 @@ cargo test --quiet --profile dev -p shearband-tests --test determinism -- pinned
 # any are written.)
 
 step "tests"
-cargo nextest run --workspace --no-fail-fast
+cargo nextest run --workspace --features shearband-cli/mpi --no-fail-fast

@@ -76,7 +76,7 @@ impl core::fmt::Display for BuildError {
             }
             BuildError::Partition { ranks, chunks } => write!(
                 f,
-                "cannot split the scene into {ranks} parts: it has {chunks} particle chunks of {} particles (use at most {chunks} ranks)",
+                "cannot split the scene into {ranks} parts: a part owns whole chunks of up to {} particles and this scene has {chunks} (use at most {chunks} parts, or a finer spacing)",
                 crate::exec::PARTICLE_CHUNK
             ),
             BuildError::Scratch { needed } => {

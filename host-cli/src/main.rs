@@ -32,7 +32,7 @@ use shearband_core::presets::{self, PresetOptions};
 use shearband_core::SceneSpec;
 use shearband_host::case::CaseFile;
 use shearband_host::output::{OutputSpec, Outputs};
-use shearband_host::run::{run, RunOptions, Stop, INTERRUPTED};
+use shearband_host::run::{run, RunOptions, Stop, Summary, INTERRUPTED};
 use shearband_host::units::{parse, Unit};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -95,6 +95,12 @@ enum Cmd {
         /// Worker threads (0: all cores). Results are bit-identical for any count.
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Split the run into this many parts, one thread each, in this process: the
+        /// distributed code path without MPI (bit-identical to one part). Under `mpirun`
+        /// (built with `--features mpi`) the parts are the MPI ranks instead. Split runs write
+        /// summary.json, history.csv and events.csv (no MCAP, snapshots or plots yet).
+        #[arg(long, default_value_t = 1)]
+        ranks: usize,
         /// Write the end-of-run summary as JSON here too.
         #[arg(long)]
         summary_json: Option<PathBuf>,
@@ -683,6 +689,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             no_plots,
             stop_when_decided,
             quiet,
+            ranks,
         } => {
             let (name, spec) = load(&case)?;
             let v = spec
@@ -697,6 +704,17 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     if spec.dim == 3 { "-3d" } else { "" }
                 ))
             });
+            let opts = RunOptions {
+                threads,
+                progress: !quiet,
+                stop_when_decided,
+                ..Default::default()
+            };
+            if let Some(code) =
+                split_run(&name, &spec, &opts, ranks, &dir, summary_json.as_deref())?
+            {
+                return Ok(code);
+            }
             let vtu =
                 parse(&vtu_every, Unit::Time).map_err(|e| Fail(2, format!("--vtu-every {e}")))?;
             let ospec = OutputSpec {
@@ -716,81 +734,9 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             let mut outputs = Outputs::new(ospec).map_err(|e| Fail(3, e.to_string()))?;
             let _ =
                 ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
-            let opts = RunOptions {
-                threads,
-                progress: !quiet,
-                stop_when_decided,
-                ..Default::default()
-            };
             let s = run(&name, spec, &opts, &mut outputs)
                 .map_err(|e| Fail(if e.starts_with("invalid case") { 2 } else { 3 }, e))?;
-            let b = &s.band;
-            let e = &s.energy;
-            say!(
-                "case        {} ({}D), V = {} m/s",
-                s.case,
-                s.dim,
-                s.velocity
-            );
-            say!(
-                "outcome     {}{}",
-                b.outcome.name(),
-                b.decided_at
-                    .map(|t| format!(" (decided at {:.1} us)", t * 1e6))
-                    .unwrap_or_default()
-            );
-            say!(
-                "band        initiation {}, length {:.1} mm, tip ({:.1}, {:.1}) mm, peak speed {:.0} m/s",
-                b.initiation.map(|t| format!("{:.1} us", t * 1e6)).unwrap_or("none".into()),
-                b.length * 1e3,
-                b.tip[0] * 1e3,
-                b.tip[1] * 1e3,
-                b.peak_speed
-            );
-            if let Some((t, at)) = b.first_cleavage {
-                say!(
-                    "cleavage    first at {:.1} us, ({:.1}, {:.1}) mm{}",
-                    t * 1e6,
-                    at[0] * 1e3,
-                    at[1] * 1e3,
-                    b.cleavage_angle
-                        .map(|a| format!(", angle {a:.0} deg"))
-                        .unwrap_or_default()
-                );
-            }
-            if let Some((t, at)) = b.running_tip_cleavage {
-                say!(
-                    "            at the tip of the running band from {:.1} us, ({:.1}, {:.1}) mm (the band went on)",
-                    t * 1e6,
-                    at[0] * 1e3,
-                    at[1] * 1e3
-                );
-            }
-            say!(
-                "temperature peak {:.0} K (rise {:.0} K)",
-                b.peak_temperature,
-                b.peak_temperature - 293.0
-            );
-            say!(
-                "energy      external {:.3e} J = kinetic {:.3e} + internal {:.3e} (dissipated {:.3e}, eroded {:.3e}); balance {:.2e} (worst {:.2e})",
-                e.external,
-                e.kinetic,
-                e.internal,
-                e.dissipated,
-                e.eroded,
-                if e.external != 0.0 { e.balance() / e.external } else { 0.0 },
-                s.worst_balance
-            );
-            say!(
-                "run         {} particles, {} Gauss points, {} steps of {:.3e} s, wall {:.1} s (set-up {:.1} s), {:.2} M particle-steps/s",
-                s.particles,
-                s.qpoints,
-                s.steps,
-                s.dt,
-                s.wall,
-                s.setup_wall,
-                s.particles as f64 * s.steps as f64 / s.wall.max(1e-9) / 1e6
-            );
+            print_summary(&s);
             say!("files:");
             for f in outputs.files() {
                 say!("  {}", f.display());
@@ -960,4 +906,166 @@ fn bench_main(
         );
     }
     Ok(())
+}
+
+/// Whether this process was started by an MPI launcher (Open MPI, MPICH/Hydra, PMIx).
+fn under_mpirun() -> bool {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some())
+}
+
+/// A split run (`--ranks N > 1`, or any run under `mpirun`): `Some(exit code)` when it ran.
+fn split_run(
+    name: &str,
+    spec: &SceneSpec,
+    opts: &RunOptions,
+    ranks: usize,
+    dir: &std::path::Path,
+    summary_json: Option<&std::path::Path>,
+) -> Result<Option<u8>, Fail> {
+    let fail = |e: String| Fail(if e.starts_with("invalid case") { 2 } else { 3 }, e);
+    let s = if under_mpirun() {
+        #[cfg(feature = "mpi")]
+        {
+            let comm = shearband_host::dist::mpi_comm::MpiComm::init()
+                .ok_or_else(|| Fail(3, "MPI could not be initialised".into()))?;
+            let mut o = opts.clone();
+            o.progress &= shearband_host::dist::Comm::rank(&comm) == 0;
+            let s = shearband_host::dist::run(name, spec.clone(), &o, &comm, Some(dir))
+                .map_err(fail)?;
+            if shearband_host::dist::Comm::rank(&comm) != 0 {
+                return Ok(Some(exit_code(&s.stop)));
+            }
+            s
+        }
+        #[cfg(not(feature = "mpi"))]
+        {
+            return Err(Fail(
+                2,
+                "started by mpirun, but this shearband was built without MPI: rebuild with `cargo build --release --features mpi` (or run without mpirun; `--ranks N` splits the run in one process)".into(),
+            ));
+        }
+    } else if ranks > 1 {
+        shearband_host::dist::run_local(name, spec.clone(), opts, ranks, Some(dir)).map_err(fail)?
+    } else {
+        return Ok(None);
+    };
+    if let Some(p) = summary_json {
+        std::fs::write(p, shearband_host::output::summary_json(&s))
+            .map_err(|e| Fail(3, format!("{}: {e}", p.display())))?;
+    }
+    print_summary(&s);
+    say!("files:");
+    for f in ["summary.json", "history.csv", "events.csv"] {
+        say!("  {}", dir.join(f).display());
+    }
+    Ok(Some(exit_code(&s.stop)))
+}
+
+/// The exit code of a run that ended with `stop`.
+fn exit_code(stop: &Stop) -> u8 {
+    match stop {
+        Stop::Finished | Stop::Decided => 0,
+        Stop::Interrupted => 130,
+        Stop::Failed(e) => {
+            eprintln!("error: {e}\n(outputs are complete up to the last output step)");
+            1
+        }
+        Stop::DiskFull => 3,
+    }
+}
+
+/// The end-of-run report on stdout (shared by single-process and distributed runs).
+fn print_summary(s: &Summary) {
+    let b = &s.band;
+    let e = &s.energy;
+    say!(
+        "case        {} ({}D), V = {} m/s",
+        s.case,
+        s.dim,
+        s.velocity
+    );
+    say!(
+        "outcome     {}{}",
+        b.outcome.name(),
+        b.decided_at
+            .map(|t| format!(" (decided at {:.1} us)", t * 1e6))
+            .unwrap_or_default()
+    );
+    say!(
+        "band        initiation {}, length {:.1} mm, tip ({:.1}, {:.1}) mm, peak speed {:.0} m/s",
+        b.initiation
+            .map(|t| format!("{:.1} us", t * 1e6))
+            .unwrap_or("none".into()),
+        b.length * 1e3,
+        b.tip[0] * 1e3,
+        b.tip[1] * 1e3,
+        b.peak_speed
+    );
+    if let Some((t, at)) = b.first_cleavage {
+        say!(
+            "cleavage    first at {:.1} us, ({:.1}, {:.1}) mm{}",
+            t * 1e6,
+            at[0] * 1e3,
+            at[1] * 1e3,
+            b.cleavage_angle
+                .map(|a| format!(", angle {a:.0} deg"))
+                .unwrap_or_default()
+        );
+    }
+    if let Some((t, at)) = b.running_tip_cleavage {
+        say!(
+            "            at the tip of the running band from {:.1} us, ({:.1}, {:.1}) mm (the band went on)",
+            t * 1e6,
+            at[0] * 1e3,
+            at[1] * 1e3
+        );
+    }
+    say!(
+        "temperature peak {:.0} K (rise {:.0} K)",
+        b.peak_temperature,
+        b.peak_temperature - 293.0
+    );
+    say!(
+        "energy      external {:.3e} J = kinetic {:.3e} + internal {:.3e} (dissipated {:.3e}, eroded {:.3e}); balance {:.2e} (worst {:.2e})",
+        e.external,
+        e.kinetic,
+        e.internal,
+        e.dissipated,
+        e.eroded,
+        if e.external != 0.0 { e.balance() / e.external } else { 0.0 },
+        s.worst_balance
+    );
+    say!(
+        "run         {} particles, {} Gauss points, {} steps of {:.3e} s, wall {:.1} s (set-up {:.1} s), {:.2} M particle-steps/s",
+        s.particles,
+        s.qpoints,
+        s.steps,
+        s.dt,
+        s.wall,
+        s.setup_wall,
+        s.particles as f64 * s.steps as f64 / s.wall.max(1e-9) / 1e6
+    );
+    if let Some((n, d)) = s.digest {
+        say!("digest      {n}:{d:016x} (state bits at the end; the same for any thread or rank count)");
+    }
+    if let Some(di) = &s.dist {
+        let halo: u64 = di.per_rank.iter().map(|r| r[4]).sum();
+        say!(
+            "ranks       {} parts; halo {:.1} kB sent per step in all; per rank: {}",
+            di.ranks,
+            halo as f64 / 1e3,
+            di.per_rank
+                .iter()
+                .map(|r| format!(
+                    "{} own / {} kept particles, {:.1} MiB",
+                    r[1],
+                    r[0],
+                    r[3] as f64 / 1048576.0
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
 }
