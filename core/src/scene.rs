@@ -361,7 +361,49 @@ pub struct Block {
     pub first: u32,
 }
 
+/// Columns per side of a tile of the site order (see [`Block::offset`]).
+pub const TILE: u32 = 32;
+
 impl Block {
+    /// Position of cell `(i, j, k)` in the block's site order: the columns (cells stacked
+    /// along z) are numbered in tiles of `TILE × TILE` columns, tiles along x within a tile
+    /// row, tile rows along y, and each column's cells are consecutive. So any contiguous
+    /// range of sites is a compact patch of columns through the whole thickness: a
+    /// distributed run's parts ([`crate::part`]) are boxes, not thin slabs, and the
+    /// neighbours of a point lie close together in memory.
+    #[inline]
+    pub fn offset(&self, i: u32, j: u32, k: u32) -> u32 {
+        let [nx, ny, nz] = self.cells;
+        let (tj, jj) = (j / TILE, j % TILE);
+        let (ti, ii) = (i / TILE, i % TILE);
+        let hj = TILE.min(ny - tj * TILE);
+        let wi = TILE.min(nx - ti * TILE);
+        (tj * TILE * nx + ti * TILE * hj + jj * wi + ii) * nz + k
+    }
+
+    /// Cell coordinates of position `l` in the block's site order (inverse of
+    /// [`Block::offset`]).
+    #[inline]
+    pub fn coords(&self, l: u32) -> [u32; 3] {
+        let [nx, ny, nz] = self.cells;
+        let (c, k) = (l / nz, l % nz);
+        let row = TILE * nx;
+        let tj = c / row;
+        let r = c - tj * row;
+        let hj = TILE.min(ny - tj * TILE);
+        let ti = r / (TILE * hj);
+        let r = r - ti * TILE * hj;
+        let wi = TILE.min(nx - ti * TILE);
+        [ti * TILE + r % wi, tj * TILE + r / wi, k]
+    }
+
+    /// The row-major index of cell `(i, j, k)` (x fastest): the key of the jitter hash, so
+    /// jittered layouts do not depend on the site order.
+    #[inline]
+    fn row_major(&self, ijk: [u32; 3]) -> u32 {
+        self.first + (ijk[2] * self.cells[1] + ijk[1]) * self.cells[0] + ijk[0]
+    }
+
     fn sites(&self) -> u32 {
         self.cells[0] * self.cells[1] * self.cells[2]
     }
@@ -652,7 +694,7 @@ impl Scene {
     /// Site of coarse cell `(i, j, k)`.
     #[inline]
     pub fn site(&self, i: u32, j: u32, k: u32) -> u32 {
-        (k * self.cells[1] + j) * self.cells[0] + i
+        self.blocks[0].first + self.blocks[0].offset(i, j, k)
     }
 
     /// Block index and cell coordinates of a site.
@@ -663,10 +705,7 @@ impl Scene {
             bi -= 1;
         }
         let b = &self.blocks[bi];
-        let l = s - b.first;
-        let i = l % b.cells[0];
-        let r = l / b.cells[0];
-        (bi, [i, r % b.cells[1], r / b.cells[1]])
+        (bi, b.coords(s - b.first))
     }
 
     /// Whether a site of block `bi` is replaced by the next finer block.
@@ -722,7 +761,7 @@ impl Scene {
         if self.spec.jitter > 0.0 && !self.on_outer_layer(s) {
             let h = self.cell_size(s);
             for d in 0..self.dim() {
-                let r = hash_unit(self.spec.seed, s, d as u32);
+                let r = hash_unit(self.spec.seed, self.blocks[bi].row_major(ijk), d as u32);
                 x[d] += (2.0 * r - 1.0) * self.spec.jitter * h[d];
             }
         }
@@ -905,7 +944,7 @@ impl Scene {
             for k in lo[2]..=hi[2] {
                 for j in lo[1]..=hi[1] {
                     for i in lo[0]..=hi[0] {
-                        let s = b.first + (k * b.cells[1] + j) * b.cells[0] + i;
+                        let s = b.first + b.offset(i, j, k);
                         if let Some(p) = self.particle_at(s) {
                             let inside = (0..dim).all(|d| libm::fabs(x[d] - p[d]) < r[d]);
                             if inside && !self.blocked(x, &p) {
@@ -934,7 +973,7 @@ impl Scene {
                         if self.in_hole(bi, [i, j, k]) {
                             continue;
                         }
-                        let t = b.first + (k * b.cells[1] + j) * b.cells[0] + i;
+                        let t = b.first + b.offset(i, j, k);
                         if t != s {
                             f(t);
                         }

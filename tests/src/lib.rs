@@ -10,11 +10,11 @@ pub mod cases {
     pub const TINY_PLANE_WAVE: (u64, u64) = (6753, 0x9e5b_5e86_e990_73ad);
 
     /// `zrr` at 2 mm, 33 m/s, 300 steps (51 µs): viscoplastic, past band initiation (~42 µs).
-    pub const ZRR33: (u64, u64) = (135003, 0x9eb7_27cc_f9b9_c786);
+    pub const ZRR33: (u64, u64) = (135003, 0x236b_f25e_7937_7f19);
     /// `smoke` with σ_cr = 2.5 GPa, 35 steps: past cleavage (the erosion path).
     pub const CLEAVE: (u64, u64) = (5415, 0x1ee0_3081_9e52_e0e6);
     /// `plane-wave` in 3D at 4 mm (a 25 × 5 × 4 block with rollers), 10 steps.
-    pub const BLOCK3D: (u64, u64) = (52503, 0xf523_b630_d4fb_fb53);
+    pub const BLOCK3D: (u64, u64) = (52503, 0x1dd6_678f_62c5_0e27);
 
     /// The zrr case of [`ZRR33`].
     pub fn zrr33() -> SceneSpec {

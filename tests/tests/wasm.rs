@@ -67,7 +67,7 @@ fn wasm_under_node_gives_the_native_bits() {
             300,
             0.0,
             2,
-            (135003, 0x9eb7_27cc_f9b9_c786),
+            (135003, 0x236b_f25e_7937_7f19),
         ),
         (
             "smoke",
@@ -85,7 +85,7 @@ fn wasm_under_node_gives_the_native_bits() {
             10,
             0.0,
             3,
-            (52503, 0xf523_b630_d4fb_fb53),
+            (52503, 0x1dd6_678f_62c5_0e27),
         ),
     ];
     for (preset, v, dx, steps, scr, dim, pinned) in cases {
