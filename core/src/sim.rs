@@ -135,7 +135,8 @@ pub struct Sim<'a> {
     pub(crate) nbr: &'a mut [u32],
     /// Start of point `q`'s entries in `nbr` and `grad` (`Q + 1` offsets).
     pub(crate) qoff: &'a mut [u32],
-    /// The Gauss point of each (point, particle) pair: the force gather's way back.
+    /// The Gauss point of each entry of `p2q` (the force gather's way back), stored in the
+    /// gather's order so it is read sequentially.
     pub(crate) pair_q: &'a mut [u32],
     pub(crate) qp_cell: &'a mut [u32],
     pub(crate) phase: &'a mut [u32],
@@ -464,7 +465,7 @@ impl<'a> Sim<'a> {
                 let p = self.nbr[e] as usize;
                 let c = self.p2q_off[p + 1] as usize;
                 self.p2q[c] = e as u32;
-                self.pair_q[e] = qp as u32;
+                self.pair_q[c] = qp as u32;
                 self.p2q_off[p + 1] += 1;
             }
         }
@@ -1602,9 +1603,9 @@ struct ForceChunk<'s> {
 #[inline(always)]
 fn force_particle<const D: usize>(ctx: &ForceCtx<'_>, p: usize) -> [f64; D] {
     let mut f = [0.0f64; D];
-    for &slot in &ctx.p2q[ctx.p2q_off[p] as usize..ctx.p2q_off[p + 1] as usize] {
-        let slot = slot as usize;
-        let q = ctx.pair_q[slot] as usize;
+    let (c0, c1) = (ctx.p2q_off[p] as usize, ctx.p2q_off[p + 1] as usize);
+    for (&slot, &q) in ctx.p2q[c0..c1].iter().zip(&ctx.pair_q[c0..c1]) {
+        let (slot, q) = (slot as usize, q as usize);
         let g = &ctx.grad[slot * D..slot * D + D];
         let pw = &ctx.pw[q * D * D..(q + 1) * D * D];
         for i in 0..D {
