@@ -406,3 +406,46 @@ fn temperature_limit_stops_a_runaway() {
     // the point named is hot and at the notch tip's side of the plate
     assert!(e.at[0] > 0.04 && e.at[0] < 0.06, "{e}");
 }
+
+/// The band fluid's viscous stress `μD` has an explicit stability limit of its own,
+/// `Δt ≲ C ρ h² / μ` (a diffusion limit, unlike the wave limit `Δt ∝ h`): past it the fluid
+/// points run away thermally while the global balance barely moves, and the temperature limit
+/// stops the run. Measured on the notched `smoke` plate at 0.125 mm, forced into band fluid early
+/// (ε₁ = 0.005, ε₂ = 0.01), 60 m/s: at Δt = 0.5 h/c_d the run is stable for μ = 8000 Pa s and
+/// runs away for 16 000; at half the step 16 000 is stable (C ≈ 0.7-1.4; docs/validation.md).
+/// The default μ = 500 is 16-32× below the threshold at this spacing.
+#[test]
+fn band_fluid_viscous_step_limit() {
+    let run = |mu: f64, c: f64| {
+        let mut s = preset(
+            "smoke",
+            PresetOptions {
+                spacing: Some(0.125e-3),
+                velocity: Some(60.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        s.material.eps1 = 0.005;
+        s.material.eps2 = 0.01;
+        s.material.viscosity = mu;
+        s.dt_safety = c;
+        for b in s.boundaries.iter_mut() {
+            b.hold_until = 6e-6;
+        }
+        let scene = Scene::new_checked(s).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        let mut fluid = 0u64;
+        while sim.time() < 4e-6 {
+            sim.step()?;
+            fluid = fluid.max(sim.path_counts().fluid);
+        }
+        Ok::<u64, StepError>(fluid)
+    };
+    let f = run(8000.0, 0.5).expect("μ = 8000 is inside the limit at Δt = 0.5 h/c_d");
+    assert!(f > 100, "the case makes band fluid ({f} points)");
+    let e = run(16000.0, 0.5).expect_err("μ = 16 000 is past the limit");
+    assert_eq!(e.quantity, Quantity::Temperature, "{e}");
+    run(16000.0, 0.25).expect("half the step is inside the limit again");
+}
