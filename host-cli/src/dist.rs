@@ -335,15 +335,57 @@ pub fn digest(sim: &Sim<'_>, pending: &[Event], comm: &dyn Comm) -> (u64, u64) {
     (h.count(), h.finish())
 }
 
+/// Write this part's own particles as `snap_<k>_r<rank>.vtu`; rank 0 also writes the
+/// `snap_<k>.pvtu` index of all pieces (ParaView opens it as one data set).
+fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<String, String> {
+    let all = crate::output::particle_fields(sim);
+    let own = sim.owned_particles();
+    let f = crate::output::ParticleFields {
+        pos: all.pos[3 * own.start..3 * own.end].to_vec(),
+        dtemp: all.dtemp[own.clone()].to_vec(),
+        ebar: all.ebar[own.clone()].to_vec(),
+        rate: all.rate[own.clone()].to_vec(),
+        mises: all.mises[own.clone()].to_vec(),
+        state: all.state[own].to_vec(),
+    };
+    let me = comm.rank();
+    let piece = format!("snap_{k:06}_r{me}.vtu");
+    let g = crate::guard::DiskGuard::none();
+    crate::output::write_vtu(&dir.join(&piece), &f, &g)
+        .map_err(|e| format!("{}: {e}", dir.join(&piece).display()))?;
+    let index = format!("snap_{k:06}.pvtu");
+    if me == 0 {
+        let mut x = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <PUnstructuredGrid GhostLevel=\"0\">\n    <PPointData Scalars=\"temperature_rise\">\n");
+        for n in [
+            "temperature_rise",
+            "eff_plastic_strain",
+            "strain_rate",
+            "von_mises",
+        ] {
+            x += &format!("      <PDataArray type=\"Float32\" Name=\"{n}\"/>\n");
+        }
+        x += "      <PDataArray type=\"UInt8\" Name=\"state\"/>\n    </PPointData>\n    <PPoints>\n      <PDataArray type=\"Float64\" NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+        for r in 0..comm.size() {
+            x += &format!("    <Piece Source=\"snap_{k:06}_r{r}.vtu\"/>\n");
+        }
+        x += "  </PUnstructuredGrid>\n</VTKFile>\n";
+        std::fs::write(dir.join(&index), x)
+            .map_err(|e| format!("{}: {e}", dir.join(&index).display()))?;
+    }
+    Ok(index)
+}
+
 /// Run `spec` split over `comm`'s ranks. Rank 0 writes `summary.json`, `history.csv` and
 /// `events.csv` into `dir` (when given) and returns the summary; the others return theirs
-/// with the same values.
+/// with the same values. With `vtu_every`, every rank writes its own particles as a VTU piece
+/// at that interval and rank 0 the `.pvtu` indices and `snapshots.pvd`.
 pub fn run(
     case: &str,
     spec: SceneSpec,
     opts: &RunOptions,
     comm: &dyn Comm,
     dir: Option<&Path>,
+    vtu_every: Option<f64>,
 ) -> Result<Summary, String> {
     let me = comm.rank();
     let velocity = spec
@@ -419,9 +461,13 @@ pub fn run(
     let every = sim.scene().spec().output_interval;
     let p = pool(opts.threads);
     let ex = Rayon { pool: &p };
+    if let Some(d) = dir {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
+    let mut snaps: Vec<(f64, String)> = Vec::new();
+    let mut next_vtu = 0.0;
     let mut files = match (me, dir) {
         (0, Some(d)) => {
-            std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
             let open = |n: &str| {
                 std::fs::File::create(d.join(n))
                     .map(std::io::BufWriter::new)
@@ -448,6 +494,13 @@ pub fn run(
         }
         track(sim, tracker, comm);
         let e = energy(sim, comm);
+        if let (Some(d), Some(every)) = (dir, vtu_every) {
+            if sim.time() + 0.5 * sim.dt() >= next_vtu {
+                let idx = write_pieces(sim, d, snaps.len(), comm)?;
+                snaps.push((sim.time(), idx));
+                next_vtu += every;
+            }
+        }
         if let Some((hist, ev)) = files.as_mut() {
             let io = |r: std::io::Result<()>| r.map_err(|e| format!("output: {e}"));
             io(writeln!(
@@ -597,6 +650,18 @@ pub fn run(
     if let (0, Some(d)) = (me, dir) {
         std::fs::write(d.join("summary.json"), crate::output::summary_json(&s))
             .map_err(|e| format!("{}: {e}", d.join("summary.json").display()))?;
+        if !snaps.is_empty() {
+            let mut x = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
+            for (t, name) in &snaps {
+                x += &format!(
+                    "    <DataSet timestep=\"{:.6}\" group=\"\" part=\"0\" file=\"{name}\"/>\n",
+                    t * 1e6
+                );
+            }
+            x += "  </Collection>\n</VTKFile>\n";
+            std::fs::write(d.join("snapshots.pvd"), x)
+                .map_err(|e| format!("{}: {e}", d.join("snapshots.pvd").display()))?;
+        }
     }
     Ok(s)
 }
@@ -825,10 +890,11 @@ pub fn run_local(
     opts: &RunOptions,
     n: usize,
     dir: Option<&Path>,
+    vtu_every: Option<f64>,
 ) -> Result<Summary, String> {
     let mut opts = opts.clone();
     opts.threads = 1;
-    on_local_ranks(n, |c| run(case, spec.clone(), &opts, c, dir))
+    on_local_ranks(n, |c| run(case, spec.clone(), &opts, c, dir, vtu_every))
 }
 
 /// Build `spec` split over `comm` and take `steps` steps (no outputs): the digest (on rank 0)

@@ -98,7 +98,8 @@ enum Cmd {
         /// Split the run into this many parts, one thread each, in this process: the
         /// distributed code path without MPI (bit-identical to one part). Under `mpirun`
         /// (built with `--features mpi`) the parts are the MPI ranks instead. Split runs write
-        /// summary.json, history.csv and events.csv (no MCAP, snapshots or plots yet).
+        /// summary.json, history.csv, events.csv and per-rank VTU pieces with .pvtu indices (no
+        /// MCAP log or plots yet).
         #[arg(long, default_value_t = 1)]
         ranks: usize,
         /// Write the end-of-run summary as JSON here too.
@@ -710,13 +711,20 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 stop_when_decided,
                 ..Default::default()
             };
-            if let Some(code) =
-                split_run(&name, &spec, &opts, ranks, &dir, summary_json.as_deref())?
-            {
-                return Ok(code);
-            }
             let vtu =
                 parse(&vtu_every, Unit::Time).map_err(|e| Fail(2, format!("--vtu-every {e}")))?;
+            let vtu_opt = if vtu > 0.0 { Some(vtu) } else { None };
+            if let Some(code) = split_run(
+                &name,
+                &spec,
+                &opts,
+                ranks,
+                &dir,
+                summary_json.as_deref(),
+                vtu_opt,
+            )? {
+                return Ok(code);
+            }
             let ospec = OutputSpec {
                 mcap: if no_mcap {
                     None
@@ -923,6 +931,7 @@ fn split_run(
     ranks: usize,
     dir: &std::path::Path,
     summary_json: Option<&std::path::Path>,
+    vtu_every: Option<f64>,
 ) -> Result<Option<u8>, Fail> {
     let fail = |e: String| Fail(if e.starts_with("invalid case") { 2 } else { 3 }, e);
     let s = if under_mpirun() {
@@ -932,7 +941,7 @@ fn split_run(
                 .ok_or_else(|| Fail(3, "MPI could not be initialised".into()))?;
             let mut o = opts.clone();
             o.progress &= shearband_host::dist::Comm::rank(&comm) == 0;
-            let s = shearband_host::dist::run(name, spec.clone(), &o, &comm, Some(dir))
+            let s = shearband_host::dist::run(name, spec.clone(), &o, &comm, Some(dir), vtu_every)
                 .map_err(fail)?;
             if shearband_host::dist::Comm::rank(&comm) != 0 {
                 return Ok(Some(exit_code(&s.stop)));
@@ -947,7 +956,8 @@ fn split_run(
             ));
         }
     } else if ranks > 1 {
-        shearband_host::dist::run_local(name, spec.clone(), opts, ranks, Some(dir)).map_err(fail)?
+        shearband_host::dist::run_local(name, spec.clone(), opts, ranks, Some(dir), vtu_every)
+            .map_err(fail)?
     } else {
         return Ok(None);
     };
@@ -959,6 +969,12 @@ fn split_run(
     say!("files:");
     for f in ["summary.json", "history.csv", "events.csv"] {
         say!("  {}", dir.join(f).display());
+    }
+    if vtu_every.is_some() {
+        say!(
+            "  {} (per-rank snap_*_r*.vtu pieces, snap_*.pvtu indices)",
+            dir.join("snapshots.pvd").display()
+        );
     }
     Ok(Some(exit_code(&s.stop)))
 }

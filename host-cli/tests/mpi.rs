@@ -84,6 +84,22 @@ fn check_case(name: &str, args: &[&str]) {
             .map(|r| r["halo_bytes_per_step"].as_u64().unwrap())
             .sum();
         assert_eq!(halo > 0, n > 1, "{name}: halo traffic only when split");
+        // snapshots: one VTU piece per rank under a .pvtu index, all in snapshots.pvd
+        let pvd = std::fs::read_to_string(d.join("snapshots.pvd")).unwrap();
+        let first = pvd
+            .split("file=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        let pvtu = std::fs::read_to_string(d.join(first)).unwrap();
+        assert_eq!(pvtu.matches("<Piece Source").count(), n);
+        for r in 0..n {
+            assert!(d
+                .join(first.replace(".pvtu", &format!("_r{r}.vtu")))
+                .exists());
+        }
         let stdout = String::from_utf8_lossy(&out.stdout);
         assert_eq!(
             stdout.matches("digest ").count(),

@@ -176,7 +176,7 @@ fn a_split_run_reports_what_the_single_process_run_reports() {
     .unwrap();
     let opts = RunOptions::default();
     let one = run::run("zrr", spec.clone(), &opts, &mut out).unwrap();
-    let three = dist::run_local("zrr", spec, &opts, 3, Some(&dir)).unwrap();
+    let three = dist::run_local("zrr", spec, &opts, 3, Some(&dir), Some(20e-6)).unwrap();
     assert_eq!(one.digest, three.digest);
     assert_eq!(one.steps, three.steps);
     assert_eq!(one.band.outcome, three.band.outcome);
@@ -203,5 +203,18 @@ fn a_split_run_reports_what_the_single_process_run_reports() {
     );
     let sum = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     assert!(sum.contains("\"ranks\": 3"));
+    // snapshots at 0, 20, 40, 60 us: one piece per rank, together every particle once
+    let pvd = std::fs::read_to_string(dir.join("snapshots.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 4);
+    let pvtu = std::fs::read_to_string(dir.join("snap_000003.pvtu")).unwrap();
+    assert_eq!(pvtu.matches("<Piece Source").count(), 3);
+    let points: usize = (0..3)
+        .map(|r| {
+            let v = std::fs::read_to_string(dir.join(format!("snap_000003_r{r}.vtu"))).unwrap();
+            let i = v.find("NumberOfPoints=\"").unwrap() + 16;
+            v[i..].split('"').next().unwrap().parse::<usize>().unwrap()
+        })
+        .sum();
+    assert_eq!(points, one.particles);
     let _ = std::fs::remove_dir_all(&dir);
 }
