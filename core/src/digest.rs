@@ -21,6 +21,15 @@ impl Fnv {
             count: 0,
         }
     }
+    /// The running state `(hash, values absorbed)`, to continue the digest elsewhere (a split
+    /// run passes it from rank to rank).
+    pub const fn state(&self) -> (u64, u64) {
+        (self.h, self.count)
+    }
+    /// Continue from a [`Fnv::state`].
+    pub const fn from_state(h: u64, count: u64) -> Self {
+        Self { h, count }
+    }
     /// Absorb bytes.
     pub fn bytes(&mut self, b: &[u8]) {
         for x in b {

@@ -1011,6 +1011,21 @@ impl<'a> Sim<'a> {
 
     /// Advance one step; the two heavy stages run their chunks on `exec`.
     pub fn step_with<E: Executor>(&mut self, exec: &E) -> Result<(), StepError> {
+        self.step_agreed(exec, &mut |e| e)
+    }
+
+    /// Advance one step, letting the parts of a split run agree after each stage that can
+    /// fail: `agree` is called exactly three times per step on every part (after the
+    /// velocity check, the Gauss-point stage and the force gather), with this part's first
+    /// error of that stage, and returns the error all parts agreed on (the one the
+    /// single-process step would meet first), or `None` to go on. So every part stops at the
+    /// same stage with the same report, as the single process does. [`Sim::step_with`] passes
+    /// the identity.
+    pub fn step_agreed<E: Executor>(
+        &mut self,
+        exec: &E,
+        agree: &mut dyn FnMut(Option<StepError>) -> Option<StepError>,
+    ) -> Result<(), StepError> {
         let dt = self.dt;
         let dim = self.dim;
         if self.step == 0 && self.energy_tol > 0.0 && !self.plan.has_maps() {
@@ -1022,17 +1037,22 @@ impl<'a> Sim<'a> {
             self.vel[i] += dt * self.acc[i];
         }
         self.apply_boundaries(self.time + 0.5 * dt, dt);
+        let mut bad_v = None;
         for i in 0..self.vel.len() {
             let v = self.vel[i];
             if !(libm::fabs(v) <= self.v_limit) {
                 let p = i / dim;
-                return Err(self.fail(
+                bad_v = Some(self.fail(
                     Quantity::Velocity,
                     self.global_particle(p),
                     [self.x0[3 * p], self.x0[3 * p + 1], self.x0[3 * p + 2]],
                     v,
                 ));
+                break;
             }
+        }
+        if let Some(e) = agree(bad_v) {
+            return Err(e);
         }
         // 2. drift
         for i in 0..self.disp.len() {
@@ -1150,13 +1170,16 @@ impl<'a> Sim<'a> {
             }
         }
         self.events_dropped += dropped;
-        if let Some((qty, q, v)) = first_err {
+        let qp_err = first_err.map(|(qty, q, v)| {
             let at = [
                 self.xq[3 * q as usize],
                 self.xq[3 * q as usize + 1],
                 self.xq[3 * q as usize + 2],
             ];
-            return Err(self.fail(qty, self.global_qpoint(q as usize), at, v));
+            self.fail(qty, self.global_qpoint(q as usize), at, v)
+        });
+        if let Some(e) = agree(qp_err) {
+            return Err(e);
         }
         // 4. forces by gather
         let fctx = ForceCtx {
@@ -1188,18 +1211,21 @@ impl<'a> Sim<'a> {
         exec.for_each(&mut pchunks, g);
         let bad = pchunks.iter().find_map(|c| c.bad);
         drop(pchunks);
-        if let Some((p, v)) = bad {
+        let f_err = bad.map(|(p, v)| {
             let at = [
                 self.x0[3 * p as usize],
                 self.x0[3 * p as usize + 1],
                 self.x0[3 * p as usize + 2],
             ];
-            return Err(self.fail(
+            self.fail(
                 Quantity::Acceleration,
                 self.global_particle(p as usize),
                 at,
                 v,
-            ));
+            )
+        });
+        if let Some(e) = agree(f_err) {
+            return Err(e);
         }
         self.time = t_new;
         self.step += 1;

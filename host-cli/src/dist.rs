@@ -36,6 +36,10 @@ pub trait Comm {
     fn allgather(&self, mine: &[f64]) -> Vec<Vec<f64>>;
     /// Every rank's `mine`, in rank order, on rank 0 (empty elsewhere).
     fn gather(&self, mine: &[f64]) -> Vec<Vec<f64>>;
+    /// Ranks sharing this machine's memory (for the memory check).
+    fn local_ranks(&self) -> usize {
+        1
+    }
 }
 
 /// Halo traffic of one part.
@@ -213,12 +217,12 @@ fn stage(q: Quantity) -> f64 {
     }
 }
 
-/// Agree on a step's outcome: the error that comes first in the single-process step (stage,
-/// then lowest index), identical on every rank.
-pub fn agree(r: Result<(), StepError>, comm: &dyn Comm) -> Result<(), StepError> {
-    let msg = match &r {
-        Ok(()) => vec![0.0; 10],
-        Err(e) => vec![
+/// Agree on a stage's outcome ([`Sim::step_agreed`]): the error at the lowest index (the one
+/// the single-process step meets first), identical on every rank.
+pub fn agree(local: Option<StepError>, comm: &dyn Comm) -> Option<StepError> {
+    let msg = match &local {
+        None => vec![0.0; 10],
+        Some(e) => vec![
             1.0,
             stage(e.quantity),
             e.index as f64,
@@ -236,17 +240,28 @@ pub fn agree(r: Result<(), StepError>, comm: &dyn Comm) -> Result<(), StepError>
         (a[1], a[2])
             .partial_cmp(&(b[1], b[2]))
             .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    match first {
-        None => Ok(()),
-        Some(v) => Err(StepError {
-            step: v[3] as u64,
-            time: v[4],
-            quantity: quantity_of(v[5]),
-            index: v[2] as u32,
-            at: [v[6], v[7], v[8]],
-            value: v[9],
-        }),
+    })?;
+    Some(StepError {
+        step: first[3] as u64,
+        time: first[4],
+        quantity: quantity_of(first[5]),
+        index: first[2] as u32,
+        at: [first[6], first[7], first[8]],
+        value: first[9],
+    })
+}
+
+/// Make a rank-local outcome collective: every rank learns whether every rank succeeded, and
+/// all return an error if any failed (so no rank waits for one that left).
+pub fn all_ok<T>(r: Result<T, String>, comm: &dyn Comm) -> Result<T, String> {
+    let all = comm.allgather(&[if r.is_ok() { 1.0 } else { 0.0 }]);
+    match r {
+        Err(e) => Err(e),
+        Ok(_) if all.iter().any(|v| v[0] == 0.0) => {
+            let k = all.iter().position(|v| v[0] == 0.0).unwrap_or(0);
+            Err(format!("rank {k} failed (its error is reported above)"))
+        }
+        Ok(v) => Ok(v),
     }
 }
 
@@ -306,24 +321,42 @@ pub fn track(sim: &mut Sim<'_>, tr: &mut BandTracker, comm: &dyn Comm) {
     sim.track_band_with(tr, &sites, peak);
 }
 
-/// The single-process digest of the split state (collective; the value is on rank 0).
+/// The single-process digest of the split state (collective; the value is on rank 0). The
+/// hash state travels from rank to rank for each array (no rank holds more than its own).
 pub fn digest(sim: &Sim<'_>, pending: &[Event], comm: &dyn Comm) -> (u64, u64) {
+    let (me, n) = (comm.rank(), comm.size());
     let mut slices: Vec<Vec<f64>> = Vec::new();
-    let phase = sim.digest_slices(|v| slices.push(v.to_vec()));
-    slices.push(phase.iter().map(|&p| p as f64).collect());
+    let phase = sim.digest_slices(|v| slices.push(v.to_vec())).to_vec();
     let mut h = shearband_core::digest::Fnv::new();
     h.u64(sim.steps());
     h.f64(sim.time());
     h.f64(sim.external_work());
-    let last = slices.len() - 1;
-    for (k, s) in slices.iter().enumerate() {
-        for part in comm.gather(s) {
-            if k == last {
-                for p in part {
-                    h.u32(p as u32);
-                }
-            } else {
-                h.f64s(&part);
+    let pass = |h: shearband_core::digest::Fnv, from: Option<usize>, to: Option<usize>| {
+        let (a, b) = h.state();
+        let out = [f64::from_bits(a), f64::from_bits(b)];
+        let mut inp = [0.0f64; 2];
+        let sends: Vec<(usize, &[f64])> = to.map(|t| (t, &out[..])).into_iter().collect();
+        let mut recvs: Vec<(usize, &mut [f64])> =
+            from.map(|f| (f, &mut inp[..])).into_iter().collect();
+        comm.exchange(&sends, &mut recvs);
+        match from {
+            Some(_) => shearband_core::digest::Fnv::from_state(inp[0].to_bits(), inp[1].to_bits()),
+            None => h,
+        }
+    };
+    for k in 0..=slices.len() {
+        if me > 0 {
+            h = pass(h, Some(me - 1), None);
+        }
+        if k < slices.len() {
+            h.f64s(&slices[k]);
+        } else {
+            h.u32s(&phase);
+        }
+        if n > 1 {
+            h = pass(h, None, Some((me + 1) % n));
+            if me == 0 {
+                h = pass(h, Some(n - 1), None);
             }
         }
     }
@@ -400,32 +433,30 @@ pub fn run(
         rank: me as u32,
         ranks: comm.size() as u32,
     };
+    // every rank learns whether every other could build its part
     let plan = {
         let mut scratch = vec![0u32; 2 * scene.sites() as usize];
-        Plan::new_part(&scene, part, &mut scratch)
+        Plan::new_part(&scene, part, &mut scratch).map_err(|e| format!("set-up failed: {e}"))
     };
-    // every rank learns whether every other could build its part
-    let built = plan.map_err(|e| format!("set-up failed: {e}"));
-    let ok = comm.allgather(&[if built.is_ok() { 1.0 } else { 0.0 }]);
-    let plan = match built {
-        Err(e) => return Err(e),
-        Ok(_) if ok.iter().any(|v| v[0] == 0.0) => {
-            return Err("set-up failed on another rank".into())
+    // the parts on this machine share its memory
+    let plan = plan.and_then(|p| {
+        let need = p.bytes() as u64 * comm.local_ranks() as u64;
+        match crate::run::available_memory() {
+            Some(avail) if need > avail / 10 * 9 => Err(format!(
+                "invalid case: the spacing is too fine for this machine: {} parts need {:.2} GiB here, {:.2} GiB are available (use more machines or a coarser spacing)",
+                comm.local_ranks(),
+                need as f64 / (1u64 << 30) as f64,
+                avail as f64 / (1u64 << 30) as f64
+            )),
+            _ => Ok(p),
         }
-        Ok(p) => p,
-    };
+    });
+    let plan = all_ok(plan, comm)?;
     let bytes = plan.bytes();
     let mut f64s = vec![0.0f64; plan.f64_words()];
     let mut u32s = vec![0u32; plan.u32_words()];
     let built = Sim::with_plan(scene, plan, &mut f64s, &mut u32s);
-    let ok = comm.allgather(&[if built.is_ok() { 1.0 } else { 0.0 }]);
-    let mut sim = match built {
-        Err(e) => return Err(format!("set-up failed: {e}")),
-        Ok(_) if ok.iter().any(|v| v[0] == 0.0) => {
-            return Err("set-up failed on another rank".into())
-        }
-        Ok(s) => s,
-    };
+    let mut sim = all_ok(built.map_err(|e| format!("set-up failed: {e}")), comm)?;
     let h = halo(&sim, comm);
     exchange_field(sim.masses_mut(), 1, &h, comm);
     let dim = sim.dim();
@@ -461,26 +492,31 @@ pub fn run(
     let every = sim.scene().spec().output_interval;
     let p = pool(opts.threads);
     let ex = Rayon { pool: &p };
-    if let Some(d) = dir {
-        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
-    }
+    // Every rank-local I/O outcome is made collective (`all_ok`): a rank whose write fails
+    // must not leave the others waiting for it.
+    let made = match dir {
+        Some(d) => std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display())),
+        None => Ok(()),
+    };
+    all_ok(made, comm)?;
     let mut snaps: Vec<(f64, String)> = Vec::new();
     let mut next_vtu = 0.0;
-    let mut files = match (me, dir) {
-        (0, Some(d)) => {
-            let open = |n: &str| {
-                std::fs::File::create(d.join(n))
-                    .map(std::io::BufWriter::new)
-                    .map_err(|e| format!("{}: {e}", d.join(n).display()))
-            };
-            let mut hist = open("history.csv")?;
-            let mut ev = open("events.csv")?;
-            writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome").map_err(|e| e.to_string())?;
-            writeln!(ev, "time_us,point,kind,x_mm,y_mm,z_mm").map_err(|e| e.to_string())?;
-            Some((hist, ev))
-        }
-        _ => None,
-    };
+    let opened = (|| -> Result<_, String> {
+        let (0, Some(d)) = (me, dir) else {
+            return Ok(None);
+        };
+        let open = |n: &str| {
+            std::fs::File::create(d.join(n))
+                .map(std::io::BufWriter::new)
+                .map_err(|e| format!("{}: {e}", d.join(n).display()))
+        };
+        let mut hist = open("history.csv")?;
+        let mut ev = open("events.csv")?;
+        writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome").map_err(|e| e.to_string())?;
+        writeln!(ev, "time_us,point,kind,x_mm,y_mm,z_mm").map_err(|e| e.to_string())?;
+        Ok(Some((hist, ev)))
+    })();
+    let mut files = all_ok(opened, comm)?;
     let e0 = energy(&sim, comm);
     sim.start_energy_check(&e0);
     let t0 = Instant::now();
@@ -494,46 +530,51 @@ pub fn run(
         }
         track(sim, tracker, comm);
         let e = energy(sim, comm);
-        if let (Some(d), Some(every)) = (dir, vtu_every) {
-            if sim.time() + 0.5 * sim.dt() >= next_vtu {
-                let idx = write_pieces(sim, d, snaps.len(), comm)?;
-                snaps.push((sim.time(), idx));
-                next_vtu += every;
+        let mut written = || -> Result<(), String> {
+            if let (Some(d), Some(every)) = (dir, vtu_every) {
+                if sim.time() + 0.5 * sim.dt() >= next_vtu {
+                    let idx = write_pieces(sim, d, snaps.len(), comm)?;
+                    snaps.push((sim.time(), idx));
+                    next_vtu += every;
+                }
             }
-        }
-        if let Some((hist, ev)) = files.as_mut() {
-            let io = |r: std::io::Result<()>| r.map_err(|e| format!("output: {e}"));
-            io(writeln!(
-                hist,
-                "{},{},{},{},{},{},{},{},{},{},{}",
-                sim.time() * 1e6,
-                e.kinetic,
-                e.internal,
-                e.dissipated,
-                e.eroded,
-                e.external,
-                tracker.length * 1e3,
-                tracker.tip[0] * 1e3,
-                tracker.tip[1] * 1e3,
-                tracker.speed,
-                tracker.outcome.name()
-            ))?;
-            for x in &evs {
+            if let Some((hist, ev)) = files.as_mut() {
+                let io = |r: std::io::Result<()>| r.map_err(|e| format!("output: {e}"));
                 io(writeln!(
-                    ev,
-                    "{},{},{},{},{},{}",
-                    x.time * 1e6,
-                    x.point,
-                    match x.kind {
-                        EventKind::Cleavage => "cleavage",
-                        EventKind::BandOnset => "band-onset",
-                    },
-                    x.at[0] * 1e3,
-                    x.at[1] * 1e3,
-                    x.at[2] * 1e3
+                    hist,
+                    "{},{},{},{},{},{},{},{},{},{},{}",
+                    sim.time() * 1e6,
+                    e.kinetic,
+                    e.internal,
+                    e.dissipated,
+                    e.eroded,
+                    e.external,
+                    tracker.length * 1e3,
+                    tracker.tip[0] * 1e3,
+                    tracker.tip[1] * 1e3,
+                    tracker.speed,
+                    tracker.outcome.name()
                 ))?;
+                for x in &evs {
+                    io(writeln!(
+                        ev,
+                        "{},{},{},{},{},{}",
+                        x.time * 1e6,
+                        x.point,
+                        match x.kind {
+                            EventKind::Cleavage => "cleavage",
+                            EventKind::BandOnset => "band-onset",
+                        },
+                        x.at[0] * 1e3,
+                        x.at[1] * 1e3,
+                        x.at[2] * 1e3
+                    ))?;
+                }
             }
-        }
+            Ok(())
+        };
+        let w = written();
+        all_ok(w, comm)?;
         Ok(if e.external.abs() > 0.0 {
             e.balance().abs() / e.external.abs()
         } else {
@@ -551,12 +592,13 @@ pub fn run(
         if sim.time() >= end - 0.5 * sim.dt() {
             break Stop::Finished;
         }
+        let mut ag = |e: Option<StepError>| agree(e, comm);
         let r = if opts.threads > 1 {
-            sim.step_with(&ex)
+            sim.step_agreed(&ex, &mut ag)
         } else {
-            sim.step()
+            sim.step_agreed(&shearband_core::Serial, &mut ag)
         };
-        let r = agree(r, comm).and_then(|()| {
+        let r = r.and_then(|()| {
             exchange_field(sim.accelerations_mut(), dim, &h, comm);
             if sim.energy_check_due() {
                 let e = energy(&sim, comm);
@@ -619,10 +661,14 @@ pub fn run(
     let pending = events(&mut sim, comm);
     let digest = digest(&sim, &pending, comm);
     let energy = energy(&sim, comm);
-    if let Some((mut hist, mut ev)) = files.take() {
-        hist.flush().map_err(|e| e.to_string())?;
-        ev.flush().map_err(|e| e.to_string())?;
-    }
+    let flushed = match files.take() {
+        Some((mut hist, mut ev)) => hist
+            .flush()
+            .and_then(|()| ev.flush())
+            .map_err(|e| format!("output: {e}")),
+        None => Ok(()),
+    };
+    all_ok(flushed, comm)?;
     let s = Summary {
         case: case.to_string(),
         dim,
@@ -670,7 +716,10 @@ pub fn run(
 pub mod local {
     use super::Comm;
     use std::cell::RefCell;
-    use std::sync::mpsc::{channel, Receiver, Sender};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
+    use std::sync::Arc;
+    use std::time::Duration;
 
     /// One rank's end.
     pub struct LocalComm {
@@ -680,11 +729,21 @@ pub mod local {
         from: Receiver<(usize, Vec<f64>)>,
         /// Messages that arrived ahead of the one awaited (per-sender order is kept).
         early: RefCell<Vec<(usize, Vec<f64>)>>,
+        /// Per rank: set when its end is dropped (its thread returned or panicked), so a rank
+        /// waiting for a message it will never get stops instead of waiting for ever.
+        left: Arc<Vec<AtomicBool>>,
+    }
+
+    impl Drop for LocalComm {
+        fn drop(&mut self) {
+            self.left[self.rank].store(true, Ordering::SeqCst);
+        }
     }
 
     /// `n` connected ranks.
     pub fn world(n: usize) -> Vec<LocalComm> {
         let (txs, rxs): (Vec<_>, Vec<_>) = (0..n).map(|_| channel()).unzip();
+        let left = Arc::new((0..n).map(|_| AtomicBool::new(false)).collect::<Vec<_>>());
         rxs.into_iter()
             .enumerate()
             .map(|(rank, from)| LocalComm {
@@ -693,6 +752,7 @@ pub mod local {
                 to: txs.clone(),
                 from,
                 early: RefCell::new(Vec::new()),
+                left: left.clone(),
             })
             .collect()
     }
@@ -708,11 +768,18 @@ pub mod local {
             if let Some(k) = early.iter().position(|(f, _)| *f == from) {
                 return early.remove(k).1;
             }
+            // `from` may leave right after its last send: look once more after seeing it gone
+            let mut gone = false;
             loop {
-                match self.from.recv() {
+                match self.from.recv_timeout(Duration::from_millis(50)) {
                     Ok((f, v)) if f == from => return v,
                     Ok(m) => early.push(m),
-                    Err(_) => return Vec::new(),
+                    Err(RecvTimeoutError::Timeout) if !gone => {
+                        gone = self.left[from].load(Ordering::SeqCst);
+                    }
+                    // a rank has left while this one waits for it: the run cannot go on (the
+                    // leaving rank's own error is what the caller reports)
+                    Err(_) => panic!("rank {from} left the run while rank {} waited", self.rank),
                 }
             }
         }
@@ -723,6 +790,9 @@ pub mod local {
             self.rank
         }
         fn size(&self) -> usize {
+            self.size
+        }
+        fn local_ranks(&self) -> usize {
             self.size
         }
         fn exchange(&self, sends: &[(usize, &[f64])], recvs: &mut [(usize, &mut [f64])]) {
@@ -816,6 +886,12 @@ pub mod mpi_comm {
         fn size(&self) -> usize {
             self.world.size() as usize
         }
+        fn local_ranks(&self) -> usize {
+            ["OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS"]
+                .iter()
+                .find_map(|v| std::env::var(v).ok()?.parse().ok())
+                .unwrap_or(1)
+        }
         fn exchange(&self, sends: &[(usize, &[f64])], recvs: &mut [(usize, &mut [f64])]) {
             mpi::request::scope(|sc| {
                 let reqs: Vec<_> = sends
@@ -871,15 +947,33 @@ pub mod mpi_comm {
     }
 }
 
-/// Run `f(comm)` on `n` connected ranks, one thread each; rank 0's result.
-pub fn on_local_ranks<T: Send>(n: usize, f: impl Fn(&dyn Comm) -> T + Sync) -> T {
+/// Run `f(comm)` on `n` connected ranks, one thread each: every rank's result (`None` for a
+/// rank that stopped because another left the run early).
+pub fn on_local_ranks<T: Send>(n: usize, f: impl Fn(&dyn Comm) -> T + Sync) -> Vec<Option<T>> {
     let comms = local::world(n);
     std::thread::scope(|sc| {
         let f = &f;
         let hs: Vec<_> = comms.into_iter().map(|c| sc.spawn(move || f(&c))).collect();
-        let mut out: Vec<Option<T>> = hs.into_iter().map(|h| h.join().ok()).collect();
-        out.swap_remove(0).expect("rank 0 panicked")
+        hs.into_iter().map(|h| h.join().ok()).collect()
     })
+}
+
+/// The outcome of a run on local ranks: the first rank's error if any failed, else rank 0's.
+pub fn first_error<T>(results: Vec<Option<Result<T, String>>>) -> Result<T, String> {
+    let mut first_ok = None;
+    let mut first_err = None;
+    for r in results {
+        match r {
+            Some(Ok(v)) if first_ok.is_none() => first_ok = Some(v),
+            Some(Err(e)) if first_err.is_none() => first_err = Some(e),
+            _ => {}
+        }
+    }
+    match (first_err, first_ok) {
+        (Some(e), _) => Err(e),
+        (None, Some(v)) => Ok(v),
+        (None, None) => Err("every rank stopped early".into()),
+    }
 }
 
 /// Run `spec` split into `n` parts on `n` threads of this process (each part steps on one
@@ -894,7 +988,9 @@ pub fn run_local(
 ) -> Result<Summary, String> {
     let mut opts = opts.clone();
     opts.threads = 1;
-    on_local_ranks(n, |c| run(case, spec.clone(), &opts, c, dir, vtu_every))
+    first_error(on_local_ranks(n, |c| {
+        run(case, spec.clone(), &opts, c, dir, vtu_every)
+    }))
 }
 
 /// Build `spec` split over `comm` and take `steps` steps (no outputs): the digest (on rank 0)
@@ -907,17 +1003,23 @@ pub fn digest_after(spec: SceneSpec, steps: u64, comm: &dyn Comm) -> Result<(u64
         ranks: comm.size() as u32,
     };
     let mut scratch = vec![0u32; 2 * scene.sites() as usize];
-    let plan = Plan::new_part(&scene, part, &mut scratch).map_err(|e| e.to_string())?;
+    let plan = all_ok(
+        Plan::new_part(&scene, part, &mut scratch).map_err(|e| e.to_string()),
+        comm,
+    )?;
     drop(scratch);
     let mut f64s = vec![0.0f64; plan.f64_words()];
     let mut u32s = vec![0u32; plan.u32_words()];
-    let mut sim = Sim::with_plan(scene, plan, &mut f64s, &mut u32s).map_err(|e| e.to_string())?;
+    let mut sim = all_ok(
+        Sim::with_plan(scene, plan, &mut f64s, &mut u32s).map_err(|e| e.to_string()),
+        comm,
+    )?;
     let h = halo(&sim, comm);
     exchange_field(sim.masses_mut(), 1, &h, comm);
     let dim = sim.dim();
     for _ in 0..steps {
-        let r = sim.step();
-        agree(r, comm).map_err(|e| e.to_string())?;
+        sim.step_agreed(&shearband_core::Serial, &mut |e| agree(e, comm))
+            .map_err(|e| e.to_string())?;
         exchange_field(sim.accelerations_mut(), dim, &h, comm);
     }
     let pending = events(&mut sim, comm);

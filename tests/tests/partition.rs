@@ -25,7 +25,10 @@ fn serial(spec: SceneSpec, steps: u64) -> ((u64, u64), usize) {
 }
 
 fn split(spec: SceneSpec, steps: u64, n: usize) -> (u64, u64) {
-    dist::on_local_ranks(n, |c: &dyn Comm| dist::digest_after(spec.clone(), steps, c)).unwrap()
+    dist::first_error(dist::on_local_ranks(n, |c: &dyn Comm| {
+        dist::digest_after(spec.clone(), steps, c)
+    }))
+    .unwrap()
 }
 
 const SMOKE_DX: f64 = 0.2e-3;
@@ -216,5 +219,68 @@ fn a_split_run_reports_what_the_single_process_run_reports() {
         })
         .sum();
     assert_eq!(points, one.particles);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A run that fails (here the band fluid's viscous step limit, tests/stability.rs) stops every
+/// part at the stage where the single process stops, with the same report and state.
+#[test]
+fn a_failing_split_run_stops_where_the_single_process_does() {
+    let mut spec = preset(
+        "smoke",
+        PresetOptions {
+            spacing: Some(0.125e-3),
+            velocity: Some(60.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    spec.material.eps1 = 0.005;
+    spec.material.eps2 = 0.01;
+    spec.material.viscosity = 16000.0;
+    for b in spec.boundaries.iter_mut() {
+        b.hold_until = 6e-6;
+    }
+    spec.end_time = 4e-6;
+    let dir = std::env::temp_dir().join(format!("sb-split-fail-{}", std::process::id()));
+    let mut out = shearband_host::output::Outputs::new(shearband_host::output::OutputSpec {
+        dir: dir.join("single"),
+        csv: false,
+        vtu_every: None,
+        plots: false,
+        mcap: None,
+        summary_json: None,
+        case_toml: String::new(),
+        dim3: false,
+    })
+    .unwrap();
+    let opts = RunOptions::default();
+    let one = run::run("smoke", spec.clone(), &opts, &mut out).unwrap();
+    let run::Stop::Failed(e1) = &one.stop else {
+        panic!("the case must fail: {:?}", one.stop)
+    };
+    for n in [2, 3] {
+        let s = dist::run_local("smoke", spec.clone(), &opts, n, None, None).unwrap();
+        let run::Stop::Failed(e) = &s.stop else {
+            panic!("{n} parts: {:?}", s.stop)
+        };
+        assert_eq!(e.to_string(), e1.to_string(), "{n} parts");
+        assert_eq!((s.steps, s.digest), (one.steps, one.digest), "{n} parts");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An output that fails on one rank ends every rank with an error (no rank waits for ever).
+#[test]
+fn an_output_error_on_one_rank_ends_the_split_run() {
+    let dir = std::env::temp_dir().join(format!("sb-split-io-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    // rank 0 cannot create history.csv: a directory is in the way
+    std::fs::create_dir_all(dir.join("history.csv")).unwrap();
+    let mut spec = zrr33();
+    spec.end_time = 1e-6;
+    let e = dist::run_local("zrr", spec, &RunOptions::default(), 2, Some(&dir), None)
+        .expect_err("the run cannot write its history");
+    assert!(e.contains("history.csv"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
