@@ -48,7 +48,7 @@ pub enum BuildError {
     Partition {
         /// Parts asked for.
         ranks: u32,
-        /// Particle chunks of the scene (the most parts it can be split into).
+        /// Ownership blocks of the scene (the most parts it can be split into).
         chunks: u32,
     },
     /// The scratch given to [`crate::Plan::new_part`] is shorter than two words per site.
@@ -76,8 +76,8 @@ impl core::fmt::Display for BuildError {
             }
             BuildError::Partition { ranks, chunks } => write!(
                 f,
-                "cannot split the scene into {ranks} parts: a part owns whole chunks of up to {} particles and this scene has {chunks} (use at most {chunks} parts, or a finer spacing)",
-                crate::exec::PARTICLE_CHUNK
+                "cannot split the scene into {ranks} parts: a part owns whole blocks of {} particles and this scene has {chunks} blocks (use at most {chunks} parts)",
+                crate::part::BLOCK
             ),
             BuildError::Scratch { needed } => {
                 write!(f, "the partition scratch needs {needed} words")

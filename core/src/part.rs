@@ -1,12 +1,12 @@
 //! Splitting a scene between processes (distributed runs): which particles and Gauss points
 //! a part owns, and which others it keeps as a halo.
 //!
-//! Ownership is in whole **global chunks**: the particle chunks and Gauss-point chunks the
-//! single-process solver would make ([`crate::exec`]), so a part's per-chunk partial sums
-//! (energies) are the single-process ones and combine, in chunk order, to the same bits for
-//! any number of parts. Rank `r` of `R` owns particle chunks `⌊r C/R⌋ .. ⌊(r+1) C/R⌋` (a
-//! contiguous range of particles in site order) and the Gauss-point chunks whose first cell
-//! lies in its particles' site range.
+//! Ownership is in whole **blocks** of [`BLOCK`] consecutive particles (in site order), fixed
+//! by the scene alone: rank `r` of `R` owns blocks `⌊r B/R⌋ .. ⌊(r+1) B/R⌋`, and the Gauss
+//! points of the cells whose site lies in its particles' site range (whole cells). The energy
+//! is summed per block ([`crate::Sim::energy_parts`]: the block's particles, and the points of
+//! the cells in its site range) and the blocks' sums are added in block order, so a split
+//! run's energy has the single-process bits for any number of parts, up to one part per block.
 //!
 //! A part computes, besides its own points, the whole cells of every Gauss point in the
 //! support of an owned particle (the **halo points**, updated redundantly from the same
@@ -17,7 +17,7 @@
 //! its ghosts itself, with the same arithmetic as the owner.
 
 use crate::error::BuildError;
-use crate::exec::{MAX_CHUNKS, PARTICLE_CHUNK, QP_CHUNK};
+
 use crate::scene::Scene;
 
 /// Rank `rank` of `ranks` parts.
@@ -47,17 +47,15 @@ pub struct Share {
     pub particles: (u32, u32),
     /// Owned Gauss points (whole cells).
     pub qpoints: (u32, u32),
-    /// Owned particle chunks (indices into the global chunk list).
-    pub p_chunks: (u32, u32),
-    /// Owned Gauss-point chunks.
-    pub q_chunks: (u32, u32),
-    /// Lattice sites of the owned particles, `[lo, hi)`.
+    /// Owned blocks of [`BLOCK`] particles (block indices).
+    pub blocks: (u32, u32),
+    /// Lattice sites of the owned particles and points, `[lo, hi)`.
     pub sites: (u32, u32),
 }
 
-/// Chunk ends over `n` items: `per = max(target, ⌈n / MAX_CHUNKS⌉)` items each, every end moved
-/// up to the next admissible index by `align` (the single-process chunking of
-/// [`crate::Sim`]); `f(end)` for each end after the first `0`.
+/// Chunk ends over `n` items: `per = max(target, ⌈n / max_chunks⌉)` items each, every end
+/// moved up to the next admissible index by `align` (how [`crate::Sim`] splits its stages into
+/// executor chunks); `f(end)` for each end after the first `0`.
 pub(crate) fn chunk_ends(
     n: usize,
     target: usize,
@@ -75,42 +73,12 @@ pub(crate) fn chunk_ends(
     }
 }
 
-/// The global particle chunk bounds (`0` first) of a scene with `n` particles.
-pub(crate) fn particle_chunks(n: usize) -> heapless::Vec<u32, { MAX_CHUNKS + 1 }> {
-    let mut v = heapless::Vec::new();
-    let _ = v.push(0);
-    chunk_ends(
-        n,
-        PARTICLE_CHUNK,
-        MAX_CHUNKS,
-        |e| e,
-        |e| {
-            let _ = v.push(e as u32);
-        },
-    );
-    v
-}
+/// Particles per ownership block: the granularity of a split and of the energy sums.
+pub const BLOCK: u32 = crate::exec::PARTICLE_CHUNK as u32;
 
-/// Streams the global Gauss-point chunks of `scene` (`qn` points): `f(first qp, first
-/// cell's site)` per chunk, in order. Chunks end at the first cell start at or past
-/// `start + per`, `per = max(QP_CHUNK, ⌈qn / MAX_CHUNKS⌉)`: the single-process chunking
-/// (cell erosion stays inside a chunk).
-pub(crate) fn for_qp_chunks(scene: &Scene, qn: u32, mut f: impl FnMut(u32, u32)) {
-    let per = QP_CHUNK.max((qn as usize).div_ceil(MAX_CHUNKS)).max(1) as u32;
-    let mut target = 0u32;
-    let mut q = 0u32;
-    for s in 0..scene.sites() {
-        let mut m = 0u32;
-        scene.for_cell_gauss(s, |_, _| m += 1);
-        if m == 0 {
-            continue;
-        }
-        if q >= target {
-            f(q, s);
-            target = (q + per).min(qn);
-        }
-        q += m;
-    }
+/// Blocks of a scene with `n` particles.
+pub fn blocks(n: u32) -> u32 {
+    n.div_ceil(BLOCK)
 }
 
 /// Compute what `part` owns of `scene` (streams over the lattice; no storage): an error if
@@ -122,7 +90,7 @@ pub fn share(scene: &Scene, part: Part) -> Result<Share, BuildError> {
             n += 1;
         }
     }
-    let chunks = particle_chunks(n as usize).len() as u32 - 1;
+    let chunks = blocks(n);
     if part.ranks == 0 || part.rank >= part.ranks || (part.ranks > 1 && part.ranks > chunks) {
         return Err(BuildError::Partition {
             ranks: part.ranks,
@@ -146,11 +114,10 @@ pub(crate) fn share_unchecked(scene: &Scene, part: Part) -> Share {
             n += 1;
         }
     }
-    let pc = particle_chunks(n as usize);
-    let chunks = pc.len() as u32 - 1;
-    let split = |r: u32| (r as u64 * chunks as u64 / part.ranks as u64) as u32;
-    let (c0, c1) = (split(part.rank), split(part.rank + 1));
-    let (p0, p1) = (pc[c0 as usize], pc[c1 as usize]);
+    let nb = blocks(n);
+    let split = |r: u32| (r as u64 * nb as u64 / part.ranks as u64) as u32;
+    let (b0, b1) = (split(part.rank), split(part.rank + 1));
+    let (p0, p1) = ((b0 * BLOCK).min(n), (b1 * BLOCK).min(n));
     // Sites of the first owned particle and of the next part's first particle.
     let (mut s_lo, mut s_hi) = (0u32, sites);
     let mut k = 0u32;
@@ -165,31 +132,19 @@ pub(crate) fn share_unchecked(scene: &Scene, part: Part) -> Share {
             k += 1;
         }
     }
-    // Gauss-point chunks, cell-aligned as in the single-process solver: the chunk ends are
-    // the first cell starts at or past each target. A chunk is owned if its first cell is.
-    let mut qn = 0u32;
+    // Gauss points of the cells in [s_lo, s_hi)
+    let (mut qn, mut q_lo, mut q_hi) = (0u32, 0u32, 0u32);
     for s in 0..sites {
+        if s == s_lo {
+            q_lo = qn;
+        }
+        if s == s_hi {
+            q_hi = qn;
+        }
         scene.for_cell_gauss(s, |_, _| qn += 1);
     }
-    let (mut q_lo, mut q_hi) = (qn, qn);
-    let (mut k_lo, mut k_hi) = (u32::MAX, u32::MAX);
-    let mut chunk = 0u32;
-    for_qp_chunks(scene, qn, |q, s| {
-        if s >= s_lo && k_lo == u32::MAX {
-            k_lo = chunk;
-            q_lo = q;
-        }
-        if s >= s_hi && k_hi == u32::MAX {
-            k_hi = chunk;
-            q_hi = q;
-        }
-        chunk += 1;
-    });
-    if k_lo == u32::MAX {
-        k_lo = chunk;
-    }
-    if k_hi == u32::MAX {
-        k_hi = chunk;
+    if s_hi == sites {
+        q_hi = qn;
     }
     Share {
         part,
@@ -197,8 +152,7 @@ pub(crate) fn share_unchecked(scene: &Scene, part: Part) -> Share {
         global_qpoints: qn,
         particles: (p0, p1),
         qpoints: (q_lo, q_hi),
-        p_chunks: (c0, c1),
-        q_chunks: (k_lo, k_hi),
+        blocks: (b0, b1),
         sites: (s_lo, s_hi),
     }
 }

@@ -18,7 +18,7 @@
 use crate::arena::Carver;
 use crate::error::{BuildError, Quantity, StepError, Storage};
 use crate::event::{Event, EventKind, CHUNK_EVENTS, EVENT_LOG};
-use crate::exec::{Executor, MAX_CHUNKS, QP_CHUNK};
+use crate::exec::{Executor, MAX_CHUNKS, PARTICLE_CHUNK, QP_CHUNK};
 use crate::linalg::{band_factor, band_solve, inverse, sym_dot, von_mises, Sym, M3};
 use crate::material::{self, Material, Path, Phase, PointState, Transition};
 use crate::part::{self, Share, CELL, LOCAL};
@@ -561,10 +561,11 @@ impl<'a> Sim<'a> {
         let ng = groups.len();
         self.bc_group_row[ng] = row as u32;
         self.bc_group_lu[ng] = lu_off;
-        // Chunks: Gauss-point chunks end on a cell boundary (cell erosion stays in a chunk).
-        // The own points and particles are split as the single-process solver splits the
-        // whole scene (so per-chunk partial sums are the same); a part's halo points before
-        // and after its own ones get up to HALO_CHUNKS chunks each.
+        // Executor chunks: Gauss-point chunks end on a cell boundary (cell erosion stays in a
+        // chunk). The own points and particles get up to MAX_CHUNKS chunks each (all of them
+        // in a single-process run), a part's halo points before and after its own ones up to
+        // HALO_CHUNKS each. (Results do not depend on the chunking: sums over chunks are per
+        // ownership block, see `energy_parts`.)
         let qc = &self.qp_cell;
         let cell_start = |mut e: usize| {
             while e < qi && e > 0 && qc[e] == qc[e - 1] {
@@ -579,16 +580,15 @@ impl<'a> Sim<'a> {
             let _ = qv.push(e as u32);
         });
         let first_own = qv.len() as u32 - 1;
-        let mut k = 0u32;
-        part::for_qp_chunks(&self.scene, sh.global_qpoints, |q, _| {
-            if k > sh.q_chunks.0 && k < sh.q_chunks.1 {
-                let _ = qv.push((q - sh.qpoints.0) + lq0 as u32);
-            }
-            k += 1;
-        });
-        if sh.q_chunks.1 > sh.q_chunks.0 {
-            let _ = qv.push(lq1 as u32);
-        }
+        part::chunk_ends(
+            lq1 - lq0,
+            QP_CHUNK,
+            MAX_CHUNKS,
+            |e| cell_start(e + lq0) - lq0,
+            |e| {
+                let _ = qv.push((e + lq0) as u32);
+            },
+        );
         let end_own = qv.len() as u32 - 1;
         part::chunk_ends(
             qi - lq1,
@@ -601,11 +601,18 @@ impl<'a> Sim<'a> {
         );
         self.qp_chunks = qv;
         self.qp_own_chunks = (first_own, end_own);
-        let pc = part::particle_chunks(sh.global_particles as usize);
         let mut pv: heapless::Vec<u32, { MAX_CHUNKS + 1 }> = heapless::Vec::new();
-        for &e in &pc[sh.p_chunks.0 as usize..=sh.p_chunks.1 as usize] {
-            let _ = pv.push(e - sh.particles.0 + self.own_p.0);
-        }
+        let lp0 = self.own_p.0;
+        let _ = pv.push(lp0);
+        part::chunk_ends(
+            (self.own_p.1 - lp0) as usize,
+            PARTICLE_CHUNK,
+            MAX_CHUNKS,
+            |e| e,
+            |e| {
+                let _ = pv.push(lp0 + e as u32);
+            },
+        );
         self.p_chunks = pv;
         Ok(())
     }
@@ -854,33 +861,51 @@ impl<'a> Sim<'a> {
         Energy::from_parts(self.w_ext, kin.iter().copied(), qp.iter().copied())
     }
 
-    /// Per-chunk energy sums of the own particles and points, in chunk order: `kinetic(K_c)`
-    /// per particle chunk, `points([W_int, W_dissipated, W_eroded])` per point chunk.
+    /// Energy sums per ownership block ([`crate::part::BLOCK`] particles, and the points of
+    /// the cells in the block's site range), of the own blocks, in block order:
+    /// `kinetic(K_b)` and `points([W_int, W_dissipated, W_eroded])` once per block. Adding
+    /// them in block order gives the same bits however the scene is split.
     pub fn energy_parts(&self, mut kinetic: impl FnMut(f64), mut points: impl FnMut([f64; 3])) {
-        for w in self.p_chunks.windows(2) {
+        let sh = &self.plan.share;
+        let (lp0, lp1) = (self.own_p.0 as usize, self.own_p.1 as usize);
+        let (mut q, q1) = (self.own_q.0 as usize, self.own_q.1 as usize);
+        let bl = crate::part::BLOCK as usize;
+        let mut i = lp0;
+        while i < lp1 || (i == lp0 && q < q1) {
+            // block of global particle index g: [g0, g0 + BLOCK)
+            let g = sh.particles.0 as usize + (i - lp0);
+            let e = (lp0 + (g / bl + 1) * bl - sh.particles.0 as usize).min(lp1);
             let mut k = 0.0;
-            for i in w[0] as usize..w[1] as usize {
+            for p in i..e {
                 let mut v2 = 0.0;
                 for d in 0..self.dim {
-                    let j = self.dim * i + d;
+                    let j = self.dim * p + d;
                     let v = self.vel[j] + 0.5 * self.dt * self.acc[j];
                     v2 += v * v;
                 }
-                k += 0.5 * self.mass[i] * v2;
+                k += 0.5 * self.mass[p] * v2;
             }
             kinetic(k);
-        }
-        let (c0, c1) = (self.qp_own_chunks.0 as usize, self.qp_own_chunks.1 as usize);
-        for w in self.qp_chunks[c0..=c1].windows(2) {
-            let mut s = [0.0f64; 3];
-            for q in w[0] as usize..w[1] as usize {
-                s[0] += self.work[q];
-                s[1] += self.dissip[q];
+            // the block's points: cells before the next block's first site
+            let site_end = if e < lp1 {
+                self.particle_site[e]
+            } else {
+                sh.sites.1
+            };
+            let mut w = [0.0f64; 3];
+            while q < q1 && self.qp_cell[q] < site_end {
+                w[0] += self.work[q];
+                w[1] += self.dissip[q];
                 if self.phase[q] == Phase::Cleaved as u32 {
-                    s[2] += self.work[q] - self.dissip[q];
+                    w[2] += self.work[q] - self.dissip[q];
                 }
+                q += 1;
             }
-            points(s);
+            points(w);
+            if e == i {
+                break;
+            }
+            i = e;
         }
     }
 

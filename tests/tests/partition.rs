@@ -49,7 +49,7 @@ fn block3d_fine() -> SceneSpec {
 fn chunks(spec: &SceneSpec) -> u32 {
     let scene = Scene::new_checked(spec.clone()).unwrap();
     shearband_core::part::share(&scene, Part::WHOLE)
-        .map(|s| s.p_chunks.1)
+        .map(|s| s.blocks.1)
         .unwrap()
 }
 
@@ -283,4 +283,50 @@ fn an_output_error_on_one_rank_ends_the_split_run() {
         .expect_err("the run cannot write its history");
     assert!(e.contains("history.csv"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Parts own fixed blocks of 1024 particles, so a large plate splits into as many parts as it
+/// has blocks (not capped by the executor's chunk count): zrr at 0.125 mm (640 000 particles,
+/// 625 blocks) into 600 parts, contiguous and complete; 626 parts is an error.
+#[test]
+fn large_plates_split_into_hundreds_of_parts() {
+    let spec = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(0.125e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let scene = Scene::new_checked(spec).unwrap();
+    let n = 600u32;
+    let share = |r| shearband_core::part::share(&scene, Part { rank: r, ranks: n }).unwrap();
+    // neighbouring ranks meet exactly (sampled: each share streams the whole lattice)
+    for r in [0u32, 299, 598] {
+        let (a, b) = (share(r), share(r + 1));
+        assert_eq!(
+            (a.particles.1, a.qpoints.1),
+            (b.particles.0, b.qpoints.0),
+            "ranks {r}, {}",
+            r + 1
+        );
+        assert!(a.particles.1 > a.particles.0 && b.particles.1 > b.particles.0);
+    }
+    let (first, end) = (share(0), share(n - 1));
+    assert_eq!((first.particles.0, first.qpoints.0), (0, 0));
+    assert_eq!(
+        (end.particles.1, end.qpoints.1),
+        (end.global_particles, end.global_qpoints)
+    );
+    let total = end.global_particles;
+    let blocks = shearband_core::part::blocks(total);
+    assert!(blocks > 600);
+    assert!(shearband_core::part::share(
+        &scene,
+        Part {
+            rank: 0,
+            ranks: blocks + 1
+        }
+    )
+    .is_err());
 }
