@@ -931,7 +931,8 @@ impl Scene {
     }
 
     /// Calls `f(site, position)` for every particle whose support contains `x` and that is
-    /// visible from `x`, in increasing site order. Each block's lattice is the search grid:
+    /// visible from `x`, block by block and within a block in (k, j, i) order (a fixed order,
+    /// independent of the site numbering). Each block's lattice is the search grid:
     /// only the cells within that block's support radius (plus the jitter bound) are visited.
     pub fn for_neighbours(&self, x: &[f64; 3], mut f: impl FnMut(u32, [f64; 3])) {
         let dim = self.dim();

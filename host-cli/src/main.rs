@@ -944,7 +944,8 @@ fn split_run(
             let s = shearband_host::dist::run(name, spec.clone(), &o, &comm, Some(dir), vtu_every)
                 .map_err(fail)?;
             if shearband_host::dist::Comm::rank(&comm) != 0 {
-                return Ok(Some(exit_code(&s.stop)));
+                // rank 0 reports; the others only exit with the same code
+                return Ok(Some(exit_code(&s.stop, false)));
             }
             s
         }
@@ -976,16 +977,18 @@ fn split_run(
             dir.join("snapshots.pvd").display()
         );
     }
-    Ok(Some(exit_code(&s.stop)))
+    Ok(Some(exit_code(&s.stop, true)))
 }
 
 /// The exit code of a run that ended with `stop`.
-fn exit_code(stop: &Stop) -> u8 {
+fn exit_code(stop: &Stop, report: bool) -> u8 {
     match stop {
         Stop::Finished | Stop::Decided => 0,
         Stop::Interrupted => 130,
         Stop::Failed(e) => {
-            eprintln!("error: {e}\n(outputs are complete up to the last output step)");
+            if report {
+                eprintln!("error: {e}\n(outputs are complete up to the last output step)");
+            }
             1
         }
         Stop::DiskFull => 3,
