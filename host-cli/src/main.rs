@@ -620,6 +620,20 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             }
             let zmid = (zb > 0.0 && za > 0.0).then_some((za, zb));
             let (n, rms, dmax, bmax) = compare_fields((&pa, &va), (&pb, &vb), zmid, win, tol);
+            if n == 0 {
+                return Err(Fail(
+                    2,
+                    format!(
+                        "no particle of {} pairs with one of {} (within --tol {} mm in x-y{}{}): widen --tol{}",
+                        b.display(),
+                        a.display(),
+                        tol * 1e3,
+                        if zmid.is_some() { ", on the mid-plane within --mid-plane" } else { "" },
+                        if win.0[0] > f64::MIN { ", inside --window" } else { "" },
+                        if zmid.is_some() { " or --mid-plane (e.g. one layer spacing)" } else { "" }
+                    ),
+                ));
+            }
             say!(
                 "{field}: {} at {:.1} us vs {} at {:.1} us: {n} points, RMS difference {rms:.4e} ({:.2} % of the largest |value| {bmax:.4e}), largest difference {dmax:.4e}",
                 a.display(),

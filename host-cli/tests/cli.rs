@@ -581,3 +581,44 @@ fn closed_stdout_is_not_a_panic() {
         );
     }
 }
+
+/// `compare`: a run against itself differs by exactly 0; a window that pairs nothing is a
+/// clear error (exit 2), not a NaN.
+#[test]
+fn compare_same_run_and_empty_window() {
+    let d = tmp("compare");
+    let a = d.join("a");
+    ok(&bin()
+        .args([
+            "run",
+            "smoke",
+            "--quiet",
+            "--no-mcap",
+            "--no-plots",
+            "--vtu-every",
+            "1us",
+        ])
+        .arg("--out-dir")
+        .arg(&a)
+        .output()
+        .unwrap());
+    let out = ok(&bin()
+        .args(["compare", "--time", "2us"])
+        .arg(&a)
+        .arg(&a)
+        .output()
+        .unwrap());
+    assert!(out.contains("RMS difference 0.0000e0"), "{out}");
+    let o = bin()
+        .args(["compare", "--time", "2us", "--window", "500,500,600,600"])
+        .arg(&a)
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no particle of") && !err.contains("NaN"),
+        "{err}"
+    );
+}
