@@ -570,6 +570,10 @@ pub fn run(
                         x.at[2] * 1e3
                     ))?;
                 }
+                // complete rows at every output step (readable while the run goes on, and
+                // after an interruption)
+                io(hist.flush())?;
+                io(ev.flush())?;
             }
             Ok(())
         };
@@ -591,6 +595,17 @@ pub fn run(
         }
         if sim.time() >= end - 0.5 * sim.dt() {
             break Stop::Finished;
+        }
+        // Ctrl-C reaches the ranks at different steps: they agree every 16 steps
+        if sim.steps().is_multiple_of(16) {
+            let mine = crate::run::INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed);
+            if comm
+                .allgather(&[if mine { 1.0 } else { 0.0 }])
+                .iter()
+                .any(|v| v[0] != 0.0)
+            {
+                break Stop::Interrupted;
+            }
         }
         let mut ag = |e: Option<StepError>| agree(e, comm);
         let r = if opts.threads > 1 {
@@ -653,7 +668,7 @@ pub fn run(
     if opts.progress && me == 0 {
         eprintln!();
     }
-    if matches!(stop, Stop::Failed(_)) {
+    if matches!(stop, Stop::Failed(_) | Stop::Interrupted) {
         worst = worst.max(output(&mut sim, &mut tracker)?);
     }
     tracker.finish();

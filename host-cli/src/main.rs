@@ -948,6 +948,9 @@ fn split_run(
     vtu_every: Option<f64>,
 ) -> Result<Option<u8>, Fail> {
     let fail = |e: String| Fail(if e.starts_with("invalid case") { 2 } else { 3 }, e);
+    if under_mpirun() || ranks > 1 {
+        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+    }
     let s = if under_mpirun() {
         #[cfg(feature = "mpi")]
         {

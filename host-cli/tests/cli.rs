@@ -622,3 +622,59 @@ fn compare_same_run_and_empty_window() {
         "{err}"
     );
 }
+
+/// Ctrl-C in a split run: the parts agree to stop, the histories are complete up to the
+/// interruption and the summary says so (exit 130).
+#[test]
+fn ctrl_c_stops_a_split_run_cleanly() {
+    let d = tmp("sigint-split");
+    let mut child = bin()
+        .args([
+            "run",
+            "zrr",
+            "--spacing",
+            "0.5mm",
+            "-q",
+            "--vtu-every",
+            "0",
+            "--ranks",
+            "2",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    loop {
+        let rows = std::fs::read_to_string(d.join("history.csv"))
+            .map(|s| s.lines().count())
+            .unwrap_or(0);
+        if rows >= 3 || t0.elapsed().as_secs() > 60 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "exit status after SIGINT");
+    let s = json(&d.join("summary.json"));
+    assert_eq!(s["stop"], "interrupted");
+    let t = s["time_us"].as_f64().unwrap();
+    assert!(t < 100.0, "{t}");
+    // the last history row is the interruption's
+    let hist = std::fs::read_to_string(d.join("history.csv")).unwrap();
+    let last: f64 = hist
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((last - t).abs() < 1e-6, "{last} vs {t}");
+}
