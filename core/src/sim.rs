@@ -848,17 +848,25 @@ impl<'a> Sim<'a> {
     /// Summed per chunk, then over the chunks in order ([`Sim::energy_parts`]), so a
     /// distributed run reduces the parts' chunk sums to the same bits.
     pub fn energy(&self) -> Energy {
-        let mut kin: heapless::Vec<f64, MAX_CHUNKS> = heapless::Vec::new();
-        let mut qp: heapless::Vec<[f64; 3], QP_CHUNKS> = heapless::Vec::new();
+        // the sums of `Energy::from_parts`, in the same order, without storing the parts (a
+        // scene has one per block of 1024 particles: any number)
+        let mut k = 0.0;
+        let mut w = [0.0f64; 3];
         self.energy_parts(
-            |k| {
-                let _ = kin.push(k);
-            },
-            |w| {
-                let _ = qp.push(w);
+            |b| k += b,
+            |p| {
+                for i in 0..3 {
+                    w[i] += p[i];
+                }
             },
         );
-        Energy::from_parts(self.w_ext, kin.iter().copied(), qp.iter().copied())
+        Energy {
+            kinetic: k,
+            internal: w[0],
+            dissipated: w[1],
+            eroded: w[2],
+            external: self.w_ext,
+        }
     }
 
     /// Energy sums per ownership block ([`crate::part::BLOCK`] particles, and the points of

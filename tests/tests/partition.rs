@@ -330,3 +330,29 @@ fn large_plates_split_into_hundreds_of_parts() {
     )
     .is_err());
 }
+
+/// The energy sums one part per block of 1024 particles with no cap on the number of blocks:
+/// the kinetic energy of a 312 500-particle plate (306 blocks) moving at 2 m/s is ½ M v².
+#[test]
+fn energy_covers_every_block_of_a_large_plate() {
+    let spec = preset(
+        "plane-wave",
+        PresetOptions {
+            spacing: Some(0.08e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = shearband_host::Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    assert!(shearband_core::part::blocks(sim.particles() as u32) > 256);
+    for (i, v) in sim.velocities_mut().iter_mut().enumerate() {
+        *v = if i % 2 == 0 { 2.0 } else { 0.0 };
+    }
+    let m: f64 = sim.masses().iter().sum();
+    let k = sim.energy().kinetic;
+    let want = 0.5 * m * 4.0;
+    // summation order differs (per block vs one pass): n ε ≈ 3e-11 over 312 500 terms
+    assert!((k / want - 1.0).abs() < 1e-9, "{k} vs {want}");
+}
