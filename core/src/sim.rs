@@ -576,31 +576,27 @@ impl<'a> Sim<'a> {
         let (lq0, lq1) = (self.own_q.0 as usize, self.own_q.1 as usize);
         let mut qv: heapless::Vec<u32, { QP_CHUNKS + 1 }> = heapless::Vec::new();
         let _ = qv.push(0);
-        part::chunk_ends(lq0, QP_CHUNK, HALO_CHUNKS, cell_start, |e| {
-            let _ = qv.push(e as u32);
-        });
-        let first_own = qv.len() as u32 - 1;
-        part::chunk_ends(
-            lq1 - lq0,
-            QP_CHUNK,
-            MAX_CHUNKS,
-            |e| cell_start(e + lq0) - lq0,
-            |e| {
-                let _ = qv.push((e + lq0) as u32);
-            },
-        );
-        let end_own = qv.len() as u32 - 1;
-        part::chunk_ends(
-            qi - lq1,
-            QP_CHUNK,
-            HALO_CHUNKS,
-            |e| cell_start(e + lq1) - lq1,
-            |e| {
-                let _ = qv.push((e + lq1) as u32);
-            },
-        );
+        // halo before, own, halo after; `ends[k]` is the chunk count after run k
+        let mut ends = [0u32; 3];
+        let runs = [
+            (0, lq0, HALO_CHUNKS),
+            (lq0, lq1, MAX_CHUNKS),
+            (lq1, qi, HALO_CHUNKS),
+        ];
+        for (k, (a, b, most)) in runs.into_iter().enumerate() {
+            part::chunk_ends(
+                b - a,
+                QP_CHUNK,
+                most,
+                |e| cell_start(e + a) - a,
+                |e| {
+                    let _ = qv.push((e + a) as u32);
+                },
+            );
+            ends[k] = qv.len() as u32 - 1;
+        }
         self.qp_chunks = qv;
-        self.qp_own_chunks = (first_own, end_own);
+        self.qp_own_chunks = (ends[0], ends[1]);
         let mut pv: heapless::Vec<u32, { MAX_CHUNKS + 1 }> = heapless::Vec::new();
         let lp0 = self.own_p.0;
         let _ = pv.push(lp0);

@@ -421,12 +421,7 @@ pub fn run(
     vtu_every: Option<f64>,
 ) -> Result<Summary, String> {
     let me = comm.rank();
-    let velocity = spec
-        .boundaries
-        .iter()
-        .map(|b| b.amplitude)
-        .find(|a| *a != 0.0)
-        .unwrap_or(0.0);
+    let velocity = crate::run::impact_velocity(&spec);
     let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
     let t_setup = Instant::now();
     let part = Part {

@@ -707,12 +707,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             ranks,
         } => {
             let (name, spec) = load(&case)?;
-            let v = spec
-                .boundaries
-                .iter()
-                .map(|b| b.amplitude)
-                .find(|a| *a != 0.0)
-                .unwrap_or(0.0);
+            let v = shearband_host::run::impact_velocity(&spec);
             let dir = out_dir.unwrap_or_else(|| {
                 PathBuf::from(format!(
                     "runs/{name}-{v}ms{}",

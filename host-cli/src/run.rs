@@ -100,12 +100,7 @@ pub fn run(
     opts: &RunOptions,
     out: &mut Outputs,
 ) -> Result<Summary, String> {
-    let velocity = spec
-        .boundaries
-        .iter()
-        .map(|b| b.amplitude)
-        .find(|a| *a != 0.0)
-        .unwrap_or(0.0);
+    let velocity = crate::run::impact_velocity(&spec);
     let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
     let t_setup = Instant::now();
     // A quick estimate from the lattice size first (the exact plan of a huge case would take
@@ -247,6 +242,15 @@ pub fn run(
     };
     out.finish(&s).map_err(|e| format!("output: {e}"))?;
     Ok(s)
+}
+
+/// The impact velocity of a case: the amplitude of its first loaded boundary (0 if none).
+pub fn impact_velocity(spec: &SceneSpec) -> f64 {
+    spec.boundaries
+        .iter()
+        .map(|b| b.amplitude)
+        .find(|a| *a != 0.0)
+        .unwrap_or(0.0)
 }
 
 /// `MemAvailable` from `/proc/meminfo` (bytes), where the system reports it.

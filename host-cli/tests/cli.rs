@@ -158,24 +158,9 @@ fn mcap_log_decodes_and_matches_foxglove_schemas() {
     check_mcap(&d);
 }
 
-#[test]
-fn ctrl_c_finishes_the_outputs() {
-    let d = tmp("sigint");
-    let mut child = bin()
-        .args([
-            "run",
-            "zrr",
-            "--spacing",
-            "1mm",
-            "-q",
-            "--vtu-every",
-            "0",
-            "--out-dir",
-        ])
-        .arg(&d)
-        .spawn()
-        .unwrap();
-    // wait until the run is stepping (history has data rows), then interrupt
+/// Wait until the run writing into `d` is stepping (its history has data rows), send it
+/// SIGINT and check it exits with 130.
+fn interrupt_when_stepping(mut child: std::process::Child, d: &Path) {
     let t0 = std::time::Instant::now();
     loop {
         let rows = std::fs::read_to_string(d.join("history.csv"))
@@ -193,6 +178,26 @@ fn ctrl_c_finishes_the_outputs() {
     assert!(st.success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "exit status after SIGINT");
+}
+
+#[test]
+fn ctrl_c_finishes_the_outputs() {
+    let d = tmp("sigint");
+    let child = bin()
+        .args([
+            "run",
+            "zrr",
+            "--spacing",
+            "1mm",
+            "-q",
+            "--vtu-every",
+            "0",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .spawn()
+        .unwrap();
+    interrupt_when_stepping(child, &d);
     let s = json(&d.join("summary.json"));
     assert_eq!(s["stop"], "interrupted");
     assert!(s["time_us"].as_f64().unwrap() < 100.0);
@@ -628,7 +633,7 @@ fn compare_same_run_and_empty_window() {
 #[test]
 fn ctrl_c_stops_a_split_run_cleanly() {
     let d = tmp("sigint-split");
-    let mut child = bin()
+    let child = bin()
         .args([
             "run",
             "zrr",
@@ -644,23 +649,7 @@ fn ctrl_c_stops_a_split_run_cleanly() {
         .arg(&d)
         .spawn()
         .unwrap();
-    let t0 = std::time::Instant::now();
-    loop {
-        let rows = std::fs::read_to_string(d.join("history.csv"))
-            .map(|s| s.lines().count())
-            .unwrap_or(0);
-        if rows >= 3 || t0.elapsed().as_secs() > 60 {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    }
-    let st = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130), "exit status after SIGINT");
+    interrupt_when_stepping(child, &d);
     let s = json(&d.join("summary.json"));
     assert_eq!(s["stop"], "interrupted");
     let t = s["time_us"].as_f64().unwrap();

@@ -24,6 +24,21 @@ fn serial(spec: SceneSpec, steps: u64) -> ((u64, u64), usize) {
     (sim.digest(), eroded)
 }
 
+/// Outputs that write nothing but their directory (a single-process reference run).
+fn no_outputs(dir: &std::path::Path) -> shearband_host::output::Outputs {
+    shearband_host::output::Outputs::new(shearband_host::output::OutputSpec {
+        dir: dir.to_path_buf(),
+        csv: false,
+        vtu_every: None,
+        plots: false,
+        mcap: None,
+        summary_json: None,
+        case_toml: String::new(),
+        dim3: false,
+    })
+    .unwrap()
+}
+
 fn split(spec: SceneSpec, steps: u64, n: usize) -> (u64, u64) {
     dist::first_error(dist::on_local_ranks(n, |c: &dyn Comm| {
         dist::digest_after(spec.clone(), steps, c)
@@ -166,17 +181,7 @@ fn a_split_run_reports_what_the_single_process_run_reports() {
     spec.end_time = 60e-6;
     spec.output_interval = 10e-6;
     let dir = std::env::temp_dir().join(format!("sb-split-{}", std::process::id()));
-    let mut out = shearband_host::output::Outputs::new(shearband_host::output::OutputSpec {
-        dir: dir.join("single"),
-        csv: false,
-        vtu_every: None,
-        plots: false,
-        mcap: None,
-        summary_json: None,
-        case_toml: String::new(),
-        dim3: false,
-    })
-    .unwrap();
+    let mut out = no_outputs(&dir.join("single"));
     let opts = RunOptions::default();
     let one = run::run("zrr", spec.clone(), &opts, &mut out).unwrap();
     let three = dist::run_local("zrr", spec, &opts, 3, Some(&dir), Some(20e-6)).unwrap();
@@ -243,17 +248,7 @@ fn a_failing_split_run_stops_where_the_single_process_does() {
     }
     spec.end_time = 4e-6;
     let dir = std::env::temp_dir().join(format!("sb-split-fail-{}", std::process::id()));
-    let mut out = shearband_host::output::Outputs::new(shearband_host::output::OutputSpec {
-        dir: dir.join("single"),
-        csv: false,
-        vtu_every: None,
-        plots: false,
-        mcap: None,
-        summary_json: None,
-        case_toml: String::new(),
-        dim3: false,
-    })
-    .unwrap();
+    let mut out = no_outputs(&dir.join("single"));
     let opts = RunOptions::default();
     let one = run::run("smoke", spec.clone(), &opts, &mut out).unwrap();
     let run::Stop::Failed(e1) = &one.stop else {
