@@ -49,6 +49,9 @@ pub struct Halo {
     pub sends: Vec<(usize, Vec<u32>)>,
     /// (rank, local indices of ghosts it owns).
     pub recvs: Vec<(usize, Vec<u32>)>,
+    /// Message buffers, one per entry of `sends` / `recvs`, reused every step.
+    send_buf: Vec<Vec<f64>>,
+    recv_buf: Vec<Vec<f64>>,
 }
 
 impl Halo {
@@ -127,35 +130,44 @@ pub fn halo(sim: &Sim<'_>, comm: &dyn Comm) -> Halo {
         .enumerate()
         .filter(|(_, l)| !l.is_empty())
         .collect();
-    Halo { sends, recvs }
+    Halo {
+        sends,
+        recvs,
+        ..Halo::default()
+    }
 }
 
 /// Send the owners' values of `width` words per particle to the ghosts (`field` is
-/// `width` words per local particle).
-pub fn exchange_field(field: &mut [f64], width: usize, h: &Halo, comm: &dyn Comm) {
-    let packed: Vec<(usize, Vec<f64>)> = h
-        .sends
-        .iter()
-        .map(|(r, l)| {
-            let mut v = Vec::with_capacity(l.len() * width);
-            for &i in l {
-                v.extend_from_slice(&field[i as usize * width..(i as usize + 1) * width]);
-            }
-            (*r, v)
-        })
-        .collect();
-    let mut bufs: Vec<(usize, Vec<f64>)> = h
-        .recvs
-        .iter()
-        .map(|(o, l)| (*o, vec![0.0; l.len() * width]))
-        .collect();
+/// `width` words per local particle). The message buffers live in `h` (no allocation per step
+/// once they have grown to the widest field).
+pub fn exchange_field(field: &mut [f64], width: usize, h: &mut Halo, comm: &dyn Comm) {
+    h.send_buf.resize(h.sends.len(), Vec::new());
+    h.recv_buf.resize(h.recvs.len(), Vec::new());
+    for ((_, l), v) in h.sends.iter().zip(h.send_buf.iter_mut()) {
+        v.clear();
+        for &i in l {
+            v.extend_from_slice(&field[i as usize * width..(i as usize + 1) * width]);
+        }
+    }
+    for ((_, l), v) in h.recvs.iter().zip(h.recv_buf.iter_mut()) {
+        v.resize(l.len() * width, 0.0);
+    }
     {
-        let s: Vec<(usize, &[f64])> = packed.iter().map(|(o, v)| (*o, &v[..])).collect();
-        let mut r: Vec<(usize, &mut [f64])> =
-            bufs.iter_mut().map(|(o, v)| (*o, &mut v[..])).collect();
+        let s: Vec<(usize, &[f64])> = h
+            .sends
+            .iter()
+            .map(|x| x.0)
+            .zip(h.send_buf.iter().map(|v| &v[..]))
+            .collect();
+        let mut r: Vec<(usize, &mut [f64])> = h
+            .recvs
+            .iter()
+            .map(|x| x.0)
+            .zip(h.recv_buf.iter_mut().map(|v| &mut v[..]))
+            .collect();
         comm.exchange(&s, &mut r);
     }
-    for ((_, l), (_, v)) in h.recvs.iter().zip(bufs.iter()) {
+    for ((_, l), v) in h.recvs.iter().zip(h.recv_buf.iter()) {
         for (k, &i) in l.iter().enumerate() {
             field[i as usize * width..(i as usize + 1) * width]
                 .copy_from_slice(&v[k * width..(k + 1) * width]);
@@ -452,8 +464,8 @@ pub fn run(
     let mut u32s = vec![0u32; plan.u32_words()];
     let built = Sim::with_plan(scene, plan, &mut f64s, &mut u32s);
     let mut sim = all_ok(built.map_err(|e| format!("set-up failed: {e}")), comm)?;
-    let h = halo(&sim, comm);
-    exchange_field(sim.masses_mut(), 1, &h, comm);
+    let mut h = halo(&sim, comm);
+    exchange_field(sim.masses_mut(), 1, &mut h, comm);
     let dim = sim.dim();
     let setup_wall = t_setup.elapsed().as_secs_f64();
     let sh = *sim.share();
@@ -609,7 +621,7 @@ pub fn run(
             sim.step_agreed(&shearband_core::Serial, &mut ag)
         };
         let r = r.and_then(|()| {
-            exchange_field(sim.accelerations_mut(), dim, &h, comm);
+            exchange_field(sim.accelerations_mut(), dim, &mut h, comm);
             if sim.energy_check_due() {
                 let e = energy(&sim, comm);
                 if let Some(rel) = sim.check_energy_with(&e) {
@@ -1024,13 +1036,13 @@ pub fn digest_after(spec: SceneSpec, steps: u64, comm: &dyn Comm) -> Result<(u64
         Sim::with_plan(scene, plan, &mut f64s, &mut u32s).map_err(|e| e.to_string()),
         comm,
     )?;
-    let h = halo(&sim, comm);
-    exchange_field(sim.masses_mut(), 1, &h, comm);
+    let mut h = halo(&sim, comm);
+    exchange_field(sim.masses_mut(), 1, &mut h, comm);
     let dim = sim.dim();
     for _ in 0..steps {
         sim.step_agreed(&shearband_core::Serial, &mut |e| agree(e, comm))
             .map_err(|e| e.to_string())?;
-        exchange_field(sim.accelerations_mut(), dim, &h, comm);
+        exchange_field(sim.accelerations_mut(), dim, &mut h, comm);
     }
     let pending = events(&mut sim, comm);
     Ok(digest(&sim, &pending, comm))
