@@ -99,6 +99,14 @@ pub struct Material {
     pub gamma: f64,
     /// `μ`, viscosity of the band fluid (Pa s). 500 [§1.2].
     pub viscosity: f64,
+    /// `r_max`, the largest viscous step ratio `r = κ μ Δt ‖F⁻¹‖₂² / (ρ₀ h²)` a band-fluid
+    /// point may reach: above it the point's viscosity is lowered to `μ r_max / r` for the
+    /// step (see [`fluid_step_ratio`]); 0 turns the cap off. 0.5, half the measured onset:
+    /// on the fluid-forced smoke plate the uncapped step stayed stable with peak `r` = 0.73
+    /// and 0.97 and ran away from peaks of 0.91-1.09 (docs/validation.md, test
+    /// `band_fluid_viscous_step_limit`). A numerical limit, not in the paper: it acts only
+    /// where the explicit step cannot resolve the fluid's viscous relaxation.
+    pub fluid_ratio_cap: f64,
 }
 
 impl Default for Material {
@@ -142,6 +150,7 @@ impl Material {
             rate_r: 4e4,
             gamma: 0.002,
             viscosity: 500.0,
+            fluid_ratio_cap: 0.5,
         }
     }
 
@@ -191,6 +200,7 @@ impl Material {
             (self.backstress, "backstress"),
             (self.gamma, "gamma"),
             (self.viscosity, "viscosity"),
+            (self.fluid_ratio_cap, "fluid_ratio_cap"),
             (self.eps1, "eps1"),
             (self.eps2, "eps2"),
         ] {
@@ -423,7 +433,7 @@ pub fn update(
     match s.phase {
         Phase::Cleaved => return (Path::Eroded, Transition::None),
         Phase::Band => {
-            update_fluid(m, s, d, jac, dt);
+            update_fluid(m, m.viscosity, s, d, jac, dt);
             return (Path::Fluid, Transition::None);
         }
         Phase::Intact => {}
@@ -578,6 +588,49 @@ fn solid_step(m: &Material, s: &mut PointState, d: &Sym, w: &M3, dt: f64) -> Pat
     path
 }
 
+/// `κ` of [`fluid_step_ratio`]: the mean of `h² Σ_I |∇N_I|²` over the Gauss points of a
+/// regular 2D lattice with the cubic B-spline kernel (0.47-0.51 measured at 0.0625-0.125 mm).
+pub const FLUID_KAPPA: f64 = 0.5;
+
+/// The band fluid's viscous step ratio at a point: `r = κ μ Δt ‖F⁻¹‖₂² / (ρ₀ h²)`.
+///
+/// The viscous stress `μD` is a diffusion term: its stiffness on a particle is
+/// `~ μ w Σ |∇ₓN|²` with the current-configuration gradients `∇ₓN = F⁻ᵀ ∇_X N`, so an
+/// explicit step is stable only while `μ Δt |∇ₓN|² / ρ₀` stays below a constant of order
+/// one. `|∇ₓN|² ≤ ‖F⁻¹‖₂² |∇_X N|²`, and sheared band fluid has a large `‖F⁻¹‖₂`
+/// (≈ γ² under simple shear γ): the limit that is 16-32× away at small strain closes as the
+/// band material keeps shearing. `h` is the cell size (`h² = 4 w^{2/dim}` from the point's
+/// weight `w`), `finv` is `F⁻¹`; in 2D only the in-plane block counts.
+pub fn fluid_step_ratio(m: &Material, finv: &M3, w: f64, dt: f64, dim: usize) -> f64 {
+    // B = F⁻¹ F⁻ᵀ; ‖F⁻¹‖₂² = λ_max(B)
+    let mut b = [0.0; 6];
+    let idx = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)];
+    for (k, &(i, j)) in idx.iter().enumerate() {
+        let mut acc = 0.0;
+        for c in 0..dim {
+            acc += finv[i][c] * finv[j][c];
+        }
+        b[k] = acc;
+    }
+    let lam = max_principal(&b, dim);
+    let h2 = if dim == 2 {
+        4.0 * w
+    } else {
+        4.0 * libm::pow(w, 2.0 / 3.0)
+    };
+    FLUID_KAPPA * m.viscosity * dt * lam / (m.density * h2)
+}
+
+/// The viscosity a band-fluid point with step ratio `r` uses: `μ` while `r ≤ r_max`
+/// (`fluid_ratio_cap`), else `μ r_max / r`, which holds it at the stable ratio.
+pub fn fluid_viscosity(m: &Material, r: f64) -> f64 {
+    if m.fluid_ratio_cap > 0.0 && r > m.fluid_ratio_cap {
+        m.viscosity * (m.fluid_ratio_cap / r)
+    } else {
+        m.viscosity
+    }
+}
+
 /// Set a point to the eroded state: no stress, `T = T₀` (paper eq. 70).
 pub fn erode(m: &Material, s: &mut PointState) {
     s.tau = [0.0; 6];
@@ -587,11 +640,11 @@ pub fn erode(m: &Material, s: &mut PointState) {
     s.phase = Phase::Cleaved;
 }
 
-/// Band fluid: `τ = −p 1 + μD` (not incremental), heated by the viscous work `μ D:D`;
-/// `ε̄` keeps growing at `√(2/3 D:D)` (Li's code has 3/2, a slip; physics.md §2).
-fn update_fluid(m: &Material, s: &mut PointState, d: &Sym, jac: f64, dt: f64) {
+/// Band fluid with viscosity `mu` (the material's, or the capped one of
+/// [`fluid_viscosity`]): `τ = −p 1 + μD` (not incremental), heated by the viscous work
+/// `μ D:D`; `ε̄` keeps growing at `√(2/3 D:D)` (Li's code has 3/2, a slip; physics.md §2).
+pub fn update_fluid(m: &Material, mu: f64, s: &mut PointState, d: &Sym, jac: f64, dt: f64) {
     let p = m.fluid_pressure(jac, s.temp);
-    let mu = m.viscosity;
     s.tau = [
         -p + mu * d[0],
         -p + mu * d[1],

@@ -51,6 +51,9 @@ pub struct PathCounts {
     /// Quiescent (skipped): unstressed at rest, with every neighbour at rest, so the update
     /// would return the same bits.
     pub quiescent: u64,
+    /// Of the band-fluid points, those whose viscosity was capped at the stable step ratio
+    /// (`Material::fluid_ratio_cap`).
+    pub fluid_capped: u64,
 }
 
 /// Energy terms (J; per unit thickness in 2D).
@@ -164,6 +167,8 @@ pub struct Sim<'a> {
     pub(crate) events: heapless::Deque<Event, EVENT_LOG>,
     pub(crate) events_dropped: u64,
     pub(crate) paths: PathCounts,
+    /// Largest band-fluid step ratio of the last step's own points (before any cap).
+    pub(crate) fluid_ratio: f64,
     pub(crate) v_limit: f64,
     /// Energy-balance check: stop when `|K + W_int − W_ext| > energy_tol · max W_ext`
     /// (0 disables). See [`Sim::set_energy_check`].
@@ -281,6 +286,7 @@ impl<'a> Sim<'a> {
             events: heapless::Deque::new(),
             events_dropped: 0,
             paths: PathCounts::default(),
+            fluid_ratio: 0.0,
             v_limit: 0.5 * mat.dilatational_speed(),
             energy_tol: ENERGY_TOL,
             ext_peak: 0.0,
@@ -797,6 +803,13 @@ impl<'a> Sim<'a> {
     pub fn path_counts(&self) -> PathCounts {
         self.paths
     }
+
+    /// Largest band-fluid viscous step ratio `r` of the last step's own points, before the
+    /// cap ([`material::fluid_step_ratio`]; 0 without band fluid). Above ~0.5 an uncapped
+    /// explicit step runs away.
+    pub fn fluid_ratio(&self) -> f64 {
+        self.fluid_ratio
+    }
     /// Events dropped because the log was full (drain more often).
     pub fn events_dropped(&self) -> u64 {
         self.events_dropped
@@ -1154,12 +1167,14 @@ impl<'a> Sim<'a> {
                     dropped: 0,
                     error: None,
                     paths: PathCounts::default(),
+                    fluid_ratio: 0.0,
                 });
             }
         }
         let f: &(dyn Fn(&mut QpChunk<'_>) + Sync) = &|c| qp_stage(&ctx, c);
         exec.for_each(&mut chunks, f);
         let mut paths = PathCounts::default();
+        let mut fluid_ratio = 0.0f64;
         let mut first_err: Option<(Quantity, u32, f64)> = None;
         let mut new_events: heapless::Vec<Event, { CHUNK_EVENTS * 4 }> = heapless::Vec::new();
         let mut dropped = 0u64;
@@ -1180,6 +1195,10 @@ impl<'a> Sim<'a> {
             paths.fluid += c.paths.fluid;
             paths.eroded += c.paths.eroded;
             paths.quiescent += c.paths.quiescent;
+            paths.fluid_capped += c.paths.fluid_capped;
+            if c.fluid_ratio > fluid_ratio {
+                fluid_ratio = c.fluid_ratio;
+            }
             dropped += c.dropped as u64;
             for e in c.events.iter() {
                 let mut e = *e;
@@ -1193,6 +1212,7 @@ impl<'a> Sim<'a> {
         }
         drop(chunks);
         self.paths = paths;
+        self.fluid_ratio = fluid_ratio;
         for e in new_events {
             if self.events.push_back(e).is_err() {
                 dropped += 1;
@@ -1418,6 +1438,8 @@ struct QpChunk<'s> {
     dropped: u32,
     error: Option<(Quantity, u32, f64)>,
     paths: PathCounts,
+    /// Largest band-fluid step ratio of the chunk's points this step (before any cap).
+    fluid_ratio: f64,
 }
 
 /// `F` and `Ḟ` at point `q` by gathering over its neighbours (`D` = 2 or 3 in-plane axes).
@@ -1583,7 +1605,20 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
     let mut s = load(c, l);
     let tau_old = s.tau;
     let t_old = s.temp;
-    let (path, tr) = material::update(ctx.mat, &mut s, &d, &w, jac, dt, dim);
+    let (path, tr) = if s.phase == Phase::Band {
+        let r = material::fluid_step_ratio(ctx.mat, &finv, ctx.wq[q], dt, dim);
+        if r > c.fluid_ratio {
+            c.fluid_ratio = r;
+        }
+        let mu = material::fluid_viscosity(ctx.mat, r);
+        if mu != ctx.mat.viscosity {
+            c.paths.fluid_capped += 1;
+        }
+        material::update_fluid(ctx.mat, mu, &mut s, &d, jac, dt);
+        (Path::Fluid, Transition::None)
+    } else {
+        material::update(ctx.mat, &mut s, &d, &w, jac, dt, dim)
+    };
     match path {
         Path::Elastic => c.paths.elastic += 1,
         Path::Viscoplastic => c.paths.viscoplastic += 1,

@@ -219,6 +219,8 @@ pub struct MaterialFile {
     pub gamma: f64,
     /// Pa s.
     pub viscosity: f64,
+    /// – (largest band-fluid viscous step ratio; 0: no cap).
+    pub fluid_ratio_cap: f64,
 }
 
 impl Default for MaterialFile {
@@ -260,6 +262,7 @@ impl From<&Material> for MaterialFile {
             rate_r: m.rate_r,
             gamma: m.gamma,
             viscosity: m.viscosity,
+            fluid_ratio_cap: m.fluid_ratio_cap,
         }
     }
 }
@@ -472,6 +475,7 @@ impl CaseFile {
             rate_r: m.rate_r,
             gamma: m.gamma,
             viscosity: m.viscosity,
+            fluid_ratio_cap: m.fluid_ratio_cap,
         };
         let kernel = KernelParams {
             dilation: self.kernel.dilation,

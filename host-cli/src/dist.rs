@@ -529,6 +529,7 @@ pub fn run(
     let t0 = Instant::now();
     let mut next_out = 0.0;
     let mut worst = 0.0f64;
+    let mut fluid = crate::run::FluidStats::default();
     let mut last_print = Instant::now();
     let mut output = |sim: &mut Sim<'_>, tracker: &mut BandTracker| -> Result<f64, String> {
         let evs = events(sim, comm);
@@ -620,6 +621,7 @@ pub fn run(
         } else {
             sim.step_agreed(&shearband_core::Serial, &mut ag)
         };
+        fluid.add(&sim);
         let r = r.and_then(|()| {
             exchange_field(sim.accelerations_mut(), dim, &mut h, comm);
             if sim.energy_check_due() {
@@ -714,6 +716,13 @@ pub fn run(
         band: tracker,
         digest: if me == 0 { Some(digest) } else { None },
         dist: Some(info),
+        fluid: {
+            let all = comm.allgather(&[fluid.peak_ratio, fluid.capped_updates as f64]);
+            crate::run::FluidStats {
+                peak_ratio: all.iter().map(|v| v[0]).fold(0.0, f64::max),
+                capped_updates: all.iter().map(|v| v[1] as u64).sum(),
+            }
+        },
     };
     if let (0, Some(d)) = (me, dir) {
         std::fs::write(d.join("summary.json"), crate::output::summary_json(&s))

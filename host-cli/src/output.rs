@@ -287,7 +287,7 @@ impl Outputs {
         if let Some(h) = &mut self.history {
             writeln!(
                 h,
-                "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,balance_rel,band_cells,band_length_mm,tip_x_mm,tip_y_mm,tip_speed_m_s,peak_temperature_K,elastic_points,viscoplastic_points,fluid_points,eroded_points,quiescent_points"
+                "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,balance_rel,band_cells,band_length_mm,tip_x_mm,tip_y_mm,tip_speed_m_s,peak_temperature_K,elastic_points,viscoplastic_points,fluid_points,eroded_points,quiescent_points,fluid_capped_points,fluid_step_ratio"
             )?;
         }
         if let Some(e) = &mut self.events {
@@ -320,7 +320,7 @@ impl Outputs {
             };
             writeln!(
                 h,
-                "{:.6},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.3e},{},{:.4},{:.4},{:.4},{:.2},{:.2},{},{},{},{},{}",
+                "{:.6},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.3e},{},{:.4},{:.4},{:.4},{:.2},{:.2},{},{},{},{},{},{},{:.4}",
                 t * 1e6,
                 e.kinetic,
                 e.internal,
@@ -338,7 +338,9 @@ impl Outputs {
                 pc.viscoplastic,
                 pc.fluid,
                 pc.eroded,
-                pc.quiescent
+                pc.quiescent,
+                pc.fluid_capped,
+                sim.fluid_ratio()
             )?;
         }
         if let Some(f) = &mut self.events {
@@ -542,7 +544,7 @@ pub fn summary_json(s: &Summary) -> String {
     let mut j = String::new();
     let _ = write!(
         j,
-        "{{\n  \"case\": {:?},\n  \"velocity_m_s\": {},\n  \"stop\": {stop},\n  \"outcome\": {:?},\n  \"decided_at_us\": {},\n  \"band_initiation_us\": {},\n  \"band_arrest_us\": {},\n  \"band_arrest_length_mm\": {},\n  \"first_cleavage_us\": {},\n  \"first_cleavage_at_mm\": {},\n  \"cleavage_angle_deg\": {},\n  \"running_tip_cleavage_us\": {},\n  \"running_tip_cleavage_at_mm\": {},\n  \"band_length_mm\": {},\n  \"band_tip_mm\": [{}, {}],\n  \"peak_band_speed_m_s\": {},\n  \"peak_temperature_K\": {},\n  \"energy_J\": {{\"kinetic\": {}, \"internal\": {}, \"dissipated\": {}, \"eroded\": {}, \"external\": {}}},\n  \"worst_energy_balance_rel\": {},\n  \"particles\": {},\n  \"gauss_points\": {},\n  \"steps\": {},\n  \"dt_s\": {},\n  \"time_us\": {},\n  \"wall_s\": {},\n  \"setup_wall_s\": {},\n  \"storage_bytes\": {},\n  \"events_dropped\": {}{}{}\n}}\n",
+        "{{\n  \"case\": {:?},\n  \"velocity_m_s\": {},\n  \"stop\": {stop},\n  \"outcome\": {:?},\n  \"decided_at_us\": {},\n  \"band_initiation_us\": {},\n  \"band_arrest_us\": {},\n  \"band_arrest_length_mm\": {},\n  \"first_cleavage_us\": {},\n  \"first_cleavage_at_mm\": {},\n  \"cleavage_angle_deg\": {},\n  \"running_tip_cleavage_us\": {},\n  \"running_tip_cleavage_at_mm\": {},\n  \"band_length_mm\": {},\n  \"band_tip_mm\": [{}, {}],\n  \"peak_band_speed_m_s\": {},\n  \"peak_temperature_K\": {},\n  \"energy_J\": {{\"kinetic\": {}, \"internal\": {}, \"dissipated\": {}, \"eroded\": {}, \"external\": {}}},\n  \"worst_energy_balance_rel\": {},\n  \"particles\": {},\n  \"gauss_points\": {},\n  \"steps\": {},\n  \"dt_s\": {},\n  \"time_us\": {},\n  \"wall_s\": {},\n  \"setup_wall_s\": {},\n  \"storage_bytes\": {},\n  \"events_dropped\": {},\n  \"peak_fluid_step_ratio\": {},\n  \"fluid_capped_updates\": {}{}{}\n}}\n",
         s.case,
         s.velocity,
         b.outcome.name(),
@@ -581,6 +583,8 @@ pub fn summary_json(s: &Summary) -> String {
         s.setup_wall,
         s.bytes,
         s.events_dropped,
+        s.fluid.peak_ratio,
+        s.fluid.capped_updates,
         match s.digest {
             Some((n, d)) => format!(",\n  \"digest\": \"{n}:{d:016x}\""),
             None => String::new(),

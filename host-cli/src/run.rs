@@ -87,6 +87,25 @@ pub struct Summary {
     pub digest: Option<(u64, u64)>,
     /// Ranks, per-rank sizes and halo traffic of a distributed run.
     pub dist: Option<crate::dist::DistInfo>,
+    /// The band fluid's viscous step ratio over the run.
+    pub fluid: FluidStats,
+}
+
+/// The band fluid's viscous step ratio over a run ([`Sim::fluid_ratio`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidStats {
+    /// Largest ratio of any step (before the cap).
+    pub peak_ratio: f64,
+    /// Point updates whose viscosity was capped, summed over the steps.
+    pub capped_updates: u64,
+}
+
+impl FluidStats {
+    /// Add the last step of `sim`.
+    pub fn add(&mut self, sim: &Sim<'_>) {
+        self.peak_ratio = self.peak_ratio.max(sim.fluid_ratio());
+        self.capped_updates += sim.path_counts().fluid_capped;
+    }
 }
 
 /// Set by the Ctrl-C handler; checked between steps.
@@ -136,6 +155,7 @@ pub fn run(
     let mut next_out = 0.0;
     let mut worst = 0.0f64;
     let mut last_print = Instant::now();
+    let mut fluid = FluidStats::default();
     let mut events = Vec::new();
     // One output step: drain events into the tracker, track the band, record everything.
     let output_step = |sim: &mut Sim<'_>,
@@ -191,6 +211,8 @@ pub fn run(
         } else {
             sim.step()
         };
+        // the failing step's ratio too: it is the one a runaway is read from
+        fluid.add(&sim);
         if let Err(e) = r {
             break Stop::Failed(e);
         }
@@ -239,6 +261,7 @@ pub fn run(
         band: tracker,
         digest: Some(sim.digest()),
         dist: None,
+        fluid,
     };
     out.finish(&s).map_err(|e| format!("output: {e}"))?;
     Ok(s)

@@ -471,3 +471,40 @@ fn backstress_hardens_kinematically() {
         st.alpha[3] > 0.0 && (st.alpha[0] + st.alpha[1] + st.alpha[2]).abs() < 1e-6 * st.alpha[3]
     );
 }
+
+/// The band fluid's viscous step ratio `r = κ μ Δt ‖F⁻¹‖₂² / (ρ₀ h²)` against closed forms:
+/// undeformed (`‖F⁻¹‖₂ = 1`) with `h² = 4w` (2D) or `4 w^{2/3}` (3D), and simple shear `γ`,
+/// whose `‖F⁻¹‖₂² = σ_max(F)² = (2 + γ² + γ √(γ² + 4))/2` (det F = 1). The capped viscosity
+/// holds the ratio at the cap and leaves it alone below.
+#[test]
+fn fluid_step_ratio_closed_forms() {
+    use shearband_core::material::{fluid_step_ratio, fluid_viscosity, FLUID_KAPPA};
+    let m = Material::c300();
+    let (h, dt) = (0.1e-3, 1e-8);
+    let base = FLUID_KAPPA * m.viscosity * dt / (m.density * h * h);
+    let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let w2 = h * h / 4.0;
+    let w3 = h * h * h / 8.0;
+    assert!((fluid_step_ratio(&m, &id, w2, dt, 2) / base - 1.0).abs() < 1e-12);
+    assert!((fluid_step_ratio(&m, &id, w3, dt, 3) / base - 1.0).abs() < 1e-12);
+    for g in [0.5f64, 3.0, 10.0] {
+        // F = [[1, γ], [0, 1]], F⁻¹ = [[1, −γ], [0, 1]]
+        let finv = [[1.0, -g, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let exact = (2.0 + g * g + g * (g * g + 4.0).sqrt()) / 2.0;
+        for (w, d) in [(w2, 2), (w3, 3)] {
+            let r = fluid_step_ratio(&m, &finv, w, dt, d);
+            assert!(
+                (r / (base * exact) - 1.0).abs() < 1e-9,
+                "γ {g} dim {d}: {r}"
+            );
+        }
+    }
+    assert_eq!(fluid_viscosity(&m, 0.5 * m.fluid_ratio_cap), m.viscosity);
+    let r = 4.0 * m.fluid_ratio_cap;
+    let mu = fluid_viscosity(&m, r);
+    // the ratio with the capped viscosity is the cap
+    assert!((mu / m.viscosity * r / m.fluid_ratio_cap - 1.0).abs() < 1e-12);
+    let mut off = m;
+    off.fluid_ratio_cap = 0.0;
+    assert_eq!(fluid_viscosity(&off, 1e6), m.viscosity);
+}

@@ -411,12 +411,15 @@ fn temperature_limit_stops_a_runaway() {
 /// `Δt ≲ C ρ h² / μ` (a diffusion limit, unlike the wave limit `Δt ∝ h`): past it the fluid
 /// points run away thermally while the global balance barely moves, and the temperature limit
 /// stops the run. Measured on the notched `smoke` plate at 0.125 mm, forced into band fluid early
-/// (ε₁ = 0.005, ε₂ = 0.01), 60 m/s: at Δt = 0.5 h/c_d the run is stable for μ = 8000 Pa s and
-/// runs away for 16 000; at half the step 16 000 is stable (C ≈ 0.7-1.4; docs/validation.md).
-/// The default μ = 500 is 16-32× below the threshold at this spacing.
+/// (ε₁ = 0.005, ε₂ = 0.01), 60 m/s, without the cap: at Δt = 0.5 h/c_d the run is stable for
+/// μ = 8000 Pa s and runs away for 16 000; at half the step 16 000 is stable (C ≈ 0.7-1.4;
+/// docs/validation.md). The step ratio `r` of `material::fluid_step_ratio` measures the
+/// distance to that limit: the stable runs peak below 1, and the runaway starts near 1.
+/// With the default cap (`r ≤ 0.5`) the runs that ran away are stable; at the default
+/// μ = 500 the cap never acts, so it leaves the run's bits unchanged.
 #[test]
 fn band_fluid_viscous_step_limit() {
-    let run = |mu: f64, c: f64| {
+    let run = |mu: f64, c: f64, cap: f64| {
         let mut s = preset(
             "smoke",
             PresetOptions {
@@ -429,6 +432,7 @@ fn band_fluid_viscous_step_limit() {
         s.material.eps1 = 0.005;
         s.material.eps2 = 0.01;
         s.material.viscosity = mu;
+        s.material.fluid_ratio_cap = cap;
         s.dt_safety = c;
         for b in s.boundaries.iter_mut() {
             b.hold_until = 6e-6;
@@ -436,16 +440,33 @@ fn band_fluid_viscous_step_limit() {
         let scene = Scene::new_checked(s).unwrap();
         let mut b = Buffers::for_scene(&scene);
         let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-        let mut fluid = 0u64;
+        let (mut fluid, mut capped, mut ratio) = (0u64, 0u64, 0.0f64);
         while sim.time() < 4e-6 {
-            sim.step()?;
+            let r = sim.step();
+            ratio = ratio.max(sim.fluid_ratio());
+            r.map_err(|e| (e, ratio))?;
             fluid = fluid.max(sim.path_counts().fluid);
+            capped += sim.path_counts().fluid_capped;
         }
-        Ok::<u64, StepError>(fluid)
+        Ok::<_, (StepError, f64)>((fluid, capped, ratio, sim.digest()))
     };
-    let f = run(8000.0, 0.5).expect("μ = 8000 is inside the limit at Δt = 0.5 h/c_d");
+    let (f, capped, r, _) = run(8000.0, 0.5, 0.0).expect("μ = 8000 is inside the limit");
     assert!(f > 100, "the case makes band fluid ({f} points)");
-    let e = run(16000.0, 0.5).expect_err("μ = 16 000 is past the limit");
+    assert_eq!(capped, 0);
+    assert!(r > 0.5 && r < 1.2, "stable run's peak ratio {r}");
+    let (e, r) = run(16000.0, 0.5, 0.0).expect_err("μ = 16 000 is past the limit");
     assert_eq!(e.quantity, Quantity::Temperature, "{e}");
-    run(16000.0, 0.25).expect("half the step is inside the limit again");
+    assert!(r > 0.8, "the runaway started near r = 1 ({r})");
+    run(16000.0, 0.25, 0.0).expect("half the step is inside the limit again");
+    // the cap (default 0.5) holds every point at a stable ratio
+    let (_, capped, r, _) = run(16000.0, 0.5, 0.5).expect("capped: stable");
+    assert!(
+        capped > 0 && r > 0.5,
+        "the cap acted ({capped} updates, peak {r})"
+    );
+    // at the default viscosity the cap is never reached and changes no bit
+    let (_, capped, r, d_cap) = run(500.0, 0.5, 0.5).unwrap();
+    assert!(capped == 0 && r < 0.25, "peak {r}");
+    let (_, _, _, d_off) = run(500.0, 0.5, 0.0).unwrap();
+    assert_eq!(d_cap, d_off);
 }
