@@ -588,19 +588,25 @@ fn solid_step(m: &Material, s: &mut PointState, d: &Sym, w: &M3, dt: f64) -> Pat
     path
 }
 
-/// `κ` of [`fluid_step_ratio`]: the mean of `h² Σ_I |∇N_I|²` over the Gauss points of a
-/// regular 2D lattice with the cubic B-spline kernel (0.47-0.51 measured at 0.0625-0.125 mm).
+/// `κ` of [`fluid_step_ratio`] in 2D: the mean of `h² Σ_I |∇N_I|²` over the Gauss points
+/// with the cubic B-spline kernel (0.47-0.60 measured on 2D plates at 0.0625-0.25 mm).
 pub const FLUID_KAPPA: f64 = 0.5;
+
+/// `κ` in 3D (0.66 measured on a 3 mm plate of 0.5 mm cubes, 1.19 with 1 mm cubes in three
+/// layers, where most points sit near a free face; the larger value rounded down).
+pub const FLUID_KAPPA_3D: f64 = 1.0;
 
 /// The band fluid's viscous step ratio at a point: `r = κ μ Δt ‖F⁻¹‖₂² / (ρ₀ h²)`.
 ///
 /// The viscous stress `μD` is a diffusion term: its stiffness on a particle is
 /// `~ μ w Σ |∇ₓN|²` with the current-configuration gradients `∇ₓN = F⁻ᵀ ∇_X N`, so an
 /// explicit step is stable only while `μ Δt |∇ₓN|² / ρ₀` stays below a constant of order
-/// one. `|∇ₓN|² ≤ ‖F⁻¹‖₂² |∇_X N|²`, and sheared band fluid has a large `‖F⁻¹‖₂`
+/// one. `|∇ₓN|² ≤ ‖F⁻¹‖₂² |∇_X N|²`, and sheared band fluid has a large `‖F⁻¹‖₂²`
 /// (≈ γ² under simple shear γ): the limit that is 16-32× away at small strain closes as the
-/// band material keeps shearing. `h` is the cell size (`h² = 4 w^{2/dim}` from the point's
-/// weight `w`), `finv` is `F⁻¹`; in 2D only the in-plane block counts.
+/// band material keeps shearing (at 0.0625 mm on the zrr plate `r` passes 1 at 24 µs, and the
+/// uncapped run runs away at 28 µs; docs/validation.md). `h` is the cell size
+/// (`h² = 4 w^{2/dim}` from the point's weight `w`), `κ` is [`FLUID_KAPPA`] or
+/// [`FLUID_KAPPA_3D`], `finv` is `F⁻¹`; in 2D only the in-plane block counts.
 pub fn fluid_step_ratio(m: &Material, finv: &M3, w: f64, dt: f64, dim: usize) -> f64 {
     // B = F⁻¹ F⁻ᵀ; ‖F⁻¹‖₂² = λ_max(B)
     let mut b = [0.0; 6];
@@ -618,7 +624,12 @@ pub fn fluid_step_ratio(m: &Material, finv: &M3, w: f64, dt: f64, dim: usize) ->
     } else {
         4.0 * libm::pow(w, 2.0 / 3.0)
     };
-    FLUID_KAPPA * m.viscosity * dt * lam / (m.density * h2)
+    let kappa = if dim == 2 {
+        FLUID_KAPPA
+    } else {
+        FLUID_KAPPA_3D
+    };
+    kappa * m.viscosity * dt * lam / (m.density * h2)
 }
 
 /// The viscosity a band-fluid point with step ratio `r` uses: `μ` while `r ≤ r_max`

@@ -478,23 +478,26 @@ fn backstress_hardens_kinematically() {
 /// holds the ratio at the cap and leaves it alone below.
 #[test]
 fn fluid_step_ratio_closed_forms() {
-    use shearband_core::material::{fluid_step_ratio, fluid_viscosity, FLUID_KAPPA};
+    use shearband_core::material::{
+        fluid_step_ratio, fluid_viscosity, FLUID_KAPPA, FLUID_KAPPA_3D,
+    };
     let m = Material::c300();
     let (h, dt) = (0.1e-3, 1e-8);
     let base = FLUID_KAPPA * m.viscosity * dt / (m.density * h * h);
+    let k3 = FLUID_KAPPA_3D / FLUID_KAPPA;
     let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let w2 = h * h / 4.0;
     let w3 = h * h * h / 8.0;
     assert!((fluid_step_ratio(&m, &id, w2, dt, 2) / base - 1.0).abs() < 1e-12);
-    assert!((fluid_step_ratio(&m, &id, w3, dt, 3) / base - 1.0).abs() < 1e-12);
+    assert!((fluid_step_ratio(&m, &id, w3, dt, 3) / (k3 * base) - 1.0).abs() < 1e-12);
     for g in [0.5f64, 3.0, 10.0] {
         // F = [[1, γ], [0, 1]], F⁻¹ = [[1, −γ], [0, 1]]
         let finv = [[1.0, -g, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let exact = (2.0 + g * g + g * (g * g + 4.0).sqrt()) / 2.0;
-        for (w, d) in [(w2, 2), (w3, 3)] {
+        for (w, d, k) in [(w2, 2, 1.0), (w3, 3, k3)] {
             let r = fluid_step_ratio(&m, &finv, w, dt, d);
             assert!(
-                (r / (base * exact) - 1.0).abs() < 1e-9,
+                (r / (k * base * exact) - 1.0).abs() < 1e-9,
                 "γ {g} dim {d}: {r}"
             );
         }
