@@ -604,10 +604,11 @@ pub const FLUID_KAPPA_3D: f64 = 1.0;
 /// one. `|∇ₓN|² ≤ ‖F⁻¹‖₂² |∇_X N|²`, and sheared band fluid has a large `‖F⁻¹‖₂²`
 /// (≈ γ² under simple shear γ): the limit that is 16-32× away at small strain closes as the
 /// band material keeps shearing (at 0.0625 mm on the zrr plate `r` passes 1 at 24 µs, and the
-/// uncapped run runs away at 28 µs; docs/validation.md). `h` is the cell size
-/// (`h² = 4 w^{2/dim}` from the point's weight `w`), `κ` is [`FLUID_KAPPA`] or
-/// [`FLUID_KAPPA_3D`], `finv` is `F⁻¹`; in 2D only the in-plane block counts.
-pub fn fluid_step_ratio(m: &Material, finv: &M3, w: f64, dt: f64, dim: usize) -> f64 {
+/// uncapped run runs away at 28 µs; docs/validation.md). `h` holds the cell's sides, combined
+/// as `h² = dim / Σ_d h_d⁻²` (the cell size for a cube; the short side dominates a flat
+/// cell), `κ` is [`FLUID_KAPPA`] or [`FLUID_KAPPA_3D`], `finv` is `F⁻¹`; in 2D only the
+/// in-plane block counts.
+pub fn fluid_step_ratio(m: &Material, finv: &M3, h: &[f64; 3], dt: f64, dim: usize) -> f64 {
     // B = F⁻¹ F⁻ᵀ; ‖F⁻¹‖₂² = λ_max(B)
     let mut b = [0.0; 6];
     let idx = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)];
@@ -619,17 +620,17 @@ pub fn fluid_step_ratio(m: &Material, finv: &M3, w: f64, dt: f64, dim: usize) ->
         b[k] = acc;
     }
     let lam = max_principal(&b, dim);
-    let h2 = if dim == 2 {
-        4.0 * w
-    } else {
-        4.0 * libm::pow(w, 2.0 / 3.0)
-    };
+    // h² = dim / Σ_d h_d⁻²: the cell's stiffest direction dominates
+    let mut inv = 0.0;
+    for hd in h.iter().take(dim) {
+        inv += 1.0 / (hd * hd);
+    }
     let kappa = if dim == 2 {
         FLUID_KAPPA
     } else {
         FLUID_KAPPA_3D
     };
-    kappa * m.viscosity * dt * lam / (m.density * h2)
+    kappa * m.viscosity * dt * lam * inv / (dim as f64 * m.density)
 }
 
 /// The viscosity a band-fluid point with step ratio `r` uses: `μ` while `r ≤ r_max`

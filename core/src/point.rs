@@ -1,5 +1,7 @@
 //! Material-point driver: one point under a homogeneous deformation path, with exactly the
 //! solver's update ([`crate::material::update`]). For calibration and the constitutive tests.
+//! A point has no cell, so band fluid here keeps the full viscosity (the solver caps it by
+//! the step ratio of [`crate::material::fluid_step_ratio`], which needs the cell size).
 //!
 //! Paths at a constant rate `r` (velocity gradient `L`, held constant):
 //! * uniaxial strain: `L = r e₁⊗e₁` (the plane-wave state);

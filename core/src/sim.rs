@@ -805,8 +805,8 @@ impl<'a> Sim<'a> {
     }
 
     /// Largest band-fluid viscous step ratio `r` of the last step's own points, before the
-    /// cap ([`material::fluid_step_ratio`]; 0 without band fluid). Above ~0.5 an uncapped
-    /// explicit step runs away.
+    /// cap ([`material::fluid_step_ratio`]; 0 without band fluid). An uncapped explicit step
+    /// runs away once it passes ~0.9-1.1 (the default cap is 0.5).
     pub fn fluid_ratio(&self) -> f64 {
         self.fluid_ratio
     }
@@ -1074,6 +1074,9 @@ impl<'a> Sim<'a> {
             let e = self.energy();
             self.start_energy_check(&e);
         }
+        // what the last step reported does not carry into this one, whatever stage it ends at
+        self.paths = PathCounts::default();
+        self.fluid_ratio = 0.0;
         // 1. kick and velocity check
         for i in 0..self.vel.len() {
             self.vel[i] += dt * self.acc[i];
@@ -1115,6 +1118,7 @@ impl<'a> Sim<'a> {
             wq: self.wq,
             xq: self.xq,
             qp_cell: self.qp_cell,
+            blocks: self.scene.blocks(),
             disp: self.disp,
             vel: self.vel,
         };
@@ -1418,6 +1422,8 @@ struct QpCtx<'s> {
     wq: &'s [f64],
     xq: &'s [f64],
     qp_cell: &'s [u32],
+    /// The lattice blocks (cell sizes of band-fluid points).
+    blocks: &'s [crate::scene::Block],
     disp: &'s [f64],
     vel: &'s [f64],
 }
@@ -1606,14 +1612,21 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
     let tau_old = s.tau;
     let t_old = s.temp;
     let (path, tr) = if s.phase == Phase::Band {
-        let r = material::fluid_step_ratio(ctx.mat, &finv, ctx.wq[q], dt, dim);
+        let site = ctx.qp_cell[q];
+        let mut bi = ctx.blocks.len() - 1;
+        while bi > 0 && site < ctx.blocks[bi].first {
+            bi -= 1;
+        }
+        let h = ctx.blocks[bi].h;
+        // F⁻¹ at the end of the step: the one the nominal stress below uses
+        let r = material::fluid_step_ratio(ctx.mat, &finv, &h, dt, dim);
         if r > c.fluid_ratio {
             c.fluid_ratio = r;
         }
-        let mu = material::fluid_viscosity(ctx.mat, r);
-        if mu != ctx.mat.viscosity {
+        if ctx.mat.fluid_ratio_cap > 0.0 && r > ctx.mat.fluid_ratio_cap {
             c.paths.fluid_capped += 1;
         }
+        let mu = material::fluid_viscosity(ctx.mat, r);
         material::update_fluid(ctx.mat, mu, &mut s, &d, jac, dt);
         (Path::Fluid, Transition::None)
     } else {

@@ -519,7 +519,7 @@ pub fn run(
         };
         let mut hist = open("history.csv")?;
         let mut ev = open("events.csv")?;
-        writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome").map_err(|e| e.to_string())?;
+        writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome,fluid_capped_points,fluid_step_ratio").map_err(|e| e.to_string())?;
         writeln!(ev, "time_us,point,kind,x_mm,y_mm,z_mm").map_err(|e| e.to_string())?;
         Ok(Some((hist, ev)))
     })();
@@ -538,6 +538,10 @@ pub fn run(
         }
         track(sim, tracker, comm);
         let e = energy(sim, comm);
+        // the last step's band-fluid ratio (max) and capped points (sum) over the ranks
+        let fl = comm.allgather(&[sim.fluid_ratio(), sim.path_counts().fluid_capped as f64]);
+        let fl_ratio = fl.iter().map(|v| v[0]).fold(0.0, f64::max);
+        let fl_capped: u64 = fl.iter().map(|v| v[1] as u64).sum();
         let mut written = || -> Result<(), String> {
             if let (Some(d), Some(every)) = (dir, vtu_every) {
                 if sim.time() + 0.5 * sim.dt() >= next_vtu {
@@ -550,7 +554,7 @@ pub fn run(
                 let io = |r: std::io::Result<()>| r.map_err(|e| format!("output: {e}"));
                 io(writeln!(
                     hist,
-                    "{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{:.4e}",
                     sim.time() * 1e6,
                     e.kinetic,
                     e.internal,
@@ -561,7 +565,9 @@ pub fn run(
                     tracker.tip[0] * 1e3,
                     tracker.tip[1] * 1e3,
                     tracker.speed,
-                    tracker.outcome.name()
+                    tracker.outcome.name(),
+                    fl_capped,
+                    fl_ratio
                 ))?;
                 for x in &evs {
                     io(writeln!(

@@ -473,9 +473,10 @@ fn backstress_hardens_kinematically() {
 }
 
 /// The band fluid's viscous step ratio `r = κ μ Δt ‖F⁻¹‖₂² / (ρ₀ h²)` against closed forms:
-/// undeformed (`‖F⁻¹‖₂ = 1`) with `h² = 4w` (2D) or `4 w^{2/3}` (3D), and simple shear `γ`,
-/// whose `‖F⁻¹‖₂² = σ_max(F)² = (2 + γ² + γ √(γ² + 4))/2` (det F = 1). The capped viscosity
-/// holds the ratio at the cap and leaves it alone below.
+/// undeformed (`‖F⁻¹‖₂ = 1`) cubes and a flat 3D cell (`h² = dim / Σ h_d⁻²`), simple shear
+/// `γ`, whose `‖F⁻¹‖₂² = σ_max(F)² = (2 + γ² + γ √(γ² + 4))/2` (det F = 1), and a general 3D
+/// `F⁻¹` against power iteration on `F⁻¹F⁻ᵀ`. The capped viscosity is `μ` below the cap and
+/// `μ cap / r` above it; a cap of 0 is off.
 #[test]
 fn fluid_step_ratio_closed_forms() {
     use shearband_core::material::{
@@ -486,27 +487,48 @@ fn fluid_step_ratio_closed_forms() {
     let base = FLUID_KAPPA * m.viscosity * dt / (m.density * h * h);
     let k3 = FLUID_KAPPA_3D / FLUID_KAPPA;
     let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    let w2 = h * h / 4.0;
-    let w3 = h * h * h / 8.0;
-    assert!((fluid_step_ratio(&m, &id, w2, dt, 2) / base - 1.0).abs() < 1e-12);
-    assert!((fluid_step_ratio(&m, &id, w3, dt, 3) / (k3 * base) - 1.0).abs() < 1e-12);
+    let cube = [h, h, h];
+    assert!((fluid_step_ratio(&m, &id, &cube, dt, 2) / base - 1.0).abs() < 1e-12);
+    assert!((fluid_step_ratio(&m, &id, &cube, dt, 3) / (k3 * base) - 1.0).abs() < 1e-12);
+    // a cell four times thinner in z: h⁻² = (1 + 1 + 16)/3 h⁻² = 6 h⁻²
+    let flat = [h, h, 0.25 * h];
+    let r = fluid_step_ratio(&m, &id, &flat, dt, 3);
+    assert!((r / (6.0 * k3 * base) - 1.0).abs() < 1e-12, "{r}");
     for g in [0.5f64, 3.0, 10.0] {
         // F = [[1, γ], [0, 1]], F⁻¹ = [[1, −γ], [0, 1]]
         let finv = [[1.0, -g, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let exact = (2.0 + g * g + g * (g * g + 4.0).sqrt()) / 2.0;
-        for (w, d, k) in [(w2, 2, 1.0), (w3, 3, k3)] {
-            let r = fluid_step_ratio(&m, &finv, w, dt, d);
+        for (d, k) in [(2, 1.0), (3, k3)] {
+            let r = fluid_step_ratio(&m, &finv, &cube, dt, d);
             assert!(
                 (r / (k * base * exact) - 1.0).abs() < 1e-9,
                 "γ {g} dim {d}: {r}"
             );
         }
     }
-    assert_eq!(fluid_viscosity(&m, 0.5 * m.fluid_ratio_cap), m.viscosity);
-    let r = 4.0 * m.fluid_ratio_cap;
-    let mu = fluid_viscosity(&m, r);
-    // the ratio with the capped viscosity is the cap
-    assert!((mu / m.viscosity * r / m.fluid_ratio_cap - 1.0).abs() < 1e-12);
+    // general 3D F⁻¹ (every entry non-zero): λ_max(F⁻¹F⁻ᵀ) by power iteration
+    let a = [[1.3, -0.4, 0.7], [0.2, 0.9, -1.1], [-0.6, 0.5, 1.7]];
+    let mut bb = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            bb[i][j] = (0..3).map(|c| a[i][c] * a[j][c]).sum();
+        }
+    }
+    let mut v = [1.0, 0.3, -0.2];
+    let mut lam = 0.0;
+    for _ in 0..500 {
+        let w: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|j| bb[i][j] * v[j]).sum())
+            .collect();
+        let n = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        lam = n / v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        v = [w[0] / n, w[1] / n, w[2] / n];
+    }
+    let r = fluid_step_ratio(&m, &a, &cube, dt, 3);
+    assert!((r / (k3 * base * lam) - 1.0).abs() < 1e-9, "{r} vs λ {lam}");
+    let cap = m.fluid_ratio_cap;
+    assert_eq!(fluid_viscosity(&m, 0.5 * cap), m.viscosity);
+    assert_eq!(fluid_viscosity(&m, 4.0 * cap), 0.25 * m.viscosity);
     let mut off = m;
     off.fluid_ratio_cap = 0.0;
     assert_eq!(fluid_viscosity(&off, 1e6), m.viscosity);

@@ -227,8 +227,10 @@ fn a_split_run_reports_what_the_single_process_run_reports() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A run that fails (here the band fluid's viscous step limit, tests/stability.rs) stops every
-/// part at the stage where the single process stops, with the same report and state.
+/// A run that fails (here the band fluid's viscous step limit with the cap off,
+/// tests/stability.rs) stops every part at the stage where the single process stops, with the
+/// same report and state. With the cap on, the same case runs through, and its split runs
+/// have the single process's bits and band-fluid statistics (peak ratio, capped updates).
 #[test]
 fn a_failing_split_run_stops_where_the_single_process_does() {
     let mut spec = preset(
@@ -243,6 +245,7 @@ fn a_failing_split_run_stops_where_the_single_process_does() {
     spec.material.eps1 = 0.005;
     spec.material.eps2 = 0.01;
     spec.material.viscosity = 16000.0;
+    spec.material.fluid_ratio_cap = 0.0;
     for b in spec.boundaries.iter_mut() {
         b.hold_until = 6e-6;
     }
@@ -262,6 +265,13 @@ fn a_failing_split_run_stops_where_the_single_process_does() {
         assert_eq!(e.to_string(), e1.to_string(), "{n} parts");
         assert_eq!((s.steps, s.digest), (one.steps, one.digest), "{n} parts");
     }
+    spec.material.fluid_ratio_cap = 0.5;
+    let one = run::run("smoke", spec.clone(), &opts, &mut out).unwrap();
+    assert!(matches!(one.stop, run::Stop::Finished), "{:?}", one.stop);
+    assert!(one.fluid.capped_updates > 0, "{:?}", one.fluid);
+    let s = dist::run_local("smoke", spec, &opts, 2, None, None).unwrap();
+    assert_eq!((s.steps, s.digest), (one.steps, one.digest));
+    assert_eq!(s.fluid, one.fluid);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
