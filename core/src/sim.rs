@@ -791,6 +791,12 @@ impl<'a> Sim<'a> {
         let t: Sym = self.tau[6 * q..6 * q + 6].try_into().unwrap_or([0.0; 6]);
         von_mises(&t)
     }
+    /// Largest principal Kirchhoff stress at point `q` (in-plane in 2D): the cleavage
+    /// measure ([`material::max_principal`]).
+    pub fn max_principal(&self, q: usize) -> f64 {
+        let t: Sym = self.tau[6 * q..6 * q + 6].try_into().unwrap_or([0.0; 6]);
+        material::max_principal(&t, self.dim)
+    }
     /// Neighbour table of point `q`: particle indices.
     pub fn neighbours(&self, q: usize) -> &[u32] {
         &self.nbr[self.qoff[q] as usize..self.qoff[q + 1] as usize]

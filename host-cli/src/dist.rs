@@ -391,6 +391,7 @@ fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<
         ebar: all.ebar[own.clone()].to_vec(),
         rate: all.rate[own.clone()].to_vec(),
         mises: all.mises[own.clone()].to_vec(),
+        sigma1: all.sigma1[own.clone()].to_vec(),
         state: all.state[own].to_vec(),
     };
     let me = comm.rank();
@@ -406,6 +407,7 @@ fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<
             "eff_plastic_strain",
             "strain_rate",
             "von_mises",
+            "max_principal_stress",
         ] {
             x += &format!("      <PDataArray type=\"Float32\" Name=\"{n}\"/>\n");
         }

@@ -55,6 +55,9 @@ pub struct ParticleFields {
     pub rate: Vec<f32>,
     /// Von Mises stress (Pa).
     pub mises: Vec<f32>,
+    /// Largest principal Kirchhoff stress of the particle's cell's Gauss points (Pa): the
+    /// cleavage measure, erosion at `σ_cr` (in-plane in 2D).
+    pub sigma1: Vec<f32>,
     /// Phase: 0 intact, 1 band, 2 cleaved (the highest in the cell).
     pub state: Vec<u8>,
 }
@@ -154,6 +157,7 @@ pub fn particle_fields(sim: &Sim<'_>) -> ParticleFields {
         ebar: vec![0.0; n],
         rate: vec![0.0; n],
         mises: vec![0.0; n],
+        sigma1: vec![f32::NEG_INFINITY; n],
         state: vec![0; n],
     };
     for i in 0..n {
@@ -172,9 +176,13 @@ pub fn particle_fields(sim: &Sim<'_>) -> ParticleFields {
         f.ebar[p] += sim.eff_strain()[q] as f32;
         f.rate[p] += sim.strain_rate()[q] as f32;
         f.mises[p] += sim.von_mises(q) as f32;
+        f.sigma1[p] = f.sigma1[p].max(sim.max_principal(q) as f32);
         f.state[p] = f.state[p].max(sim.phases()[q] as u8);
     }
     for p in 0..n {
+        if cnt[p] == 0 {
+            f.sigma1[p] = 0.0;
+        }
         if cnt[p] > 0 {
             let c = cnt[p] as f32;
             f.dtemp[p] /= c;
@@ -628,6 +636,7 @@ pub fn write_vtu(p: &Path, f: &ParticleFields, g: &DiskGuard) -> std::io::Result
     scalar(&mut w, "eff_plastic_strain", &f.ebar)?;
     scalar(&mut w, "strain_rate", &f.rate)?;
     scalar(&mut w, "von_mises", &f.mises)?;
+    scalar(&mut w, "max_principal_stress", &f.sigma1)?;
     writeln!(
         w,
         "        <DataArray type=\"UInt8\" Name=\"state\" format=\"ascii\">"

@@ -95,6 +95,7 @@ fn run_writes_every_output_in_a_readable_form() {
             "eff_plastic_strain",
             "strain_rate",
             "von_mises",
+            "max_principal_stress",
             "state",
             "connectivity",
             "offsets",
@@ -108,6 +109,15 @@ fn run_writes_every_output_in_a_readable_form() {
                 .next()
                 .unwrap();
             assert_eq!(arr.split_whitespace().count(), particles, "{name}");
+            if name == "max_principal_stress" {
+                // the cleavage measure: a cell that reaches σ_cr = 6 GPa is eroded (zero
+                // stress) in the same step, so no snapshot holds a value at or above it
+                let top = arr
+                    .split_whitespace()
+                    .map(|x| x.parse::<f64>().unwrap())
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert!(top < 6e9, "σ₁ {top}");
+            }
         }
     }
     // plots
