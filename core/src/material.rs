@@ -633,13 +633,14 @@ pub fn fluid_step_ratio(m: &Material, finv: &M3, h: &[f64; 3], dt: f64, dim: usi
     kappa * m.viscosity * dt * lam * inv / (dim as f64 * m.density)
 }
 
-/// The viscosity a band-fluid point with step ratio `r` uses: `μ` while `r ≤ r_max`
-/// (`fluid_ratio_cap`), else `μ r_max / r`, which holds it at the stable ratio.
-pub fn fluid_viscosity(m: &Material, r: f64) -> f64 {
+/// The viscosity a band-fluid point with step ratio `r` uses, and whether it was capped:
+/// `μ` while `r ≤ r_max` (`fluid_ratio_cap`), else `μ r_max / r`, which holds it at the
+/// stable ratio.
+pub fn fluid_viscosity(m: &Material, r: f64) -> (f64, bool) {
     if m.fluid_ratio_cap > 0.0 && r > m.fluid_ratio_cap {
-        m.viscosity * (m.fluid_ratio_cap / r)
+        (m.viscosity * (m.fluid_ratio_cap / r), true)
     } else {
-        m.viscosity
+        (m.viscosity, false)
     }
 }
 

@@ -1124,7 +1124,7 @@ impl<'a> Sim<'a> {
             wq: self.wq,
             xq: self.xq,
             qp_cell: self.qp_cell,
-            blocks: self.scene.blocks(),
+            scene: &self.scene,
             disp: self.disp,
             vel: self.vel,
         };
@@ -1428,8 +1428,8 @@ struct QpCtx<'s> {
     wq: &'s [f64],
     xq: &'s [f64],
     qp_cell: &'s [u32],
-    /// The lattice blocks (cell sizes of band-fluid points).
-    blocks: &'s [crate::scene::Block],
+    /// The scene (cell sizes of band-fluid points).
+    scene: &'s Scene,
     disp: &'s [f64],
     vel: &'s [f64],
 }
@@ -1618,21 +1618,16 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
     let tau_old = s.tau;
     let t_old = s.temp;
     let (path, tr) = if s.phase == Phase::Band {
-        let site = ctx.qp_cell[q];
-        let mut bi = ctx.blocks.len() - 1;
-        while bi > 0 && site < ctx.blocks[bi].first {
-            bi -= 1;
-        }
-        let h = ctx.blocks[bi].h;
+        let h = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h;
         // F⁻¹ at the end of the step: the one the nominal stress below uses
         let r = material::fluid_step_ratio(ctx.mat, &finv, &h, dt, dim);
         if r > c.fluid_ratio {
             c.fluid_ratio = r;
         }
-        if ctx.mat.fluid_ratio_cap > 0.0 && r > ctx.mat.fluid_ratio_cap {
+        let (mu, capped) = material::fluid_viscosity(ctx.mat, r);
+        if capped {
             c.paths.fluid_capped += 1;
         }
-        let mu = material::fluid_viscosity(ctx.mat, r);
         material::update_fluid(ctx.mat, mu, &mut s, &d, jac, dt);
         (Path::Fluid, Transition::None)
     } else {

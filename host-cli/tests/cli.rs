@@ -131,6 +131,16 @@ fn run_writes_every_output_in_a_readable_form() {
     assert!(toml.contains("spacing_mm"));
 }
 
+/// The time (µs) of the last row of a run directory's history.csv.
+fn last_history_time(dir: &Path) -> f64 {
+    let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    let row = hist
+        .lines()
+        .last()
+        .unwrap_or_else(|| panic!("empty history"));
+    row.split(',').next().unwrap().parse().unwrap()
+}
+
 fn python() -> PathBuf {
     std::env::var_os("SHEARBAND_PYTHON")
         .map(PathBuf::from)
@@ -505,16 +515,7 @@ cp -r {m}/r {k}",
         .unwrap_or_else(|| panic!("{info}"));
     assert!(sim_t > 1.0 && sim_t < 59.0, "stopped at {sim_t} us");
     // the history is complete up to the same output step, and the summary is written
-    let hist = std::fs::read_to_string(keep.join("history.csv")).unwrap();
-    let last: f64 = hist
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let last = last_history_time(&keep);
     assert!(
         (last - sim_t).abs() < 0.01,
         "history ends at {last}, log at {sim_t}"
@@ -665,15 +666,6 @@ fn ctrl_c_stops_a_split_run_cleanly() {
     let t = s["time_us"].as_f64().unwrap();
     assert!(t < 100.0, "{t}");
     // the last history row is the interruption's
-    let hist = std::fs::read_to_string(d.join("history.csv")).unwrap();
-    let last: f64 = hist
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let last = last_history_time(&d);
     assert!((last - t).abs() < 1e-6, "{last} vs {t}");
 }

@@ -527,9 +527,9 @@ fn fluid_step_ratio_closed_forms() {
     let r = fluid_step_ratio(&m, &a, &cube, dt, 3);
     assert!((r / (k3 * base * lam) - 1.0).abs() < 1e-9, "{r} vs λ {lam}");
     let cap = m.fluid_ratio_cap;
-    assert_eq!(fluid_viscosity(&m, 0.5 * cap), m.viscosity);
-    assert_eq!(fluid_viscosity(&m, 4.0 * cap), 0.25 * m.viscosity);
+    assert_eq!(fluid_viscosity(&m, 0.5 * cap), (m.viscosity, false));
+    assert_eq!(fluid_viscosity(&m, 4.0 * cap), (0.25 * m.viscosity, true));
     let mut off = m;
     off.fluid_ratio_cap = 0.0;
-    assert_eq!(fluid_viscosity(&off, 1e6), m.viscosity);
+    assert_eq!(fluid_viscosity(&off, 1e6), (m.viscosity, false));
 }
