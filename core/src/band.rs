@@ -110,6 +110,8 @@ pub struct BandTracker {
     /// from the band tip (mode switch) or the notch tip (brittle) to the cleaved cells'
     /// centroid near it.
     pub cleavage_angle: Option<f64>,
+    /// The crack that decided a `mode-switch` or `brittle` outcome: time and position.
+    pub deciding_crack: Option<(f64, [f64; 3])>,
     /// Outcome and when it was decided.
     pub outcome: Outcome,
     /// Decision time (s).
@@ -151,6 +153,7 @@ impl BandTracker {
             arrest: None,
             first_cleavage: None,
             cleavage_angle: None,
+            deciding_crack: None,
             outcome: Outcome::Undecided,
             decided_at: None,
             peak_temperature: sim.material().t0,
@@ -205,6 +208,7 @@ impl BandTracker {
 
     fn decide(&mut self, t: f64, from: [f64; 2], at: [f64; 3]) {
         self.decided_at = Some(t);
+        self.deciding_crack = Some((t, at));
         let (dx, dy) = (at[0] - from[0], at[1] - from[1]);
         self.cleavage_angle = Some(libm::atan2(dy, dx) * 180.0 / core::f64::consts::PI);
     }
@@ -272,8 +276,12 @@ impl BandTracker {
                 }
             }
         }
-        if self.arrest.is_some() && speed >= self.params.arrest_speed {
-            // it ran again: the arrest was a pause
+        if self.arrest.is_some()
+            && speed >= self.params.arrest_speed
+            && self.outcome != Outcome::ModeSwitch
+        {
+            // it ran again: the arrest was a pause (after a mode switch the arrest it was
+            // decided on is kept; the tip may still jump as cells next to it erode)
             self.arrest = None;
         }
         if self.outcome == Outcome::Undecided && tip[0] >= self.far_x {

@@ -1045,6 +1045,14 @@ fn print_summary(s: &Summary) {
                 .unwrap_or_default()
         );
     }
+    if let Some((t, at)) = b.deciding_crack {
+        say!(
+            "            deciding crack at {:.1} us, ({:.1}, {:.1}) mm",
+            t * 1e6,
+            at[0] * 1e3,
+            at[1] * 1e3
+        );
+    }
     if let Some((t, at)) = b.running_tip_cleavage {
         say!(
             "            at the tip of the running band from {:.1} us, ({:.1}, {:.1}) mm (the band went on)",

@@ -126,3 +126,31 @@ fn a_tip_crack_just_before_the_arrest_is_seen_is_the_mode_switch() {
         );
     });
 }
+
+/// After the mode switch the tip can still move (cells next to it erode and the farthest hot
+/// cell changes): the arrest the decision rests on and the deciding crack stay reported.
+#[test]
+fn the_arrest_and_the_deciding_crack_are_kept_after_a_mode_switch() {
+    let us = 1e-6;
+    with_tracker(|tr| {
+        tr.initiation = Some(30.0 * us);
+        // runs at 1 km/s to 12 mm (52 µs), then stands
+        for k in 0..=20u32 {
+            let t = (40 + k) as f64 * us;
+            let l = (t / us - 40.0).min(12.0) * 1e-3;
+            tr.advance(t, 10, l, [50e-3 + l, 49e-3]);
+        }
+        let arrest = tr.arrest.expect("arrested");
+        tr.on_event(&cleavage(60.5 * us, 62.3e-3, 48.6e-3));
+        assert_eq!(tr.outcome, Outcome::ModeSwitch);
+        // the tip jumps 0.4 mm in one output step (200 m/s over the window)
+        tr.advance(61.0 * us, 10, 12.4e-3, [62.4e-3, 49e-3]);
+        assert!(tr.speed >= tr.params.arrest_speed, "{}", tr.speed);
+        assert_eq!(tr.arrest, Some(arrest), "the arrest is kept");
+        assert_eq!(
+            tr.deciding_crack,
+            Some((60.5 * us, [62.3e-3, 48.6e-3, 0.0]))
+        );
+        assert_eq!(tr.outcome, Outcome::ModeSwitch);
+    });
+}
