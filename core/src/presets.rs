@@ -55,7 +55,14 @@ impl Default for PresetOptions {
 const MM: f64 = 1e-3;
 const US: f64 = 1e-6;
 
-/// The impact history of physics.md §10: ramp 0.5 µs, hold to 47 µs, then release.
+/// The impact history of the paper's code (physics.md §3, Li's loading types 4/5): ramp
+/// 0.5 µs, hold V to 47 µs, then hold the segment at zero velocity (clamp).
+///
+/// physics.md §10 starts from releasing the segment instead (the projectile separates and
+/// the face becomes traction-free, the physical choice). The clamp is the default because it
+/// is what the paper's runs did and it decides the 25 m/s case as the paper does: the tensile
+/// wave the clamped face sends after 47 µs is what cleaves the tip of the arrested band
+/// (docs/validation.md, "release against clamp"); with a release no crack starts there.
 pub fn zrr_impact(v: f64, y_top: f64) -> Boundary {
     Boundary {
         face: Face::XMin,
@@ -64,7 +71,7 @@ pub fn zrr_impact(v: f64, y_top: f64) -> Boundary {
         amplitude: v,
         shape: Shape::RampHold { ramp: 0.5 * US },
         hold_until: 47.0 * US,
-        after: After::Release,
+        after: After::Clamp,
     }
 }
 
@@ -209,6 +216,8 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
             });
             let mut imp = zrr_impact(o.velocity.unwrap_or(60.0), 5.0 * MM);
             imp.hold_until = 2.0 * US;
+            // a short push, then free: the smoke plate keeps its release (the zrr family clamps)
+            imp.after = After::Release;
             let _ = s.boundaries.push(imp);
             s.output_interval = 0.5 * US;
             s

@@ -75,9 +75,14 @@ struct CaseArgs {
     /// instead of V.
     #[arg(long)]
     half_velocity: bool,
-    /// Hold the impact face at zero velocity after the contact time instead of releasing it.
-    #[arg(long)]
+    /// Hold the impact face at zero velocity after the contact time (the notched presets'
+    /// default: the paper's loading).
+    #[arg(long, conflicts_with = "release")]
     clamp: bool,
+    /// Release the impact face (traction-free) after the contact time instead of clamping it:
+    /// the projectile separating, physics.md §10.
+    #[arg(long)]
+    release: bool,
 }
 
 #[derive(Subcommand)]
@@ -320,6 +325,9 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
         }
         if c.clamp {
             b.after = shearband_core::After::Clamp;
+        }
+        if c.release {
+            b.after = shearband_core::After::Release;
         }
     }
     if let Some(e) = end {

@@ -10,7 +10,7 @@ pub mod cases {
     pub const TINY_PLANE_WAVE: (u64, u64) = (6753, 0x9e5b_5e86_e990_73ad);
 
     /// `zrr` at 2 mm, 33 m/s, 300 steps (51 µs): viscoplastic, past band initiation (~42 µs).
-    pub const ZRR33: (u64, u64) = (135003, 0x236b_f25e_7937_7f19);
+    pub const ZRR33: (u64, u64) = (135003, 0x36c5_fb84_73fc_3d1b);
     /// `smoke` with σ_cr = 2.5 GPa, 35 steps: past cleavage (the erosion path).
     pub const CLEAVE: (u64, u64) = (5415, 0x1ee0_3081_9e52_e0e6);
     /// `plane-wave` in 3D at 4 mm (a 25 × 5 × 4 block with rollers), 10 steps.

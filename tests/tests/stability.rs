@@ -261,6 +261,11 @@ fn ten_paper_durations_keep_the_energy_balance() {
         if let Some(s) = sigma_cr {
             spec.material.sigma_cr = s;
         }
+        // the face released after the contact time: the no-erosion case must stay crack-free
+        // for 1 ms (the preset's clamp sends a tensile wave that cleaves the 2 mm plate)
+        for bc in spec.boundaries.iter_mut() {
+            bc.after = shearband_core::After::Release;
+        }
         let scene = Scene::new_checked(spec).unwrap();
         let mut b = Buffers::for_scene(&scene);
         let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();

@@ -67,7 +67,7 @@ fn wasm_under_node_gives_the_native_bits() {
             300,
             0.0,
             2,
-            (135003, 0x236b_f25e_7937_7f19),
+            (135003, 0x36c5_fb84_73fc_3d1b),
         ),
         (
             "smoke",
