@@ -17,6 +17,12 @@
 //!   (`running_tip_cleavage`) but decides nothing, since the band goes on;
 //! * `penetrates`: the band tip comes within two spacings of the far edge;
 //! * `undecided`: none of these by the end of the run.
+//!
+//! After a mode switch the tracker follows the crack: the cleavage events linked to the
+//! deciding one (each within `link` = 4 spacings of one already linked: eroded cells next to
+//! each other, up to [`CRACK_CAP`] of them), and reports its reach from the band tip and its
+//! direction (the farthest linked event). A run that stops when decided waits until the crack
+//! has grown `near` from the tip, or `settle` after the decision ([`BandTracker::settled`]).
 
 use crate::event::{Event, EventKind};
 use crate::material::Phase;
@@ -42,6 +48,9 @@ pub struct TrackParams {
     pub near: f64,
     /// Tip speed below which a grown band counts as arrested (m/s). Default 100.
     pub arrest_speed: f64,
+    /// Longest wait after a mode switch for its crack to grow `near` from the band tip before
+    /// a run that stops when decided stops anyway (s). Default 10 µs.
+    pub settle: f64,
 }
 
 impl Default for TrackParams {
@@ -51,6 +60,7 @@ impl Default for TrackParams {
             window: 2e-6,
             near: 3e-3,
             arrest_speed: 100.0,
+            settle: 10e-6,
         }
     }
 }
@@ -83,6 +93,10 @@ impl Outcome {
 /// Capacity of the length history used for the speed.
 const HISTORY: usize = 64;
 
+/// How many linked cleavage events of the mode-switch crack are kept (later ones are not
+/// linked, so the reported reach stops growing; 256 events are ~2-3 mm of crack at 0.125 mm).
+pub const CRACK_CAP: usize = 256;
+
 /// The band state and what was decided, updated at output steps.
 #[derive(Clone, Debug)]
 pub struct BandTracker {
@@ -112,6 +126,11 @@ pub struct BandTracker {
     pub cleavage_angle: Option<f64>,
     /// The crack that decided a `mode-switch` or `brittle` outcome: time and position.
     pub deciding_crack: Option<(f64, [f64; 3])>,
+    /// After a mode switch: the farthest linked cleavage event from the band tip at the
+    /// decision (distance in m, position); the crack's reach and direction.
+    pub crack_far: Option<(f64, [f64; 2])>,
+    /// Band tip when the mode switch was decided (m).
+    pub crack_from: [f64; 2],
     /// Outcome and when it was decided.
     pub outcome: Outcome,
     /// Decision time (s).
@@ -127,6 +146,8 @@ pub struct BandTracker {
     /// steps over the speed window, so a crack that starts as the band stops arrives first.
     last_tip_crack: Option<(f64, [f64; 3])>,
     history: heapless::Deque<(f64, f64), HISTORY>,
+    crack: heapless::Vec<[f64; 2], CRACK_CAP>,
+    link: f64,
     far_x: f64,
     reach: f64,
 }
@@ -154,10 +175,14 @@ impl BandTracker {
             first_cleavage: None,
             cleavage_angle: None,
             deciding_crack: None,
+            crack_far: None,
+            crack_from: origin,
             outcome: Outcome::Undecided,
             decided_at: None,
             peak_temperature: sim.material().t0,
             history: heapless::Deque::new(),
+            crack: heapless::Vec::new(),
+            link: 4.0 * sim.scene().h_min_plane(),
             far_x: spec.origin[0] + spec.size[0] - 2.0 * sim.scene().h_min_plane(),
             reach: 2.0 * sim.scene().h_min_plane(),
             notch_cleavage: None,
@@ -173,6 +198,10 @@ impl BandTracker {
         }
         if self.first_cleavage.is_none() {
             self.first_cleavage = Some((e.time, e.at));
+        }
+        if self.outcome == Outcome::ModeSwitch {
+            self.follow_crack([e.at[0], e.at[1]]);
+            return;
         }
         if self.outcome != Outcome::Undecided {
             return;
@@ -193,6 +222,7 @@ impl BandTracker {
                 // A crack at the tip of a grown band that has arrested: the mode switch.
                 self.outcome = Outcome::ModeSwitch;
                 self.decide(e.time, self.tip, e.at);
+                self.start_crack(self.tip, e.at);
             } else {
                 // A crack at the tip of a band still running: cells erode in the tip's stress
                 // concentration but the band goes on (seen at 0.125 mm, 37 m/s); recorded,
@@ -211,6 +241,57 @@ impl BandTracker {
         self.deciding_crack = Some((t, at));
         let (dx, dy) = (at[0] - from[0], at[1] - from[1]);
         self.cleavage_angle = Some(libm::atan2(dy, dx) * 180.0 / core::f64::consts::PI);
+    }
+
+    fn start_crack(&mut self, from: [f64; 2], at: [f64; 3]) {
+        self.crack_from = from;
+        self.crack.clear();
+        let p = [at[0], at[1]];
+        let _ = self.crack.push(p);
+        self.crack_far = Some((libm::hypot(p[0] - from[0], p[1] - from[1]), p));
+    }
+
+    /// A cleavage event after the mode switch: linked to the crack when it lies within
+    /// `link` of one of its events (and there is room), which may extend the crack's reach.
+    fn follow_crack(&mut self, p: [f64; 2]) {
+        if self.crack.is_full() {
+            return;
+        }
+        let link = self.link;
+        if !self
+            .crack
+            .iter()
+            .any(|c| libm::hypot(p[0] - c[0], p[1] - c[1]) <= link)
+        {
+            return;
+        }
+        let _ = self.crack.push(p);
+        let d = libm::hypot(p[0] - self.crack_from[0], p[1] - self.crack_from[1]);
+        if self.crack_far.is_none_or(|(far, _)| d > far) {
+            self.crack_far = Some((d, p));
+        }
+    }
+
+    /// The crack's direction after a mode switch: degrees from +x (the notch direction) from
+    /// the band tip at the decision to the farthest linked cleavage event.
+    pub fn crack_angle(&self) -> Option<f64> {
+        let (_, p) = self.crack_far?;
+        let from = self.crack_from;
+        Some(libm::atan2(p[1] - from[1], p[0] - from[0]) * 180.0 / core::f64::consts::PI)
+    }
+
+    /// Decided, and nothing more to wait for at time `t`: a mode switch waits until its crack
+    /// reaches `near` from the band tip or `settle` has passed since the decision, so that a
+    /// run stopped here reports the crack's direction, not just its first cell.
+    pub fn settled(&self, t: f64) -> bool {
+        match self.decided_at {
+            None => false,
+            Some(td) => {
+                self.outcome != Outcome::ModeSwitch
+                    || self.crack_far.is_some_and(|(d, _)| d >= self.params.near)
+                    || t >= td + self.params.settle
+            }
+        }
     }
 
     /// Close the classification at the end of a run: a crack at the notch with no band
@@ -273,6 +354,7 @@ impl BandTracker {
                 {
                     self.outcome = Outcome::ModeSwitch;
                     self.decide(tc, tip, at);
+                    self.start_crack(tip, at);
                 }
             }
         }

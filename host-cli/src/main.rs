@@ -1055,10 +1055,17 @@ fn print_summary(s: &Summary) {
     }
     if let Some((t, at)) = b.deciding_crack {
         say!(
-            "            deciding crack at {:.1} us, ({:.1}, {:.1}) mm",
+            "            deciding crack at {:.1} us, ({:.1}, {:.1}) mm{}",
             t * 1e6,
             at[0] * 1e3,
-            at[1] * 1e3
+            at[1] * 1e3,
+            match (b.crack_far, b.crack_angle()) {
+                (Some((d, _)), Some(a)) => format!(
+                    "; the crack reaches {:.1} mm from the band tip, at {a:.0} deg",
+                    d * 1e3
+                ),
+                _ => String::new(),
+            }
         );
     }
     if let Some((t, at)) = b.running_tip_cleavage {

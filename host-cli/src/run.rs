@@ -196,7 +196,7 @@ pub fn run(
             if out.disk_full() {
                 break Stop::DiskFull;
             }
-            if opts.stop_when_decided && tracker.decided_at.is_some() {
+            if opts.stop_when_decided && tracker.settled(sim.time()) {
                 break Stop::Decided;
             }
         }

@@ -154,3 +154,60 @@ fn the_arrest_and_the_deciding_crack_are_kept_after_a_mode_switch() {
         assert_eq!(tr.outcome, Outcome::ModeSwitch);
     });
 }
+
+/// After the mode switch the tracker follows the crack through linked cleavage events (within
+/// 4 spacings of one already in it; the test plate has 2 mm spacing, so 8 mm) and reports its
+/// reach and direction from the band tip; a run stopping when decided waits for the crack to
+/// reach `near` (3 mm) or for `settle` (10 µs).
+#[test]
+fn the_mode_switch_crack_is_followed_until_it_has_grown() {
+    let us = 1e-6;
+    with_tracker(|tr| {
+        tr.initiation = Some(15e-6);
+        tr.length = 12e-3;
+        tr.tip = [62e-3, 49e-3];
+        tr.arrest = Some((55e-6, 12e-3));
+        tr.on_event(&cleavage(60.0 * us, 62.3e-3, 48.6e-3));
+        assert_eq!(tr.outcome, Outcome::ModeSwitch);
+        assert!(!tr.settled(60.5 * us), "one cell of crack: not yet");
+        assert!((tr.crack_far.unwrap().0 - 0.5e-3).abs() < 1e-12);
+        // far from the crack: not linked
+        tr.on_event(&cleavage(61.0 * us, 90e-3, 90e-3));
+        assert!((tr.crack_far.unwrap().0 - 0.5e-3).abs() < 1e-12);
+        // 3.6 mm below the first crack cell: linked; 4.03 mm from the tip at atan2(-4, 0.5)
+        tr.on_event(&cleavage(62.0 * us, 62.5e-3, 45.0e-3));
+        let (d, p) = tr.crack_far.unwrap();
+        assert!((d - libm_hypot(0.5e-3, 4e-3)).abs() < 1e-12, "{d}");
+        assert_eq!(p, [62.5e-3, 45.0e-3]);
+        let want = (-4.0f64).atan2(0.5).to_degrees();
+        assert!((tr.crack_angle().unwrap() - want).abs() < 1e-9);
+        assert!(tr.settled(62.0 * us), "the crack has grown 3 mm");
+        assert_eq!(
+            tr.decided_at,
+            Some(60.0 * us),
+            "the decision time is the crack's start"
+        );
+    });
+    // a crack that does not grow: settled once `settle` has passed
+    with_tracker(|tr| {
+        tr.initiation = Some(15e-6);
+        tr.length = 12e-3;
+        tr.tip = [62e-3, 49e-3];
+        tr.arrest = Some((55e-6, 12e-3));
+        tr.on_event(&cleavage(60.0 * us, 62.3e-3, 48.6e-3));
+        assert!(!tr.settled(69.9 * us));
+        assert!(tr.settled(70.0 * us));
+    });
+    // other outcomes are settled when decided
+    with_tracker(|tr| {
+        assert!(!tr.settled(1.0));
+        tr.on_event(&cleavage(20e-6, 50.5e-3, 50.6e-3));
+        tr.finish();
+        assert_eq!(tr.outcome, Outcome::Brittle);
+        assert!(tr.settled(20e-6));
+    });
+}
+
+fn libm_hypot(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
+}
