@@ -37,6 +37,12 @@ pub struct PresetOptions {
     pub refine: Option<u32>,
     /// Particle layers through the thickness of the coarse plate in 3D (`None`: the spacing).
     pub layers: Option<u32>,
+    /// Plate height along the impacted edge of `zrr`/`zrr-fatigue` (m): the notch stays at
+    /// mid-height, the impact on the 50 mm below it and the refined strip along it. `None`:
+    /// 100 mm, physics.md §10's estimate (§5.2 gives the specimen as "≈ 200 × 100 mm", not
+    /// confirmed). The top and bottom edges send the notch tip's shear wave back at
+    /// 8.5 µs + height / c_s (docs/validation.md, "plate height").
+    pub height: Option<f64>,
 }
 
 impl Default for PresetOptions {
@@ -48,6 +54,7 @@ impl Default for PresetOptions {
             end_time: None,
             refine: None,
             layers: None,
+            height: None,
         }
     }
 }
@@ -143,28 +150,33 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
             let dx = o.spacing.unwrap_or(0.5 * MM);
             let mut s = base(
                 o.dim,
-                [100.0 * MM, 100.0 * MM, 6.0 * MM],
+                [100.0 * MM, o.height.unwrap_or(100.0 * MM), 6.0 * MM],
                 dx,
                 Material::c300(),
                 100.0 * US,
             );
+            // the notch at mid-height; everything below is laid out from the 100 mm plate's
+            // notch line (y = 50 mm) shifted by `up`
+            let yc = 0.5 * s.size[1];
+            let up = yc - 50.0 * MM;
             let _ = s.slots.push(Slot {
-                a: [0.0, 50.0 * MM],
-                b: [50.0 * MM, 50.0 * MM],
+                a: [0.0, yc],
+                b: [50.0 * MM, yc],
                 width: 0.3 * MM,
             });
             if name == "zrr-fatigue" {
                 let _ = s.slots.push(Slot {
-                    a: [50.0 * MM, 50.0 * MM],
-                    b: [52.0 * MM, 50.0 * MM],
+                    a: [50.0 * MM, yc],
+                    b: [52.0 * MM, yc],
                     width: 0.0,
                 });
             }
-            let _ = s
-                .boundaries
-                .push(zrr_impact(o.velocity.unwrap_or(33.0), 50.0 * MM));
+            let mut imp = zrr_impact(o.velocity.unwrap_or(33.0), yc);
+            imp.range[0] = if up > 0.0 { up } else { 0.0 };
+            let _ = s.boundaries.push(imp);
             if let Some(f) = o.refine {
-                s.refine = strip_levels(f, [45.0 * MM, 42.0 * MM], [100.0 * MM, 57.0 * MM]);
+                s.refine =
+                    strip_levels(f, [45.0 * MM, 42.0 * MM + up], [100.0 * MM, 57.0 * MM + up]);
             }
             s
         }

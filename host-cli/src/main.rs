@@ -71,6 +71,10 @@ struct CaseArgs {
     /// Particle layers through the thickness of the coarse plate (3D presets).
     #[arg(long)]
     layers: Option<u32>,
+    /// Plate height along the impacted edge of the zrr presets, e.g. 200mm (default 100 mm;
+    /// the notch stays at mid-height, the impact on the 50 mm below it).
+    #[arg(long)]
+    height: Option<String>,
     /// Prescribe V/2 on the impact face (the elastic equal-impedance estimate, physics.md §6)
     /// instead of V.
     #[arg(long)]
@@ -275,6 +279,26 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
         .map(|v| parse(v, Unit::Time))
         .transpose()
         .map_err(|e| bad(format!("--end {e}")))?;
+    let height = c
+        .height
+        .as_deref()
+        .map(|v| parse(v, Unit::Length))
+        .transpose()
+        .map_err(|e| bad(format!("--height {e}")))?;
+    if let Some(h) = height {
+        if !(60e-3..=1.0).contains(&h) {
+            return Err(bad(format!(
+                "--height {}: allowed are 60 mm to 1 m (the notch at mid-height and the 50 mm impact below it must fit)",
+                c.height.as_deref().unwrap_or_default()
+            )));
+        }
+    }
+    if height.is_some() && c.case != "zrr" && c.case != "zrr-fatigue" {
+        return Err(bad(format!(
+            "--height is an option of the zrr and zrr-fatigue presets, not of `{}` (a case file sets size_mm, slots, boundaries and refine itself)",
+            c.case
+        )));
+    }
     if c.dim != 2 && c.dim != 3 {
         return Err(bad(format!("--dim {}: allowed values are 2 and 3", c.dim)));
     }
@@ -299,6 +323,7 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
                 end_time: end,
                 refine: c.refine,
                 layers: c.layers,
+                height,
             },
         )
         .ok_or_else(|| {

@@ -355,6 +355,12 @@ fn bad_input_is_a_clear_error() {
         (vec!["check", "smoke", "--spacing=-1mm"], "spacing"),
         (vec!["check", "nonsense"], "presets are"),
         (vec!["check", "smoke", "--dim", "4"], "--dim"),
+        (vec!["check", "zrr", "--height", "30mm"], "60 mm to 1 m"),
+        (
+            vec!["check", "kalthoff", "--height", "200mm"],
+            "zrr-fatigue presets",
+        ),
+        (vec!["check", "zrr", "--height", "tall"], "--height"),
     ] {
         let o = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);

@@ -249,3 +249,32 @@ fn every_field_is_checked() {
         },
     );
 }
+
+/// The zrr plate height option moves the notch to mid-height and the impact and the refined
+/// strip with it; the default height (100 mm) is the unshifted preset.
+#[test]
+fn zrr_height_keeps_the_notch_at_mid_height() {
+    use shearband_core::presets::{preset, PresetOptions};
+    let o = |h: Option<f64>| PresetOptions {
+        refine: Some(4),
+        height: h,
+        ..Default::default()
+    };
+    let base = preset("zrr", o(None)).unwrap();
+    assert_eq!(preset("zrr", o(Some(0.1))).unwrap(), base);
+    let tall = preset("zrr", o(Some(0.2))).unwrap();
+    assert_eq!(tall.size[1], 0.2);
+    assert!((tall.slots[0].a[1] - 0.1).abs() < 1e-15 && (tall.slots[0].b[1] - 0.1).abs() < 1e-15);
+    let r = tall.boundaries[0].range;
+    assert!(
+        (r[0] - 0.05).abs() < 1e-15 && (r[1] - 0.1).abs() < 1e-15,
+        "{r:?}"
+    );
+    for (a, b) in tall.refine.iter().zip(base.refine.iter()) {
+        assert!(
+            (a.lo[1] - b.lo[1] - 0.05).abs() < 1e-12 && (a.hi[1] - b.hi[1] - 0.05).abs() < 1e-12
+        );
+        assert_eq!(a.lo[0], b.lo[0]);
+    }
+    shearband_core::Scene::new_checked(tall).unwrap();
+}
