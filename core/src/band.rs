@@ -94,7 +94,8 @@ impl Outcome {
 const HISTORY: usize = 64;
 
 /// How many linked cleavage events of the mode-switch crack are kept (later ones are not
-/// linked, so the reported reach stops growing; 256 events are ~2-3 mm of crack at 0.125 mm).
+/// linked, so the reported reach stops growing; the 25 m/s crack at 0.125 mm had 134 events at
+/// 7.6 mm and 319 at 12.5 mm, docs/validation.md).
 pub const CRACK_CAP: usize = 256;
 
 /// The band state and what was decided, updated at output steps.
