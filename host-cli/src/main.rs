@@ -261,30 +261,17 @@ struct Fail(u8, String);
 
 fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
     let bad = |m: String| Fail(2, m);
-    let velocity = c
-        .velocity
-        .as_deref()
-        .map(|v| parse(v, Unit::Velocity))
-        .transpose()
-        .map_err(|e| bad(format!("--velocity {e}")))?;
-    let spacing = c
-        .spacing
-        .as_deref()
-        .map(|v| parse(v, Unit::Length))
-        .transpose()
-        .map_err(|e| bad(format!("--spacing {e}")))?;
-    let end = c
-        .end
-        .as_deref()
-        .map(|v| parse(v, Unit::Time))
-        .transpose()
-        .map_err(|e| bad(format!("--end {e}")))?;
-    let height = c
-        .height
-        .as_deref()
-        .map(|v| parse(v, Unit::Length))
-        .transpose()
-        .map_err(|e| bad(format!("--height {e}")))?;
+    // an optional quantity option: parsed in its unit, the error naming the option
+    let num = |v: &Option<String>, unit, name: &str| {
+        v.as_deref()
+            .map(|v| parse(v, unit))
+            .transpose()
+            .map_err(|e| bad(format!("--{name} {e}")))
+    };
+    let velocity = num(&c.velocity, Unit::Velocity, "velocity")?;
+    let spacing = num(&c.spacing, Unit::Length, "spacing")?;
+    let end = num(&c.end, Unit::Time, "end")?;
+    let height = num(&c.height, Unit::Length, "height")?;
     if let Some(h) = height {
         if !(60e-3..=1.0).contains(&h) {
             return Err(bad(format!(

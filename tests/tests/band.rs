@@ -163,11 +163,7 @@ fn the_arrest_and_the_deciding_crack_are_kept_after_a_mode_switch() {
 fn the_mode_switch_crack_is_followed_until_it_has_grown() {
     let us = 1e-6;
     with_tracker(|tr| {
-        tr.initiation = Some(15e-6);
-        tr.length = 12e-3;
-        tr.tip = [62e-3, 49e-3];
-        tr.arrest = Some((55e-6, 12e-3));
-        tr.on_event(&cleavage(60.0 * us, 62.3e-3, 48.6e-3));
+        mode_switch_at_60us(tr);
         assert_eq!(tr.outcome, Outcome::ModeSwitch);
         assert!(!tr.settled(60.5 * us), "one cell of crack: not yet");
         assert!((tr.crack_far.unwrap().0 - 0.5e-3).abs() < 1e-12);
@@ -177,7 +173,7 @@ fn the_mode_switch_crack_is_followed_until_it_has_grown() {
         // 3.6 mm below the first crack cell: linked; 4.03 mm from the tip at atan2(-4, 0.5)
         tr.on_event(&cleavage(62.0 * us, 62.5e-3, 45.0e-3));
         let (d, p) = tr.crack_far.unwrap();
-        assert!((d - libm_hypot(0.5e-3, 4e-3)).abs() < 1e-12, "{d}");
+        assert!((d - 0.5e-3f64.hypot(4e-3)).abs() < 1e-12, "{d}");
         assert_eq!(p, [62.5e-3, 45.0e-3]);
         let want = (-4.0f64).atan2(0.5).to_degrees();
         assert!((tr.crack_angle().unwrap() - want).abs() < 1e-9);
@@ -190,11 +186,7 @@ fn the_mode_switch_crack_is_followed_until_it_has_grown() {
     });
     // a crack that does not grow: settled once `settle` has passed
     with_tracker(|tr| {
-        tr.initiation = Some(15e-6);
-        tr.length = 12e-3;
-        tr.tip = [62e-3, 49e-3];
-        tr.arrest = Some((55e-6, 12e-3));
-        tr.on_event(&cleavage(60.0 * us, 62.3e-3, 48.6e-3));
+        mode_switch_at_60us(tr);
         assert!(!tr.settled(69.9 * us));
         assert!(tr.settled(70.0 * us));
     });
@@ -208,6 +200,11 @@ fn the_mode_switch_crack_is_followed_until_it_has_grown() {
     });
 }
 
-fn libm_hypot(a: f64, b: f64) -> f64 {
-    (a * a + b * b).sqrt()
+/// A 12 mm band arrested at (62, 49) mm; a crack 0.5 mm from its tip at 60 µs: the mode switch.
+fn mode_switch_at_60us(tr: &mut BandTracker) {
+    tr.initiation = Some(15e-6);
+    tr.length = 12e-3;
+    tr.tip = [62e-3, 49e-3];
+    tr.arrest = Some((55e-6, 12e-3));
+    tr.on_event(&cleavage(60e-6, 62.3e-3, 48.6e-3));
 }
