@@ -180,15 +180,16 @@ fn the_mode_switch_crack_is_followed_until_it_has_grown() {
         assert!(tr.settled(62.0 * us), "the crack has grown 3 mm");
         assert_eq!(
             tr.decided_at,
-            Some(60.0 * us),
+            Some(60e-6),
             "the decision time is the crack's start"
         );
     });
     // a crack that does not grow: settled once `settle` has passed
     with_tracker(|tr| {
         mode_switch_at_60us(tr);
-        assert!(!tr.settled(69.9 * us));
-        assert!(tr.settled(70.0 * us));
+        let due = tr.decided_at.unwrap() + tr.params.settle;
+        assert!(!tr.settled(due - 0.1 * us));
+        assert!(tr.settled(due));
     });
     // other outcomes are settled when decided
     with_tracker(|tr| {
