@@ -157,6 +157,17 @@ impl Plan {
         self.bc_rows.iter().copied().max().unwrap_or(0)
     }
 
+    /// Whether the force gather reads its own, gather-ordered copy of the gradients (3D)
+    /// rather than the point-major table through a slot index (2D). In 3D the slot reads
+    /// touch one cache line per pair of a 70 MB table (45 neighbours × 8 points per particle)
+    /// and were 46 % of the force gather's samples; the copy streams it instead (3D plane
+    /// wave at 1 mm: 0.15 → 0.18 M particle-steps/s on one core, for 7 kB more per particle).
+    /// In 2D the copy measured no faster (1.68 → 1.53 M/s at 0.25 mm, within this machine's
+    /// ±10 %) for 30 % more bytes, so 2D keeps the slots (docs/benchmarks.md).
+    pub fn gather_copy(&self) -> bool {
+        self.dim == 3
+    }
+
     /// `f64` words of state and tables.
     pub fn f64_words(&self) -> usize {
         let n = self.particles as usize;
@@ -167,6 +178,7 @@ impl Plan {
         n * per_particle
             + q * per_qp
             + d * self.pairs as usize // gradients
+            + if self.gather_copy() { d * self.pairs as usize } else { 0 } // grad_p
             + self.bc_entries as usize
             + self.bc_dense as usize
             + self.bc_max() as usize
@@ -183,7 +195,7 @@ impl Plan {
             + 1
             + 2 * self.pairs as usize // nbr, pair_q
             + (n + 1)
-            + self.pairs as usize
+            + if self.gather_copy() { 0 } else { self.pairs as usize } // p2q
             + bt
             + self.bc_entries as usize
             + (bt + 1)

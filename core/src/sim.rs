@@ -119,6 +119,9 @@ pub struct Sim<'a> {
     pub(crate) xq: &'a mut [f64],
     pub(crate) wq: &'a mut [f64],
     pub(crate) grad: &'a mut [f64],
+    /// In 3D ([`Plan::gather_copy`]), the same gradients again in the force gather's order
+    /// (the order of `pair_q`), so the gather streams them; empty in 2D.
+    pub(crate) grad_p: &'a mut [f64],
     pub(crate) tau: &'a mut [f64],
     pub(crate) alpha: &'a mut [f64],
     pub(crate) ebar: &'a mut [f64],
@@ -138,13 +141,15 @@ pub struct Sim<'a> {
     pub(crate) nbr: &'a mut [u32],
     /// Start of point `q`'s entries in `nbr` and `grad` (`Q + 1` offsets).
     pub(crate) qoff: &'a mut [u32],
-    /// The Gauss point of each entry of `p2q` (the force gather's way back), stored in the
-    /// gather's order so it is read sequentially.
+    /// The Gauss point of each entry of the force gather (particle-major, in point order
+    /// within a particle; offsets in `p2q_off`), stored in the gather's order.
     pub(crate) pair_q: &'a mut [u32],
     pub(crate) qp_cell: &'a mut [u32],
     pub(crate) phase: &'a mut [u32],
     pub(crate) scratch: &'a mut [u32],
     pub(crate) p2q_off: &'a mut [u32],
+    /// In 2D, the slot in `grad` of each entry of the force gather; empty in 3D, which reads
+    /// `grad_p` instead.
     pub(crate) p2q: &'a mut [u32],
     pub(crate) bc_list: &'a mut [u32],
     pub(crate) bc_nbr: &'a mut [u32],
@@ -249,6 +254,7 @@ impl<'a> Sim<'a> {
             xq: cf.take(3 * q),
             wq: cf.take(q),
             grad: cf.take(dim * pairs),
+            grad_p: cf.take(if plan.gather_copy() { dim * pairs } else { 0 }),
             tau: cf.take(6 * q),
             alpha: cf.take(if plan.backstress { 6 * q } else { 0 }),
             ebar: cf.take(q),
@@ -269,7 +275,7 @@ impl<'a> Sim<'a> {
             phase: cu.take(q),
             scratch: cu.take(2 * plan.sites as usize),
             p2q_off: cu.take(n + 1),
-            p2q: cu.take(plan.pairs as usize),
+            p2q: cu.take(if plan.gather_copy() { 0 } else { pairs }),
             bc_list: cu.take(bt),
             bc_nbr: cu.take(plan.bc_entries as usize),
             bc_row_off: cu.take(bt + 1),
@@ -470,7 +476,12 @@ impl<'a> Sim<'a> {
             for e in self.qoff[qp] as usize..self.qoff[qp + 1] as usize {
                 let p = self.nbr[e] as usize;
                 let c = self.p2q_off[p + 1] as usize;
-                self.p2q[c] = e as u32;
+                if self.p2q.is_empty() {
+                    self.grad_p[c * dim..(c + 1) * dim]
+                        .copy_from_slice(&self.grad[e * dim..(e + 1) * dim]);
+                } else {
+                    self.p2q[c] = e as u32;
+                }
                 self.pair_q[c] = qp as u32;
                 self.p2q_off[p + 1] += 1;
             }
@@ -1248,6 +1259,7 @@ impl<'a> Sim<'a> {
             pw: self.pw,
             p2q_off: self.p2q_off,
             p2q: self.p2q,
+            grad_p: self.grad_p,
             mass: self.mass,
         };
         let mut pchunks: heapless::Vec<ForceChunk<'_>, MAX_CHUNKS> = heapless::Vec::new();
@@ -1695,6 +1707,7 @@ struct ForceCtx<'s> {
     pw: &'s [f64],
     p2q_off: &'s [u32],
     p2q: &'s [u32],
+    grad_p: &'s [f64],
     mass: &'s [f64],
 }
 
@@ -1704,13 +1717,21 @@ struct ForceChunk<'s> {
     bad: Option<(u32, f64)>,
 }
 
+/// The internal force on particle `p`: `f_i = Σ_q ∇Φ_p(X_q)_j (w P)_q[j][i]` over the points
+/// `q` in its support, in point order. The gradient comes from `grad` through its slot
+/// (2D) or from the gather-ordered copy `grad_p` (3D, `COPY`); the same numbers either way.
 #[inline(always)]
-fn force_particle<const D: usize>(ctx: &ForceCtx<'_>, p: usize) -> [f64; D] {
+fn force_particle<const D: usize, const COPY: bool>(ctx: &ForceCtx<'_>, p: usize) -> [f64; D] {
     let mut f = [0.0f64; D];
     let (c0, c1) = (ctx.p2q_off[p] as usize, ctx.p2q_off[p + 1] as usize);
-    for (&slot, &q) in ctx.p2q[c0..c1].iter().zip(&ctx.pair_q[c0..c1]) {
-        let (slot, q) = (slot as usize, q as usize);
-        let g = &ctx.grad[slot * D..slot * D + D];
+    for (k, &q) in ctx.pair_q[c0..c1].iter().enumerate() {
+        let q = q as usize;
+        let g = if COPY {
+            &ctx.grad_p[(c0 + k) * D..(c0 + k + 1) * D]
+        } else {
+            let slot = ctx.p2q[c0 + k] as usize;
+            &ctx.grad[slot * D..slot * D + D]
+        };
         let pw = &ctx.pw[q * D * D..(q + 1) * D * D];
         for i in 0..D {
             let mut s = 0.0;
@@ -1729,11 +1750,11 @@ fn force_stage(ctx: &ForceCtx<'_>, c: &mut ForceChunk<'_>) {
         let p = c.start + l;
         let inv_m = 1.0 / ctx.mass[p];
         if ctx.dim == 2 {
-            let f = force_particle::<2>(ctx, p);
+            let f = force_particle::<2, false>(ctx, p);
             c.acc[2 * l] = -f[0] * inv_m;
             c.acc[2 * l + 1] = -f[1] * inv_m;
         } else {
-            let f = force_particle::<3>(ctx, p);
+            let f = force_particle::<3, true>(ctx, p);
             c.acc[3 * l] = -f[0] * inv_m;
             c.acc[3 * l + 1] = -f[1] * inv_m;
             c.acc[3 * l + 2] = -f[2] * inv_m;
