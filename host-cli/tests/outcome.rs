@@ -1,0 +1,74 @@
+//! A reduced `zrr` run decides the paper's outcome by itself, end to end (issue 5).
+//!
+//! 37 m/s on the 1 mm plate with the band-path strip refined 4× (0.25 mm, then 0.125 mm along
+//! the band path; 23.5 k particles) is the coarsest case found that still decides: the band
+//! runs through the plate at ~98 µs (docs/validation.md). It takes ~2.5 min on one core. Every
+//! bound below is a physical one from `physics.md`, not this run's own numbers.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// P-wave arrival at the 50 mm notch tip: l / c_d = 50 mm / 5864 m/s (physics.md §8).
+const FIRST_WAVE_AT_TIP_US: f64 = 8.5;
+/// Shear wave speed c_s = √(G/ρ) of the C-300 constants (physics.md §8): the paper's bands
+/// stay below it (physics.md §7 and §10: up to ≈ 2 km/s, always below c_s).
+const C_S: f64 = 3134.0;
+/// Initial temperature (physics.md §1).
+const T0: f64 = 293.0;
+
+#[test]
+fn reduced_zrr_at_37_m_s_penetrates() {
+    let d = std::env::temp_dir().join(format!("shearband-outcome-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args([
+            "run",
+            "zrr",
+            "--velocity",
+            "37",
+            "--spacing",
+            "1mm",
+            "--refine",
+            "4",
+            "--end",
+            "140us",
+            "--stop-when-decided",
+            "--threads",
+            "1",
+            "-q",
+            "--no-mcap",
+            "--no-plots",
+            "--vtu-every",
+            "0",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "exit {:?}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let path: PathBuf = d.join("summary.json");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    // the paper's and the experiment's outcome at 37 m/s (physics.md §7)
+    assert_eq!(s["outcome"], "penetrates", "{s}");
+    assert_eq!(s["stop"], "decided", "decided before the end time: {s}");
+    // the band reached the far edge (x = 100 mm) within a few spacings
+    let tip_x = s["band_tip_mm"][0].as_f64().unwrap();
+    assert!(tip_x >= 99.0, "band tip at x = {tip_x} mm");
+    // it starts only after the first wave has reached the notch tip
+    let t_init = s["band_initiation_us"].as_f64().unwrap();
+    assert!(t_init > FIRST_WAVE_AT_TIP_US, "initiation at {t_init} µs");
+    // it runs at the paper's order of speed (1-2 km/s), below the shear wave speed
+    let v = s["peak_band_speed_m_s"].as_f64().unwrap();
+    assert!(v > 500.0 && v < C_S, "peak band speed {v} m/s");
+    // heated by hundreds of K (physics.md §7: several hundred K in the experiments)
+    let rise = s["peak_temperature_K"].as_f64().unwrap() - T0;
+    assert!((100.0..1300.0).contains(&rise), "peak rise {rise} K");
+    let _ = std::fs::remove_dir_all(&d);
+}
