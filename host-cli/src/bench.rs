@@ -241,8 +241,9 @@ pub fn machine_ceilings() -> (f64, f64) {
 /// (`n̄` neighbours per Gauss point on average, `g` Gauss points per particle, `dim`):
 /// the point stage gathers F and Ḟ (2·dim² multiply-adds per neighbour) and updates the
 /// material (~250 flops elastic in 2D, ~400 in 3D), the force stage adds dim² multiply-adds per
-/// pair; the tables streamed per point are the gradients (read twice, 8·dim B per pair), the
-/// neighbour indices and the pair's way back (4 + 4 + 4 B per pair: nbr, p2q, pair_q), the
+/// pair; the tables streamed per point are the gradients (read twice, 8·dim B per pair; in 3D
+/// the second read is from the gather-ordered copy, `Plan::gather_copy`), the neighbour
+/// indices and the pair's way back (4 + 4 + 4 B per pair: nbr, p2q or none in 3D, pair_q), the
 /// point state (~30 f64 read and written) and P·w (dim² f64 written and read).
 pub fn step_cost(dim: usize, nbar: f64) -> (f64, f64) {
     let g = if dim == 2 { 4.0 } else { 8.0 };
