@@ -511,6 +511,19 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             }
             rows.sort_by(|a, b| a.velocity.total_cmp(&b.velocity));
             say_raw!("{}", sweep::table_csv(&rows).replace(',', "\t"));
+            let oc = sweep::outcomes(&rows);
+            for c in sweep::changes(&oc) {
+                say!(
+                    "outcome changes between {} m/s ({}) and {} m/s ({})",
+                    c.0,
+                    c.1.name(),
+                    c.2,
+                    c.3.name()
+                );
+            }
+            if !sweep::monotonic(&oc) {
+                say!("the outcomes are not in the paper's order (a penetration below a mode switch): one transition velocity does not describe this sweep");
+            }
             match transition {
                 Some((a, b)) => say!("transition between {a:.2} and {b:.2} m/s (estimate {:.2}); experiment (C-300): about 29.6 m/s", 0.5 * (a + b)),
                 None if find_transition.is_some() => say!("no mode-switch/penetrates bracket in this sweep: no transition estimate"),

@@ -101,8 +101,51 @@ pub fn sweep(
 /// A transition bracket (m/s) and the runs made to find it.
 pub type Bisection = (Option<(f64, f64)>, Vec<SweepRow>);
 
-/// Bisect between the highest `mode-switch` velocity below the lowest `penetrates` one,
-/// `steps` times; returns the bracket and the extra runs.
+/// Where the decided outcomes change along the velocity: each adjacent pair `(v₁, o₁, v₂, o₂)`
+/// with `o₁ ≠ o₂`, in increasing velocity, `undecided` runs left out.
+pub fn changes(runs: &[(f64, Outcome)]) -> Vec<(f64, Outcome, f64, Outcome)> {
+    let mut d: Vec<(f64, Outcome)> = runs
+        .iter()
+        .copied()
+        .filter(|r| r.1 != Outcome::Undecided)
+        .collect();
+    d.sort_by(|a, b| a.0.total_cmp(&b.0));
+    d.windows(2)
+        .filter(|w| w[0].1 != w[1].1)
+        .map(|w| (w[0].0, w[0].1, w[1].0, w[1].1))
+        .collect()
+}
+
+/// Whether the outcomes follow the paper's order: no `penetrates` below a `mode-switch` or
+/// `brittle` run. When they do not, a single transition velocity does not describe the sweep.
+pub fn monotonic(runs: &[(f64, Outcome)]) -> bool {
+    let stops = |o: Outcome| o == Outcome::ModeSwitch || o == Outcome::Brittle;
+    !runs
+        .iter()
+        .any(|p| p.1 == Outcome::Penetrates && runs.iter().any(|m| stops(m.1) && m.0 > p.0))
+}
+
+/// The lowest bracket `(v₁, v₂)` where a `mode-switch` (or `brittle`) run is followed by a
+/// `penetrates` one in increasing velocity (see [`changes`]).
+pub fn bracket(runs: &[(f64, Outcome)]) -> Option<(f64, f64)> {
+    changes(runs)
+        .into_iter()
+        .find(|c| {
+            (c.1 == Outcome::ModeSwitch || c.1 == Outcome::Brittle) && c.3 == Outcome::Penetrates
+        })
+        .map(|c| (c.0, c.2))
+}
+
+/// The velocities and outcomes of `rows`.
+pub fn outcomes(rows: &[SweepRow]) -> Vec<(f64, Outcome)> {
+    rows.iter()
+        .map(|r| (r.velocity, r.summary.band.outcome))
+        .collect()
+}
+
+/// Bisect the lowest `mode-switch`/`penetrates` bracket of [`bracket`] `steps` times; returns
+/// the bracket and the extra runs. For outcomes in the paper's order this is the highest
+/// `mode-switch` velocity below the lowest `penetrates` one.
 pub fn find_transition(
     case: &str,
     spec: &SceneSpec,
@@ -110,24 +153,7 @@ pub fn find_transition(
     steps: u32,
     dir: &Path,
 ) -> Result<Bisection, String> {
-    let mut sorted: Vec<(f64, Outcome)> = rows
-        .iter()
-        .map(|r| (r.velocity, r.summary.band.outcome))
-        .collect();
-    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let hi = sorted
-        .iter()
-        .find(|r| r.1 == Outcome::Penetrates)
-        .map(|r| r.0);
-    let Some(mut hi) = hi else {
-        return Ok((None, Vec::new()));
-    };
-    let lo = sorted
-        .iter()
-        .rev()
-        .find(|r| r.0 < hi && (r.1 == Outcome::ModeSwitch || r.1 == Outcome::Brittle))
-        .map(|r| r.0);
-    let Some(mut lo) = lo else {
+    let Some((mut lo, mut hi)) = bracket(&outcomes(rows)) else {
         return Ok((None, Vec::new()));
     };
     let mut extra = Vec::new();
@@ -203,8 +229,23 @@ pub fn table_json(rows: &[SweepRow], transition: Option<(f64, f64)>) -> String {
         ),
         None => "null".into(),
     };
+    let oc = outcomes(rows);
+    let ch: Vec<String> = changes(&oc)
+        .iter()
+        .map(|c| {
+            format!(
+                "{{\"from_m_s\": {}, \"from\": \"{}\", \"to_m_s\": {}, \"to\": \"{}\"}}",
+                c.0,
+                c.1.name(),
+                c.2,
+                c.3.name()
+            )
+        })
+        .collect();
     format!(
-        "{{\n\"transition\": {tr},\n\"runs\": [\n{}]\n}}\n",
+        "{{\n\"transition\": {tr},\n\"monotonic\": {},\n\"changes\": [{}],\n\"runs\": [\n{}]\n}}\n",
+        monotonic(&oc),
+        ch.join(", "),
         runs.join(",\n")
     )
 }
@@ -234,4 +275,52 @@ pub fn write(
         .collect();
     std::fs::write(&files[2], crate::plot::band_svg(&runs))?;
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use Outcome::*;
+
+    #[test]
+    fn the_paper_order_has_one_bracket() {
+        let r = [
+            (20.0, ModeSwitch),
+            (25.0, ModeSwitch),
+            (30.0, Penetrates),
+            (35.0, Penetrates),
+        ];
+        assert!(monotonic(&r));
+        assert_eq!(bracket(&r), Some((25.0, 30.0)));
+        assert_eq!(changes(&r), vec![(25.0, ModeSwitch, 30.0, Penetrates)]);
+    }
+
+    #[test]
+    fn undecided_runs_do_not_split_a_bracket() {
+        let r = [(30.0, Penetrates), (20.0, ModeSwitch), (25.0, Undecided)];
+        assert_eq!(bracket(&r), Some((20.0, 30.0)));
+        assert!(monotonic(&r));
+    }
+
+    #[test]
+    fn a_penetration_below_a_mode_switch_is_reported() {
+        // the shape of the 0.125 mm zrr sweep (docs/validation.md)
+        let r = [
+            (24.0, Penetrates),
+            (25.0, ModeSwitch),
+            (36.0, ModeSwitch),
+            (37.0, Penetrates),
+            (40.0, ModeSwitch),
+        ];
+        assert!(!monotonic(&r));
+        assert_eq!(
+            bracket(&r),
+            Some((36.0, 37.0)),
+            "the lowest mode-switch to penetrates step"
+        );
+        assert_eq!(changes(&r).len(), 3);
+        let r = [(24.0, Penetrates), (32.0, ModeSwitch), (40.0, ModeSwitch)];
+        assert_eq!(bracket(&r), None);
+        assert!(!monotonic(&r));
+    }
 }

@@ -450,6 +450,21 @@ fn sweep_writes_table_json_and_figure() {
     }
     let j = json(&d.join("sweep.json"));
     assert_eq!(j["runs"].as_array().unwrap().len(), 3);
+    // each reported change joins two runs with those outcomes
+    assert!(j["monotonic"].is_boolean(), "{j}");
+    let outcome_at = |v: f64| {
+        j["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["velocity_m_s"].as_f64() == Some(v))
+            .map(|r| r["outcome"].clone())
+    };
+    for c in j["changes"].as_array().unwrap() {
+        assert_ne!(c["from"], c["to"], "{c}");
+        assert_eq!(outcome_at(c["from_m_s"].as_f64().unwrap()), Some(c["from"].clone()));
+        assert_eq!(outcome_at(c["to_m_s"].as_f64().unwrap()), Some(c["to"].clone()));
+    }
     assert!(
         std::fs::read_to_string(d.join("sweep.svg"))
             .unwrap()
