@@ -569,15 +569,11 @@ impl<'a> Sim<'a> {
                 return Err(BuildError::Boundary { group: g as u32 });
             }
             lu_off += nb * wd;
-            for c in groups.iter().take(g) {
-                if c.component == b.component {
-                    self.bc_shared = true;
-                }
-            }
         }
         let ng = groups.len();
         self.bc_group_row[ng] = row as u32;
         self.bc_group_lu[ng] = lu_off;
+        self.bc_shared = self.boundaries_coupled();
         // Executor chunks: Gauss-point chunks end on a cell boundary (cell erosion stays in a
         // chunk). The own points and particles get up to MAX_CHUNKS chunks each (all of them
         // in a single-process run), a part's halo points before and after its own ones up to
@@ -943,6 +939,16 @@ impl<'a> Sim<'a> {
         }
     }
 
+    /// Passes the boundary solve makes per step: 1 when no two groups of one velocity
+    /// component are coupled, else 4 Gauss-Seidel sweeps (see `Sim::boundaries_coupled`).
+    pub fn boundary_sweeps(&self) -> u32 {
+        if self.bc_shared {
+            4
+        } else {
+            1
+        }
+    }
+
     /// The interpolated velocity component `Σ_J Φ_J(X_I) v_J` at every constrained particle
     /// of group `g`, compared with the prescribed value at the last half step: the largest
     /// absolute difference and the prescribed value (`None` if released).
@@ -1018,11 +1024,59 @@ impl<'a> Sim<'a> {
         &self.phase[q0..q1]
     }
 
+    /// Whether two boundary groups of the same velocity component are coupled: one holds a
+    /// particle of the other, or one's collocation rows reach a particle of the other. Only
+    /// then does one group's solve change another's right-hand side, and
+    /// [`Sim::apply_boundaries`] iterates; uncoupled groups (the plane wave's opposite roller
+    /// faces) are exact after one pass, so further passes would repeat the same numbers.
+    /// Uses `scratch` as a per-particle mark (free during set-up).
+    /// A part of a split run keeps the rule "any two groups of one component" (it sees only
+    /// its own rows, and every part must iterate as the whole scene does).
+    fn boundaries_coupled(&mut self) -> bool {
+        let groups = self.scene.spec().boundaries.clone();
+        let n = self.mass.len();
+        for comp in 0..3u8 {
+            let same: heapless::Vec<usize, MAX_BOUNDARIES> = (0..groups.len())
+                .filter(|&g| groups[g].component == comp)
+                .collect();
+            if same.len() < 2 {
+                continue;
+            }
+            if self.plan.has_maps() {
+                return true;
+            }
+            let mark = &mut self.scratch[..n];
+            mark.fill(0);
+            for &g in same.iter() {
+                for r in self.bc_group_row[g] as usize..self.bc_group_row[g + 1] as usize {
+                    let p = self.bc_list[r] as usize;
+                    if mark[p] != 0 {
+                        return true;
+                    }
+                    mark[p] = g as u32 + 1;
+                }
+            }
+            for &g in same.iter() {
+                let (r0, r1) = (
+                    self.bc_group_row[g] as usize,
+                    self.bc_group_row[g + 1] as usize,
+                );
+                for e in self.bc_row_off[r0] as usize..self.bc_row_off[r1] as usize {
+                    let code = self.bc_nbr[e];
+                    if code & IN_GROUP == 0 && mark[code as usize] != 0 {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// Enforce the velocity constraints at time `t` (transformation method): for each active
     /// group, solve `Σ_{J∈B} Φ_J(X_I) v_J = v̄(t) − Σ_{J∉B} Φ_J(X_I) v_J` for `v_B`.
     fn apply_boundaries(&mut self, t: f64, dt: f64) {
         let ng = self.scene.spec().boundaries.len();
-        let sweeps = if self.bc_shared { 4 } else { 1 };
+        let sweeps = self.boundary_sweeps();
         for _ in 0..sweeps {
             for g in 0..ng {
                 let b = self.scene.spec().boundaries[g];

@@ -462,8 +462,14 @@ fn sweep_writes_table_json_and_figure() {
     };
     for c in j["changes"].as_array().unwrap() {
         assert_ne!(c["from"], c["to"], "{c}");
-        assert_eq!(outcome_at(c["from_m_s"].as_f64().unwrap()), Some(c["from"].clone()));
-        assert_eq!(outcome_at(c["to_m_s"].as_f64().unwrap()), Some(c["to"].clone()));
+        assert_eq!(
+            outcome_at(c["from_m_s"].as_f64().unwrap()),
+            Some(c["from"].clone())
+        );
+        assert_eq!(
+            outcome_at(c["to_m_s"].as_f64().unwrap()),
+            Some(c["to"].clone())
+        );
     }
     assert!(
         std::fs::read_to_string(d.join("sweep.svg"))

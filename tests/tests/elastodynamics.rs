@@ -195,3 +195,40 @@ fn boundary_velocity_reproduced_at_the_particles() {
         }
     });
 }
+
+/// The boundary solve iterates only when two groups of one velocity component are coupled
+/// (one's collocation rows reach the other's particles). The plane wave's opposite roller
+/// faces are 20 mm apart, far beyond a kernel support (about 2.2 spacings), so one pass is
+/// exact (the residual checks above hold with it). Holding the bottom face in x as well as
+/// pushing the left face in x couples the two x groups at the corner: the bottom rows next to
+/// the corner reach the piston's particles, and then the solve must sweep.
+#[test]
+fn boundary_solve_sweeps_only_for_coupled_groups() {
+    for dim in [2u8, 3] {
+        let spec = preset(
+            "plane-wave",
+            PresetOptions {
+                dim,
+                spacing: Some(2e-3),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        run(spec, |sim| {
+            assert_eq!(sim.boundary_sweeps(), 1, "dim {dim}")
+        });
+    }
+    let mut spec = preset(
+        "plane-wave",
+        PresetOptions {
+            spacing: Some(2e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // the bottom face (boundaries[1]) held in x, leaving out the corner particle at x = 1 mm
+    // (two groups may not constrain one component of the same particle)
+    spec.boundaries[1].component = 0;
+    spec.boundaries[1].range = [2e-3, 1.0];
+    run(spec, |sim| assert_eq!(sim.boundary_sweeps(), 4));
+}
