@@ -9,6 +9,12 @@
 pub trait Executor {
     /// Apply `f` to each item.
     fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync));
+
+    /// Whether the items run one after another in order on the calling thread; a serial
+    /// step may then fuse stages (the same bits, less memory traffic).
+    fn is_serial(&self) -> bool {
+        false
+    }
 }
 
 /// Runs chunks one after another on the calling thread.
@@ -20,6 +26,10 @@ impl Executor for Serial {
         for it in items.iter_mut() {
             f(it);
         }
+    }
+
+    fn is_serial(&self) -> bool {
+        true
     }
 }
 

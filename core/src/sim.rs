@@ -115,6 +115,9 @@ pub struct Sim<'a> {
     pub(crate) disp: &'a mut [f64],
     pub(crate) vel: &'a mut [f64],
     pub(crate) acc: &'a mut [f64],
+    /// Internal forces summed by a fused serial step before they become `acc` (so a step
+    /// that fails in the point stage leaves `acc` as it was, as the gather does).
+    pub(crate) fsum: &'a mut [f64],
     // Gauss points
     pub(crate) xq: &'a mut [f64],
     pub(crate) wq: &'a mut [f64],
@@ -251,6 +254,7 @@ impl<'a> Sim<'a> {
             disp: cf.take(dim * n),
             vel: cf.take(dim * n),
             acc: cf.take(dim * n),
+            fsum: cf.take(dim * n),
             xq: cf.take(3 * q),
             wq: cf.take(q),
             grad: cf.take(dim * pairs),
@@ -1246,8 +1250,20 @@ impl<'a> Sim<'a> {
                 });
             }
         }
-        let f: &(dyn Fn(&mut QpChunk<'_>) + Sync) = &|c| qp_stage(&ctx, c);
-        exec.for_each(&mut chunks, f);
+        // A serial single-process step adds each point's forces to its particles right
+        // after the point's cell is done, while its gradients are still in cache; the
+        // chunks run in point order, so every particle adds its points in the order the
+        // gather would (see `scatter_point`). Threads and parts gather instead.
+        let fused = exec.is_serial() && !self.plan.has_maps();
+        if fused {
+            self.fsum.fill(0.0);
+            for c in chunks.iter_mut() {
+                qp_stage_with(&ctx, c, Some(&mut *self.fsum));
+            }
+        } else {
+            let f: &(dyn Fn(&mut QpChunk<'_>) + Sync) = &|c| qp_stage(&ctx, c);
+            exec.for_each(&mut chunks, f);
+        }
         let mut paths = PathCounts::default();
         let mut fluid_ratio = 0.0f64;
         let mut first_err: Option<(Quantity, u32, f64)> = None;
@@ -1305,7 +1321,27 @@ impl<'a> Sim<'a> {
         if let Some(e) = agree(qp_err) {
             return Err(e);
         }
-        // 4. forces by gather
+        // 4. forces by gather (or, fused above, only the division by the mass)
+        if fused {
+            let bad = finish_forces(self.fsum, self.acc, self.mass, dim);
+            let f_err = bad.map(|(p, v)| {
+                let at = [
+                    self.x0[3 * p as usize],
+                    self.x0[3 * p as usize + 1],
+                    self.x0[3 * p as usize + 2],
+                ];
+                self.fail(
+                    Quantity::Acceleration,
+                    self.global_particle(p as usize),
+                    at,
+                    v,
+                )
+            });
+            if let Some(e) = agree(f_err) {
+                return Err(e);
+            }
+            return self.end_step(t_new);
+        }
         let fctx = ForceCtx {
             dim,
             pair_q: self.pair_q,
@@ -1352,6 +1388,11 @@ impl<'a> Sim<'a> {
         if let Some(e) = agree(f_err) {
             return Err(e);
         }
+        self.end_step(t_new)
+    }
+
+    /// Close a step at `t_new`: advance the clock and run the energy check when due.
+    fn end_step(&mut self, t_new: f64) -> Result<(), StepError> {
         self.time = t_new;
         self.step += 1;
         // (a part cannot judge the global balance alone: its host checks the reduced
@@ -1553,6 +1594,12 @@ fn gather_f<const D: usize>(ctx: &QpCtx<'_>, q: usize) -> (M3, M3) {
 }
 
 fn qp_stage(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>) {
+    qp_stage_with(ctx, c, None)
+}
+
+/// The Gauss-point stage of one chunk; with `acc`, each finished cell's points also add
+/// their internal forces to it ([`scatter_point`]).
+fn qp_stage_with(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, mut acc: Option<&mut [f64]>) {
     let m = c.ebar.len();
     let mut i = 0usize;
     while i < m {
@@ -1586,8 +1633,62 @@ fn qp_stage(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>) {
                 }
             }
         }
+        if let Some(a) = acc.as_deref_mut() {
+            for l in i..e {
+                if ctx.dim == 2 {
+                    scatter_point::<2>(ctx, c, l, a);
+                } else {
+                    scatter_point::<3>(ctx, c, l, a);
+                }
+            }
+        }
         i = e;
     }
+}
+
+/// Add point `l`'s internal forces to its neighbours: `f_J,i += Σ_j ∇Φ_J(X_q)_j (w P)_q[j][i]`,
+/// the term [`force_particle`] adds for this point, computed the same way. Called for the
+/// points in increasing order, it gives each particle its terms in the gather's order
+/// (increasing point index), so the sums have the gather's bits.
+#[inline(always)]
+fn scatter_point<const D: usize>(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize, acc: &mut [f64]) {
+    let q = c.start + l;
+    let base = ctx.qoff[q] as usize;
+    let n = ctx.qoff[q + 1] as usize - base;
+    let g = &ctx.grad[base * D..(base + n) * D];
+    let pw = &c.pw[l * D * D..(l + 1) * D * D];
+    for (j, &p) in ctx.nbr[base..base + n].iter().enumerate() {
+        let p = p as usize;
+        let gj = &g[j * D..j * D + D];
+        for i in 0..D {
+            let mut s = 0.0;
+            for k in 0..D {
+                s += gj[k] * pw[k * D + i];
+            }
+            acc[p * D + i] += s;
+        }
+    }
+}
+
+/// Turn the summed internal forces `f` into accelerations, `a = −f / m`, as [`force_stage`]
+/// does; returns the first particle whose acceleration is not finite.
+fn finish_forces(f: &[f64], acc: &mut [f64], mass: &[f64], dim: usize) -> Option<(u32, f64)> {
+    let mut bad = None;
+    for (p, (a, fp)) in acc
+        .chunks_exact_mut(dim)
+        .zip(f.chunks_exact(dim))
+        .enumerate()
+    {
+        let inv_m = 1.0 / mass[p];
+        for (v, fv) in a.iter_mut().zip(fp) {
+            *v = -*fv * inv_m;
+        }
+        let s: f64 = a.iter().sum();
+        if !s.is_finite() && bad.is_none() {
+            bad = Some((p as u32, s));
+        }
+    }
+    bad
 }
 
 #[inline(always)]
