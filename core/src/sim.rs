@@ -1904,12 +1904,23 @@ fn force_stage(ctx: &ForceCtx<'_>, c: &mut ForceChunk<'_>) {
     for l in 0..n {
         let p = c.start + l;
         let inv_m = 1.0 / ctx.mass[p];
+        // (which table the gradients come from is the plan's choice, `Plan::gather_copy`:
+        // the copy is there exactly when `p2q` is not)
+        let copy = ctx.p2q.is_empty();
         if ctx.dim == 2 {
-            let f = force_particle::<2, false>(ctx, p);
+            let f = if copy {
+                force_particle::<2, true>(ctx, p)
+            } else {
+                force_particle::<2, false>(ctx, p)
+            };
             c.acc[2 * l] = -f[0] * inv_m;
             c.acc[2 * l + 1] = -f[1] * inv_m;
         } else {
-            let f = force_particle::<3, true>(ctx, p);
+            let f = if copy {
+                force_particle::<3, true>(ctx, p)
+            } else {
+                force_particle::<3, false>(ctx, p)
+            };
             c.acc[3 * l] = -f[0] * inv_m;
             c.acc[3 * l + 1] = -f[1] * inv_m;
             c.acc[3 * l + 2] = -f[2] * inv_m;
