@@ -1057,7 +1057,7 @@ impl<'a> Sim<'a> {
                     if mark[p] != 0 {
                         return true;
                     }
-                    mark[p] = g as u32 + 1;
+                    mark[p] = 1;
                 }
             }
             for &g in same.iter() {
@@ -1322,26 +1322,45 @@ impl<'a> Sim<'a> {
             return Err(e);
         }
         // 4. forces by gather (or, fused above, only the division by the mass)
-        if fused {
-            let bad = finish_forces(self.fsum, self.acc, self.mass, dim);
-            let f_err = bad.map(|(p, v)| {
-                let at = [
-                    self.x0[3 * p as usize],
-                    self.x0[3 * p as usize + 1],
-                    self.x0[3 * p as usize + 2],
-                ];
-                self.fail(
-                    Quantity::Acceleration,
-                    self.global_particle(p as usize),
-                    at,
-                    v,
-                )
-            });
-            if let Some(e) = agree(f_err) {
-                return Err(e);
-            }
-            return self.end_step(t_new);
+        let bad = if fused {
+            finish_forces(self.fsum, self.acc, self.mass, dim)
+        } else {
+            self.gather_forces(exec)
+        };
+        let f_err = bad.map(|(p, v)| {
+            let at = [
+                self.x0[3 * p as usize],
+                self.x0[3 * p as usize + 1],
+                self.x0[3 * p as usize + 2],
+            ];
+            self.fail(
+                Quantity::Acceleration,
+                self.global_particle(p as usize),
+                at,
+                v,
+            )
+        });
+        if let Some(e) = agree(f_err) {
+            return Err(e);
         }
+        self.time = t_new;
+        self.step += 1;
+        // (a part cannot judge the global balance alone: its host checks the reduced
+        // energies with `check_energy_with`)
+        if self.energy_tol > 0.0
+            && !self.plan.has_maps()
+            && self.step >= ENERGY_GRACE
+            && self.step.is_multiple_of(ENERGY_EVERY)
+        {
+            self.check_energy()?;
+        }
+        Ok(())
+    }
+
+    /// The force stage by gather over the particle chunks on `exec`; returns the first
+    /// particle whose acceleration is not finite.
+    fn gather_forces<E: Executor>(&mut self, exec: &E) -> Option<(u32, f64)> {
+        let dim = self.dim;
         let fctx = ForceCtx {
             dim,
             pair_q: self.pair_q,
@@ -1370,41 +1389,7 @@ impl<'a> Sim<'a> {
         }
         let g: &(dyn Fn(&mut ForceChunk<'_>) + Sync) = &|c| force_stage(&fctx, c);
         exec.for_each(&mut pchunks, g);
-        let bad = pchunks.iter().find_map(|c| c.bad);
-        drop(pchunks);
-        let f_err = bad.map(|(p, v)| {
-            let at = [
-                self.x0[3 * p as usize],
-                self.x0[3 * p as usize + 1],
-                self.x0[3 * p as usize + 2],
-            ];
-            self.fail(
-                Quantity::Acceleration,
-                self.global_particle(p as usize),
-                at,
-                v,
-            )
-        });
-        if let Some(e) = agree(f_err) {
-            return Err(e);
-        }
-        self.end_step(t_new)
-    }
-
-    /// Close a step at `t_new`: advance the clock and run the energy check when due.
-    fn end_step(&mut self, t_new: f64) -> Result<(), StepError> {
-        self.time = t_new;
-        self.step += 1;
-        // (a part cannot judge the global balance alone: its host checks the reduced
-        // energies with `check_energy_with`)
-        if self.energy_tol > 0.0
-            && !self.plan.has_maps()
-            && self.step >= ENERGY_GRACE
-            && self.step.is_multiple_of(ENERGY_EVERY)
-        {
-            self.check_energy()?;
-        }
-        Ok(())
+        pchunks.iter().find_map(|c| c.bad)
     }
 
     /// Switch the quiescent-point skip (on by default; the results are the same bits either

@@ -204,8 +204,8 @@ fn boundary_velocity_reproduced_at_the_particles() {
 /// the corner reach the piston's particles, and then the solve must sweep.
 #[test]
 fn boundary_solve_sweeps_only_for_coupled_groups() {
-    for dim in [2u8, 3] {
-        let spec = preset(
+    let plane_wave = |dim| {
+        preset(
             "plane-wave",
             PresetOptions {
                 dim,
@@ -213,19 +213,14 @@ fn boundary_solve_sweeps_only_for_coupled_groups() {
                 ..Default::default()
             },
         )
-        .unwrap();
-        run(spec, |sim| {
+        .unwrap()
+    };
+    for dim in [2u8, 3] {
+        run(plane_wave(dim), |sim| {
             assert_eq!(sim.boundary_sweeps(), 1, "dim {dim}")
         });
     }
-    let mut spec = preset(
-        "plane-wave",
-        PresetOptions {
-            spacing: Some(2e-3),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut spec = plane_wave(2);
     // the bottom face (boundaries[1]) held in x, leaving out the corner particle at x = 1 mm
     // (two groups may not constrain one component of the same particle)
     spec.boundaries[1].component = 0;
