@@ -10,10 +10,10 @@ pub trait Executor {
     /// Apply `f` to each item.
     fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync));
 
-    /// Whether the items run one after another in order on the calling thread; a serial
-    /// step may then fuse stages (the same bits, less memory traffic).
-    fn is_serial(&self) -> bool {
-        false
+    /// How many items can run at once (1 for a serial executor). A stage may group its
+    /// chunks by it for load balance; the results never depend on it.
+    fn workers(&self) -> usize {
+        1
     }
 }
 
@@ -27,10 +27,6 @@ impl Executor for Serial {
             f(it);
         }
     }
-
-    fn is_serial(&self) -> bool {
-        true
-    }
 }
 
 /// Gauss points per chunk (rounded up to a whole background cell).
@@ -39,3 +35,10 @@ pub const QP_CHUNK: usize = 2048;
 pub const PARTICLE_CHUNK: usize = 1024;
 /// Most chunks a stage creates; larger scenes get proportionally larger chunks.
 pub const MAX_CHUNKS: usize = 256;
+/// Most fusion groups of the force stage (see `Sim::fuse_for`).
+pub const MAX_GROUPS: usize = 64;
+/// Fusion groups per worker. Each group border leaves a band of particles to the gather
+/// (at 0.5 mm in 2D: 8 % of the particles for 2 groups, 19 % for 8), and more groups
+/// measured slower on two threads, as did borders placed by a work estimate or by measured
+/// group times instead of at equal point counts (docs/benchmarks.md).
+pub const GROUPS_PER_WORKER: usize = 1;

@@ -196,6 +196,7 @@ impl Plan {
             + 2 * self.pairs as usize // nbr, pair_q
             + (n + 1)
             + if self.gather_copy() { 0 } else { self.pairs as usize } // p2q
+            + if self.has_maps() { 0 } else { n } // f_slot
             + bt
             + self.bc_entries as usize
             + (bt + 1)

@@ -18,7 +18,7 @@
 use crate::arena::Carver;
 use crate::error::{BuildError, Quantity, StepError, Storage};
 use crate::event::{Event, EventKind, CHUNK_EVENTS, EVENT_LOG};
-use crate::exec::{Executor, MAX_CHUNKS, PARTICLE_CHUNK, QP_CHUNK};
+use crate::exec::{Executor, GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
 use crate::linalg::{band_factor, band_solve, inverse, sym_dot, von_mises, Sym, M3};
 use crate::material::{self, Material, Path, Phase, PointState, Transition};
 use crate::part::{self, Share, CELL, LOCAL};
@@ -36,6 +36,9 @@ const IN_GROUP: u32 = 1 << 31;
 const HALO_CHUNKS: usize = 8;
 /// Capacity of the Gauss-point chunk list: the global chunks plus the two halo runs.
 const QP_CHUNKS: usize = MAX_CHUNKS + 2 * HALO_CHUNKS;
+/// `f_slot` of a particle whose points lie in more than one fusion group: its force is
+/// gathered.
+const GATHERED: u32 = u32::MAX;
 
 /// Counts of the material paths taken in the last step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -115,8 +118,9 @@ pub struct Sim<'a> {
     pub(crate) disp: &'a mut [f64],
     pub(crate) vel: &'a mut [f64],
     pub(crate) acc: &'a mut [f64],
-    /// Internal forces summed by a fused serial step before they become `acc` (so a step
-    /// that fails in the point stage leaves `acc` as it was, as the gather does).
+    /// Internal forces summed by the fused point stage before they become `acc` (so a step
+    /// that fails in the point stage leaves `acc` as it was, as the gather does), at the
+    /// particles' slots `f_slot`.
     pub(crate) fsum: &'a mut [f64],
     // Gauss points
     pub(crate) xq: &'a mut [f64],
@@ -154,6 +158,13 @@ pub struct Sim<'a> {
     /// In 2D, the slot in `grad` of each entry of the force gather; empty in 3D, which reads
     /// `grad_p` instead.
     pub(crate) p2q: &'a mut [u32],
+    /// The slot in `fsum` of each particle whose points all lie in one fusion group (see
+    /// [`Sim::fuse_for`]), or [`GATHERED`]; empty in a part of a split run, which gathers.
+    pub(crate) f_slot: &'a mut [u32],
+    /// The fusion groups `f_slot` is built for: group `k` runs the point chunks
+    /// `[fuse_chunk[k], fuse_chunk[k + 1])` and owns the slots `[fuse_base[k], fuse_base[k + 1])`.
+    pub(crate) fuse_chunk: heapless::Vec<u32, { MAX_GROUPS + 1 }>,
+    pub(crate) fuse_base: heapless::Vec<u32, { MAX_GROUPS + 1 }>,
     pub(crate) bc_list: &'a mut [u32],
     pub(crate) bc_nbr: &'a mut [u32],
     pub(crate) bc_row_off: &'a mut [u32],
@@ -280,6 +291,9 @@ impl<'a> Sim<'a> {
             scratch: cu.take(2 * plan.sites as usize),
             p2q_off: cu.take(n + 1),
             p2q: cu.take(if plan.gather_copy() { 0 } else { pairs }),
+            f_slot: cu.take(if plan.has_maps() { 0 } else { n }),
+            fuse_chunk: heapless::Vec::new(),
+            fuse_base: heapless::Vec::new(),
             bc_list: cu.take(bt),
             bc_nbr: cu.take(plan.bc_entries as usize),
             bc_row_off: cu.take(bt + 1),
@@ -628,6 +642,92 @@ impl<'a> Sim<'a> {
         );
         self.p_chunks = pv;
         Ok(())
+    }
+
+    /// Group the point chunks for `workers` workers (one group for one worker, else
+    /// [`GROUPS_PER_WORKER`] per worker, at most [`MAX_GROUPS`] and one per chunk, of equal
+    /// chunk counts) and give every particle whose points all lie in one group a slot of
+    /// that group's sums (`f_slot`); a no-op when the groups are already these. The results
+    /// do not depend on the grouping, only the work does: a particle gets the same sum, in
+    /// the same order, from its group as from the gather.
+    fn fuse_for(&mut self, workers: usize) {
+        if self.f_slot.is_empty() {
+            return;
+        }
+        let nc = self.qp_chunks.len() - 1;
+        let want = if workers <= 1 {
+            1
+        } else {
+            workers.saturating_mul(GROUPS_PER_WORKER)
+        };
+        let g = want.min(MAX_GROUPS).min(nc).max(1);
+        if self.fuse_chunk.len() == g + 1 {
+            return;
+        }
+        // borders at equal point-chunk counts
+        let mut ends: heapless::Vec<u32, { MAX_GROUPS + 1 }> = heapless::Vec::new();
+        for k in 0..=g {
+            let _ = ends.push((k * nc / g) as u32);
+        }
+        self.fuse_chunk = ends;
+        self.fuse_base.clear();
+        if g == 1 {
+            // every particle in its own index (one with no points keeps a zero sum, which is
+            // what the gather gives it)
+            for (p, s) in self.f_slot.iter_mut().enumerate() {
+                *s = p as u32;
+            }
+            let _ = self.fuse_base.push(0);
+            let _ = self.fuse_base.push(self.f_slot.len() as u32);
+            return;
+        }
+        // the group of point q: the last group whose first point is at or below q
+        let first: heapless::Vec<u32, { MAX_GROUPS + 1 }> = self
+            .fuse_chunk
+            .iter()
+            .map(|&c| self.qp_chunks[c as usize])
+            .collect();
+        let group_of = |q: u32| first[1..g].partition_point(|&f| f <= q);
+        // pass 1: each particle's group (or GATHERED), counted per group
+        let mut count = [0u32; MAX_GROUPS];
+        for p in 0..self.f_slot.len() {
+            let (a, b) = (self.p2q_off[p] as usize, self.p2q_off[p + 1] as usize);
+            self.f_slot[p] = if a == b {
+                GATHERED
+            } else {
+                let k = group_of(self.pair_q[a]);
+                if group_of(self.pair_q[b - 1]) == k {
+                    count[k] += 1;
+                    k as u32
+                } else {
+                    GATHERED
+                }
+            };
+        }
+        // pass 2: slots, group by group, in particle order within a group
+        let mut next = [0u32; MAX_GROUPS];
+        let mut total = 0u32;
+        for k in 0..g {
+            let _ = self.fuse_base.push(total);
+            next[k] = total;
+            total += count[k];
+        }
+        let _ = self.fuse_base.push(total);
+        for s in self.f_slot.iter_mut() {
+            if *s != GATHERED {
+                let k = *s as usize;
+                *s = next[k];
+                next[k] += 1;
+            }
+        }
+    }
+
+    /// The number of fusion groups of the last step and how many particles their borders
+    /// leave to the gather (see [`Sim::fuse_for`]).
+    pub fn fusion(&self) -> (usize, usize) {
+        let g = self.fuse_chunk.len().saturating_sub(1);
+        let gathered = self.f_slot.iter().filter(|&&s| s == GATHERED).count();
+        (g, gathered)
     }
 
     /// The scene.
@@ -1179,6 +1279,7 @@ impl<'a> Sim<'a> {
             self.disp[i] += dt * self.vel[i];
         }
         // 3. Gauss points
+        self.fuse_for(exec.workers());
         let t_new = self.time + dt;
         let ctx = QpCtx {
             dim,
@@ -1250,16 +1351,38 @@ impl<'a> Sim<'a> {
                 });
             }
         }
-        // A serial single-process step adds each point's forces to its particles right
-        // after the point's cell is done, while its gradients are still in cache; the
-        // chunks run in point order, so every particle adds its points in the order the
-        // gather would (see `scatter_point`). Threads and parts gather instead.
-        let fused = exec.is_serial() && !self.plan.has_maps();
+        // A single-process step adds each point's forces to its particles right after the
+        // point's cell is done, while its gradients are still in cache. The chunks run in
+        // fusion groups of consecutive chunks, each group in point order, and a group adds
+        // only to the particles whose points are all its own: each of those then gets its
+        // terms in the order the gather would (see `scatter_point`), and no two groups write
+        // the same slot. The other particles, and every particle of a part, are gathered.
+        let fused = !self.f_slot.is_empty();
         if fused {
-            self.fsum.fill(0.0);
-            for c in chunks.iter_mut() {
-                qp_stage_with(&ctx, c, Some(&mut *self.fsum));
+            let mut groups: heapless::Vec<FuseGroup<'_, '_>, MAX_GROUPS> = heapless::Vec::new();
+            let mut rest = &mut chunks[..];
+            let mut fs = &mut *self.fsum;
+            let slot = &*self.f_slot;
+            for k in 0..self.fuse_chunk.len() - 1 {
+                let nc = (self.fuse_chunk[k + 1] - self.fuse_chunk[k]) as usize;
+                let base = self.fuse_base[k];
+                let ns = (self.fuse_base[k + 1] - base) as usize;
+                let (c, cr) = core::mem::take(&mut rest).split_at_mut(nc);
+                rest = cr;
+                let (f, fr) = core::mem::take(&mut fs).split_at_mut(dim * ns);
+                fs = fr;
+                let _ = groups.push(FuseGroup {
+                    chunks: c,
+                    to: Scatter { slot, base, fs: f },
+                });
             }
+            let f: &(dyn Fn(&mut FuseGroup<'_, '_>) + Sync) = &|g| {
+                g.to.fs.fill(0.0);
+                for c in g.chunks.iter_mut() {
+                    qp_stage_with(&ctx, c, Some(&mut g.to));
+                }
+            };
+            exec.for_each(&mut groups, f);
         } else {
             let f: &(dyn Fn(&mut QpChunk<'_>) + Sync) = &|c| qp_stage(&ctx, c);
             exec.for_each(&mut chunks, f);
@@ -1321,12 +1444,8 @@ impl<'a> Sim<'a> {
         if let Some(e) = agree(qp_err) {
             return Err(e);
         }
-        // 4. forces by gather (or, fused above, only the division by the mass)
-        let bad = if fused {
-            finish_forces(self.fsum, self.acc, self.mass, dim)
-        } else {
-            self.gather_forces(exec)
-        };
+        // 4. forces: read from the fused sums, or gathered
+        let bad = self.forces(exec);
         let f_err = bad.map(|(p, v)| {
             let at = [
                 self.x0[3 * p as usize],
@@ -1357,9 +1476,10 @@ impl<'a> Sim<'a> {
         Ok(())
     }
 
-    /// The force stage by gather over the particle chunks on `exec`; returns the first
-    /// particle whose acceleration is not finite.
-    fn gather_forces<E: Executor>(&mut self, exec: &E) -> Option<(u32, f64)> {
+    /// The force stage over the particle chunks on `exec`: each particle's force is read
+    /// from its fused sum (`f_slot`) or gathered; returns the first particle whose
+    /// acceleration is not finite.
+    fn forces<E: Executor>(&mut self, exec: &E) -> Option<(u32, f64)> {
         let dim = self.dim;
         let fctx = ForceCtx {
             dim,
@@ -1370,6 +1490,8 @@ impl<'a> Sim<'a> {
             p2q: self.p2q,
             grad_p: self.grad_p,
             mass: self.mass,
+            f_slot: self.f_slot,
+            fsum: self.fsum,
         };
         let mut pchunks: heapless::Vec<ForceChunk<'_>, MAX_CHUNKS> = heapless::Vec::new();
         {
@@ -1582,9 +1704,9 @@ fn qp_stage(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>) {
     qp_stage_with(ctx, c, None)
 }
 
-/// The Gauss-point stage of one chunk; with `acc`, each finished cell's points also add
-/// their internal forces to it ([`scatter_point`]).
-fn qp_stage_with(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, mut acc: Option<&mut [f64]>) {
+/// The Gauss-point stage of one chunk; with `to`, each finished cell's points also add
+/// their internal forces to the particles it holds ([`scatter_point`]).
+fn qp_stage_with(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, mut to: Option<&mut Scatter<'_>>) {
     let m = c.ebar.len();
     let mut i = 0usize;
     while i < m {
@@ -1618,12 +1740,13 @@ fn qp_stage_with(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, mut acc: Option<&mut [f64
                 }
             }
         }
-        if let Some(a) = acc.as_deref_mut() {
+        if let Some(a) = to.as_deref_mut() {
             for l in i..e {
-                if ctx.dim == 2 {
-                    scatter_point::<2>(ctx, c, l, a);
-                } else {
-                    scatter_point::<3>(ctx, c, l, a);
+                match (ctx.dim, a.fs.len() == a.slot.len() * ctx.dim) {
+                    (2, true) => scatter_point::<2, true>(ctx, c, l, a),
+                    (2, false) => scatter_point::<2, false>(ctx, c, l, a),
+                    (_, true) => scatter_point::<3, true>(ctx, c, l, a),
+                    (_, false) => scatter_point::<3, false>(ctx, c, l, a),
                 }
             }
         }
@@ -1631,49 +1754,58 @@ fn qp_stage_with(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, mut acc: Option<&mut [f64
     }
 }
 
-/// Add point `l`'s internal forces to its neighbours: `f_J,i += Σ_j ∇Φ_J(X_q)_j (w P)_q[j][i]`,
-/// the term [`force_particle`] adds for this point, computed the same way. Called for the
-/// points in increasing order, it gives each particle its terms in the gather's order
-/// (increasing point index), so the sums have the gather's bits.
+/// A fusion group: consecutive point chunks, run in order, and where they add forces.
+struct FuseGroup<'c, 's> {
+    chunks: &'c mut [QpChunk<'s>],
+    to: Scatter<'c>,
+}
+
+/// Where a fusion group adds its forces: particle `p` has slot `slot[p]`, and the group
+/// holds the sums of the slots `[base, base + fs.len() / dim)`.
+struct Scatter<'c> {
+    slot: &'c [u32],
+    base: u32,
+    fs: &'c mut [f64],
+}
+
+/// Add point `l`'s internal forces to those of its neighbours that `to` holds:
+/// `f_J,i += Σ_j ∇Φ_J(X_q)_j (w P)_q[j][i]`, the term [`force_particle`] adds for this point,
+/// computed the same way. Called for the points in increasing order, it gives each particle
+/// its terms in the gather's order (increasing point index), so the sums have the gather's
+/// bits. `ALL`: `to` holds every particle at its own index (one group, see `Sim::fuse_for`),
+/// so the slots need no lookup.
 #[inline(always)]
-fn scatter_point<const D: usize>(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize, acc: &mut [f64]) {
+fn scatter_point<const D: usize, const ALL: bool>(
+    ctx: &QpCtx<'_>,
+    c: &QpChunk<'_>,
+    l: usize,
+    to: &mut Scatter<'_>,
+) {
     let q = c.start + l;
     let base = ctx.qoff[q] as usize;
     let n = ctx.qoff[q + 1] as usize - base;
     let g = &ctx.grad[base * D..(base + n) * D];
     let pw = &c.pw[l * D * D..(l + 1) * D * D];
+    let held = to.fs.len() / D;
     for (j, &p) in ctx.nbr[base..base + n].iter().enumerate() {
-        let p = p as usize;
+        // (a slot below `base`, and `GATHERED`, wrap to beyond `held`)
+        let k = if ALL {
+            p as usize
+        } else {
+            to.slot[p as usize].wrapping_sub(to.base) as usize
+        };
+        if !ALL && k >= held {
+            continue;
+        }
         let gj = &g[j * D..j * D + D];
         for i in 0..D {
             let mut s = 0.0;
-            for k in 0..D {
-                s += gj[k] * pw[k * D + i];
+            for m in 0..D {
+                s += gj[m] * pw[m * D + i];
             }
-            acc[p * D + i] += s;
+            to.fs[k * D + i] += s;
         }
     }
-}
-
-/// Turn the summed internal forces `f` into accelerations, `a = −f / m`, as [`force_stage`]
-/// does; returns the first particle whose acceleration is not finite.
-fn finish_forces(f: &[f64], acc: &mut [f64], mass: &[f64], dim: usize) -> Option<(u32, f64)> {
-    let mut bad = None;
-    for (p, (a, fp)) in acc
-        .chunks_exact_mut(dim)
-        .zip(f.chunks_exact(dim))
-        .enumerate()
-    {
-        let inv_m = 1.0 / mass[p];
-        for (v, fv) in a.iter_mut().zip(fp) {
-            *v = -*fv * inv_m;
-        }
-        let s: f64 = a.iter().sum();
-        if !s.is_finite() && bad.is_none() {
-            bad = Some((p as u32, s));
-        }
-    }
-    bad
 }
 
 #[inline(always)]
@@ -1849,6 +1981,9 @@ struct ForceCtx<'s> {
     p2q: &'s [u32],
     grad_p: &'s [f64],
     mass: &'s [f64],
+    /// Each particle's slot in `fsum`, or [`GATHERED`] (empty: gather every particle).
+    f_slot: &'s [u32],
+    fsum: &'s [f64],
 }
 
 struct ForceChunk<'s> {
@@ -1892,8 +2027,11 @@ fn force_stage(ctx: &ForceCtx<'_>, c: &mut ForceChunk<'_>) {
         // (which table the gradients come from is the plan's choice, `Plan::gather_copy`:
         // the copy is there exactly when `p2q` is not)
         let copy = ctx.p2q.is_empty();
+        let slot = ctx.f_slot.get(p).map_or(GATHERED, |&s| s) as usize;
         if ctx.dim == 2 {
-            let f = if copy {
+            let f = if slot != GATHERED as usize {
+                [ctx.fsum[2 * slot], ctx.fsum[2 * slot + 1]]
+            } else if copy {
                 force_particle::<2, true>(ctx, p)
             } else {
                 force_particle::<2, false>(ctx, p)
@@ -1901,7 +2039,13 @@ fn force_stage(ctx: &ForceCtx<'_>, c: &mut ForceChunk<'_>) {
             c.acc[2 * l] = -f[0] * inv_m;
             c.acc[2 * l + 1] = -f[1] * inv_m;
         } else {
-            let f = if copy {
+            let f = if slot != GATHERED as usize {
+                [
+                    ctx.fsum[3 * slot],
+                    ctx.fsum[3 * slot + 1],
+                    ctx.fsum[3 * slot + 2],
+                ]
+            } else if copy {
                 force_particle::<3, true>(ctx, p)
             } else {
                 force_particle::<3, false>(ctx, p)

@@ -26,10 +26,14 @@ pub struct WaveRow {
     pub plateau_err: f64,
     /// Front position error (m) at 12 µs.
     pub front_err: f64,
+    /// Fraction of the particles whose forces are gathered, not fused into the point stage
+    /// (those on the borders of the threads' fusion groups).
+    pub gathered: f64,
 }
 
-/// `(wall s, steps, particles, bytes per particle, (plateau error, front error m))`.
-type RunStats = (f64, u64, usize, f64, (f64, f64));
+/// `(wall s, steps, particles, bytes per particle, (plateau error, front error m), gathered
+/// fraction)`.
+type RunStats = (f64, u64, usize, f64, (f64, f64), f64);
 
 /// Run `spec` (to its end, or for `steps` steps): wall, steps, particles, bytes per particle,
 /// and the plane-wave errors (plateau relative, front in m).
@@ -75,6 +79,7 @@ fn build_and_run_with(
         all += pc.elastic + pc.viscoplastic + pc.fluid + pc.eroded + pc.quiescent;
     }
     let wall = t0.elapsed().as_secs_f64();
+    let (_, gathered) = sim.fusion();
     let m = *sim.material();
     let exact = -m.density * m.dilatational_speed() * 10.0;
     let (sx, _) = analysis::plateau(&sim, 0.010, 0.050);
@@ -88,6 +93,7 @@ fn build_and_run_with(
             parts,
             bytes / parts as f64,
             (sx / exact - 1.0, front - want),
+            gathered as f64 / parts as f64,
         ),
         skipped as f64 / all.max(1) as f64,
     )
@@ -124,7 +130,7 @@ pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize]) -> Vec<WaveRow> {
                 },
             )
             .unwrap();
-            let (wall, steps, particles, bpp, (pe, fe)) = build_and_run(spec, t, None);
+            let (wall, steps, particles, bpp, (pe, fe), gathered) = build_and_run(spec, t, None);
             rows.push(WaveRow {
                 dim,
                 dx,
@@ -135,14 +141,16 @@ pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize]) -> Vec<WaveRow> {
                 bytes_per_particle: bpp,
                 plateau_err: pe,
                 front_err: fe,
+                gathered,
             });
         }
     }
     rows
 }
 
-/// Throughput of the full material on the `zrr` plate: `steps` steps from rest at 33 m/s.
-pub fn zrr_throughput(dx: f64, steps: u64, threads: usize) -> (usize, u64, f64) {
+/// Throughput of the full material on the `zrr` plate: `steps` steps from rest at 33 m/s;
+/// `(particles, steps, wall s, gathered fraction)`.
+pub fn zrr_throughput(dx: f64, steps: u64, threads: usize) -> (usize, u64, f64, f64) {
     let spec = preset(
         "zrr",
         PresetOptions {
@@ -151,8 +159,8 @@ pub fn zrr_throughput(dx: f64, steps: u64, threads: usize) -> (usize, u64, f64) 
         },
     )
     .unwrap();
-    let (wall, n, parts, _, _) = build_and_run(spec, threads, Some(steps));
-    (parts, n, wall)
+    let (wall, n, parts, _, _, gathered) = build_and_run(spec, threads, Some(steps));
+    (parts, n, wall, gathered)
 }
 
 /// Nanoseconds per quadrature-point update on each path: (elastic, viscoplastic, fluid, eroded).

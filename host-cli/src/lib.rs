@@ -50,6 +50,10 @@ impl Executor for Rayon<'_> {
         use rayon::prelude::*;
         self.pool.install(|| items.par_iter_mut().for_each(f));
     }
+
+    fn workers(&self) -> usize {
+        self.pool.current_num_threads()
+    }
 }
 
 /// A rayon pool with `n` threads.

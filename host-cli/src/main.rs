@@ -837,8 +837,8 @@ fn bench_main(
             .unwrap_or(1)
     );
     say!("\nplane wave (elastic, exact sigma_xx = -rho c_d V), t = 12 us");
-    say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | plateau err % | front err mm |");
-    say!("|---|---|---|---|---|---|---|---|---|---|---|");
+    say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | gathered % | plateau err % | front err mm |");
+    say!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut dxs = vec![(2u8, 2e-3), (2, 1e-3), (2, 0.5e-3)];
     if !quick {
         dxs.push((2, 0.25e-3));
@@ -848,7 +848,7 @@ fn bench_main(
     for r in &rows {
         let ps = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
         say!(
-            "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} | {:+.3} | {:+.3} |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} | {:.1} | {:+.3} | {:+.3} |",
             r.dim,
             r.dx * 1e3,
             r.particles,
@@ -858,6 +858,7 @@ fn bench_main(
             ps,
             ps / r.threads as f64,
             r.bytes_per_particle,
+            100.0 * r.gathered,
             100.0 * r.plateau_err,
             r.front_err * 1e3
         );
@@ -945,14 +946,15 @@ fn bench_main(
         say!("| {name} | {ns:.1} |");
     }
     say!("\nzrr plate, full material, 0.5 mm, first 600 steps (25.6 us) at 33 m/s");
-    say!("| threads | particles | steps | wall s | M particle-steps/s | per core |");
-    say!("|---|---|---|---|---|---|");
+    say!("| threads | particles | steps | wall s | M particle-steps/s | per core | gathered % |");
+    say!("|---|---|---|---|---|---|---|");
     for &t in threads {
-        let (p, n, w) = bench::zrr_throughput(0.5e-3, 600, t);
+        let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t);
         let ps = p as f64 * n as f64 / w / 1e6;
         say!(
-            "| {t} | {p} | {n} | {w:.2} | {ps:.2} | {:.2} |",
-            ps / t as f64
+            "| {t} | {p} | {n} | {w:.2} | {ps:.2} | {:.2} | {:.1} |",
+            ps / t as f64,
+            100.0 * gathered
         );
     }
     Ok(())

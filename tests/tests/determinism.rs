@@ -33,6 +33,18 @@ fn digest_after(spec: SceneSpec, steps: u64, threads: usize) -> (u64, u64) {
     sim.digest()
 }
 
+/// After one step on `threads` threads: the fusion groups, the particles left to the gather
+/// and all particles.
+fn fusion_after_one_step(spec: SceneSpec, threads: usize) -> (usize, usize, usize) {
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let p = pool(threads);
+    sim.step_with(&Rayon { pool: &p }).unwrap();
+    let (g, gathered) = sim.fusion();
+    (g, gathered, sim.particles())
+}
+
 fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -100,6 +112,29 @@ fn any_thread_count_gives_the_serial_bits() {
         let serial = digest_after(spec.clone(), steps, 0);
         for t in [2, 4] {
             assert_eq!(digest_after(spec.clone(), steps, t), serial, "{t} threads");
+        }
+    }
+    // ... and these runs take both force paths: with more than one thread the point chunks
+    // run in fusion groups, whose own particles get fused sums while the particles on the
+    // group borders are gathered (one group, the serial step, fuses every particle; the
+    // cleavage case is a single point chunk, so it has one group for any thread count)
+    assert_eq!(fusion_after_one_step(cleave(), 4).0, 1, "cleave: one chunk");
+    for (name, spec) in [
+        ("plane-wave", spec.clone()),
+        ("zrr33", zrr33()),
+        ("block3d", block3d()),
+    ] {
+        for t in [1, 2, 4] {
+            let (g, gathered, n) = fusion_after_one_step(spec.clone(), t);
+            if t == 1 {
+                assert_eq!((g, gathered), (1, 0), "{name}, 1 thread");
+            } else {
+                assert!(g >= 2, "{name}, {t} threads: {g} groups");
+                assert!(
+                    gathered > 0 && gathered < n,
+                    "{name}, {t} threads: {gathered} of {n} particles gathered"
+                );
+            }
         }
     }
 }
