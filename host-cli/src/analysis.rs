@@ -1,6 +1,6 @@
 //! Post-processing of runs: plane-wave profiles and errors against the exact solution.
 
-use shearband_core::Sim;
+use shearband_core::{Material, Sim};
 
 /// Mean of `σ_xx` (Kirchhoff) over Gauss points with `x0 ≤ X ≤ x1`, and the mean of `σ_yy`.
 pub fn plateau(sim: &Sim<'_>, x0: f64, x1: f64) -> (f64, f64) {
@@ -53,4 +53,99 @@ pub fn front(profile: &[(f64, f64)], level: f64) -> Option<f64> {
         }
     }
     None
+}
+
+/// The plane wave's state behind the front in this model at finite strain.
+#[derive(Clone, Copy, Debug)]
+pub struct Shock {
+    /// Stretch `F_xx = J` behind the front (below 1 in compression).
+    pub stretch: f64,
+    /// Kirchhoff `τ_xx` behind the front (Pa).
+    pub tau_xx: f64,
+    /// Kirchhoff `τ_yy` (and `τ_zz`) behind the front (Pa).
+    pub tau_yy: f64,
+    /// Front speed in the reference configuration (m/s).
+    pub speed: f64,
+}
+
+/// The exact uniaxial-strain wave of the elastic model (Jaumann rate of Kirchhoff stress,
+/// `τ̇ = C : D`) driven by a piston at speed `v`, without the small-strain approximation.
+///
+/// In uniaxial strain `D_xx = d(ln F)/dt` and the spin is zero, so `τ_xx = (λ + 2G) ln F`,
+/// `τ_yy = λ ln F` and the nominal stress is `P = τ_xx / F`. Its tangent `dP/dF` grows with
+/// compression, so the front is a shock, and the jump conditions across one moving at `U`
+/// into material at rest, `v = U (1 − F)` and `P = −ρ₀ U v`, give
+/// `v² = −(λ + 2G) ln F (1 − F) / (ρ₀ F)`, solved here for `F` by bisection. To first order in
+/// `ε = v / c_d` this is `τ_xx = −ρ₀ c_d v (1 − ε/4)` and `U = c_d (1 + 3ε/4)`: at 10 m/s in
+/// steel the linear `−ρ₀ c_d v` is 0.043 % too large in magnitude, and the front runs 0.13 %
+/// faster than `c_d`.
+pub fn plane_wave_shock(m: &Material, v: f64) -> Shock {
+    let k = m.lame() + 2.0 * m.shear_modulus();
+    let rho = m.density;
+    let g = |x: f64| {
+        let f = 1.0 - x;
+        -k * (-x).ln_1p() * x / (rho * f) - v * v
+    };
+    // g rises from −v² at x = 0; bracket the root, then halve to the last bit
+    let (mut lo, mut hi) = (0.0f64, 1e-6f64);
+    while g(hi) < 0.0 && hi < 0.5 {
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let x = 0.5 * (lo + hi);
+    let f = 1.0 - x;
+    let ln_f = (-x).ln_1p();
+    Shock {
+        stretch: f,
+        tau_xx: k * ln_f,
+        tau_yy: m.lame() * ln_f,
+        speed: if x > 0.0 {
+            v / x
+        } else {
+            m.dilatational_speed()
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shock_meets_its_jump_conditions_and_the_small_strain_limit() {
+        let m = Material::c300();
+        let (k, cd) = (m.lame() + 2.0 * m.shear_modulus(), m.dilatational_speed());
+        for v in [0.01, 1.0, 10.0, 50.0] {
+            let s = plane_wave_shock(&m, v);
+            let x = 1.0 - s.stretch;
+            // mass (v = U (1 − F)) and momentum (P = −ρ₀ U v, P = τ_xx / F)
+            // (1 − F recomputed from F loses ~1e-16 / ε of its digits)
+            assert!((s.speed * x / v - 1.0).abs() < 1e-9, "{v}: mass {s:?}");
+            let p = s.tau_xx / s.stretch;
+            assert!(
+                (p / (-m.density * s.speed * v) - 1.0).abs() < 1e-9,
+                "{v}: momentum"
+            );
+            // the first-order expansion, to its O(ε²) remainder
+            let eps = v / cd;
+            let lin = -m.density * cd * v;
+            let tol = 2.0 * eps * eps + 1e-9;
+            assert!(
+                (s.tau_xx / lin - (1.0 - 0.25 * eps)).abs() < tol,
+                "{v}: {s:?}"
+            );
+            assert!(
+                (s.speed / cd - (1.0 + 0.75 * eps)).abs() < tol,
+                "{v}: {s:?}"
+            );
+            assert!((s.tau_yy / s.tau_xx - m.lame() / k).abs() < 1e-15);
+        }
+    }
 }

@@ -22,8 +22,10 @@ pub struct WaveRow {
     pub wall: f64,
     /// Storage bytes per particle.
     pub bytes_per_particle: f64,
-    /// Plateau σ_xx error (relative).
+    /// Plateau τ_xx error (relative, against the exact finite-strain plateau).
     pub plateau_err: f64,
+    /// The same against the linear `−ρ c_d V` (what the peer script measures for both codes).
+    pub plateau_lin_err: f64,
     /// Front position error (m) at 12 µs.
     pub front_err: f64,
     /// Fraction of the particles whose forces are gathered, not fused into the point stage
@@ -31,9 +33,9 @@ pub struct WaveRow {
     pub gathered: f64,
 }
 
-/// `(wall s, steps, particles, bytes per particle, (plateau error, front error m), gathered
-/// fraction)`.
-type RunStats = (f64, u64, usize, f64, (f64, f64), f64);
+/// `(wall s, steps, particles, bytes per particle, (plateau error, the same against the
+/// linear plateau, front error m), gathered fraction)`.
+type RunStats = (f64, u64, usize, f64, (f64, f64, f64), f64);
 
 /// Run `spec` (to its end, or for `steps` steps): wall, steps, particles, bytes per particle,
 /// and the plane-wave errors (plateau relative, front in m).
@@ -81,7 +83,11 @@ fn build_and_run_with(
     let wall = t0.elapsed().as_secs_f64();
     let (_, gathered) = sim.fusion();
     let m = *sim.material();
-    let exact = -m.density * m.dilatational_speed() * 10.0;
+    // the plateau against the model's exact finite-strain value (0.043 % below the linear
+    // −ρ c_d V in magnitude at 10 m/s), the front against the linear front c_d t, as the peer
+    // script measures it (the shock runs 0.09 mm ahead of it by 12 µs)
+    let exact = analysis::plane_wave_shock(&m, 10.0).tau_xx;
+    let linear = -m.density * m.dilatational_speed() * 10.0;
     let (sx, _) = analysis::plateau(&sim, 0.010, 0.050);
     let front = analysis::front(&analysis::profile_xx(&sim), 0.5 * exact).unwrap_or(f64::NAN);
     let want = m.dilatational_speed() * (sim.time() - 0.25e-6);
@@ -92,7 +98,7 @@ fn build_and_run_with(
             n,
             parts,
             bytes / parts as f64,
-            (sx / exact - 1.0, front - want),
+            (sx / exact - 1.0, sx / linear - 1.0, front - want),
             gathered as f64 / parts as f64,
         ),
         skipped as f64 / all.max(1) as f64,
@@ -130,7 +136,8 @@ pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize]) -> Vec<WaveRow> {
                 },
             )
             .unwrap();
-            let (wall, steps, particles, bpp, (pe, fe), gathered) = build_and_run(spec, t, None);
+            let (wall, steps, particles, bpp, (pe, pl, fe), gathered) =
+                build_and_run(spec, t, None);
             rows.push(WaveRow {
                 dim,
                 dx,
@@ -140,6 +147,7 @@ pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize]) -> Vec<WaveRow> {
                 wall,
                 bytes_per_particle: bpp,
                 plateau_err: pe,
+                plateau_lin_err: pl,
                 front_err: fe,
                 gathered,
             });

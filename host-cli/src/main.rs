@@ -170,7 +170,8 @@ enum Cmd {
         #[arg(long)]
         svg_dir: Option<PathBuf>,
         /// Only the 2D plane wave at this spacing, one thread, printed as one line
-        /// `particles steps wall_s plateau_err_% front_err_mm` (for benches/peers/run.sh).
+        /// `particles steps wall_s plateau_err_% front_err_mm` (for benches/peers/run.sh; the
+        /// plateau error against the linear `−ρ c_d V`, as the script measures the peer's).
         #[arg(long)]
         peer_case: Option<String>,
     },
@@ -393,7 +394,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     r.particles,
                     r.steps,
                     r.wall,
-                    100.0 * r.plateau_err,
+                    100.0 * r.plateau_lin_err,
                     r.front_err * 1e3
                 );
                 return Ok(0);
@@ -836,7 +837,7 @@ fn bench_main(
             .map(|n| n.get())
             .unwrap_or(1)
     );
-    say!("\nplane wave (elastic, exact sigma_xx = -rho c_d V), t = 12 us");
+    say!("\nplane wave (elastic), t = 12 us: plateau error against the exact finite-strain tau_xx (-rho c_d V (1 - V/4c_d)), front error against c_d t");
     say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | gathered % | plateau err % | front err mm |");
     say!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut dxs = vec![(2u8, 2e-3), (2, 1e-3), (2, 0.5e-3)];
