@@ -37,10 +37,16 @@ pub struct WaveRow {
 /// linear plateau, front error m), gathered fraction)`.
 type RunStats = (f64, u64, usize, f64, (f64, f64, f64), f64);
 
-/// Run `spec` (to its end, or for `steps` steps): wall, steps, particles, bytes per particle,
-/// and the plane-wave errors (plateau relative, front in m).
-fn build_and_run(spec: SceneSpec, threads: usize, steps: Option<u64>) -> RunStats {
-    build_and_run_with(spec, threads, steps, true).0
+/// Run `spec` (to its end, or for `steps` steps) `repeat` times: the shortest wall, steps,
+/// particles, bytes per particle, and the plane-wave errors (plateau relative, front in m),
+/// which every repetition gives with the same bits.
+fn build_and_run(spec: SceneSpec, threads: usize, steps: Option<u64>, repeat: usize) -> RunStats {
+    let mut best = build_and_run_with(spec.clone(), threads, steps, true).0;
+    for _ in 1..repeat {
+        let r = build_and_run_with(spec.clone(), threads, steps, true).0;
+        best.0 = best.0.min(r.0);
+    }
+    best
 }
 
 /// As `build_and_run`, with the quiescent skip on or off; also returns the fraction of
@@ -122,8 +128,9 @@ pub fn skip_saving(name: &str, dx: f64, end: f64) -> (f64, f64, f64) {
     (on, off, frac)
 }
 
-/// The plane-wave table over spacings, dimensions and thread counts.
-pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize]) -> Vec<WaveRow> {
+/// The plane-wave table over spacings, dimensions and thread counts (the shortest wall time
+/// of `repeat` runs each).
+pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize], repeat: usize) -> Vec<WaveRow> {
     let mut rows = Vec::new();
     for &(dim, dx) in dxs {
         for &t in threads {
@@ -137,7 +144,7 @@ pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize]) -> Vec<WaveRow> {
             )
             .unwrap();
             let (wall, steps, particles, bpp, (pe, pl, fe), gathered) =
-                build_and_run(spec, t, None);
+                build_and_run(spec, t, None, repeat);
             rows.push(WaveRow {
                 dim,
                 dx,
@@ -157,8 +164,13 @@ pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize]) -> Vec<WaveRow> {
 }
 
 /// Throughput of the full material on the `zrr` plate: `steps` steps from rest at 33 m/s;
-/// `(particles, steps, wall s, gathered fraction)`.
-pub fn zrr_throughput(dx: f64, steps: u64, threads: usize) -> (usize, u64, f64, f64) {
+/// `(particles, steps, wall s, gathered fraction)`, the shortest wall of `repeat` runs.
+pub fn zrr_throughput(
+    dx: f64,
+    steps: u64,
+    threads: usize,
+    repeat: usize,
+) -> (usize, u64, f64, f64) {
     let spec = preset(
         "zrr",
         PresetOptions {
@@ -167,7 +179,7 @@ pub fn zrr_throughput(dx: f64, steps: u64, threads: usize) -> (usize, u64, f64, 
         },
     )
     .unwrap();
-    let (wall, n, parts, _, _, gathered) = build_and_run(spec, threads, Some(steps));
+    let (wall, n, parts, _, _, gathered) = build_and_run(spec, threads, Some(steps), repeat);
     (parts, n, wall, gathered)
 }
 

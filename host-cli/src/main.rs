@@ -165,6 +165,10 @@ enum Cmd {
         /// Quick: the two coarser plane-wave spacings only.
         #[arg(long)]
         quick: bool,
+        /// Run each throughput case this many times and report the shortest wall time (the
+        /// usual guard against a noisy machine; every run gives the same bits).
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
         /// Write the work-precision charts (plateau and front error against wall time) as SVG
         /// files into this directory.
         #[arg(long)]
@@ -382,13 +386,17 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
         Cmd::Bench {
             threads,
             quick,
+            repeat,
             svg_dir,
             peer_case,
         } => {
+            if repeat == 0 {
+                return Err(Fail(2, "--repeat: must be at least 1".into()));
+            }
             if let Some(dx) = peer_case {
                 let dx =
                     parse(&dx, Unit::Length).map_err(|e| Fail(2, format!("--peer-case {e}")))?;
-                let r = &shearband_host::bench::plane_wave(&[(2, dx)], &[1])[0];
+                let r = &shearband_host::bench::plane_wave(&[(2, dx)], &[1], repeat)[0];
                 say!(
                     "{} {} {} {} {}",
                     r.particles,
@@ -410,7 +418,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     })
                 })
                 .collect::<Result<_, _>>()?;
-            bench_main(&ts, quick, svg_dir.as_deref()).map_err(|e| Fail(3, e))?;
+            bench_main(&ts, quick, repeat, svg_dir.as_deref()).map_err(|e| Fail(3, e))?;
             Ok(0)
         }
         Cmd::Point {
@@ -820,6 +828,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
 fn bench_main(
     threads: &[usize],
     quick: bool,
+    repeat: usize,
     svg_dir: Option<&std::path::Path>,
 ) -> Result<(), String> {
     use shearband_host::bench;
@@ -837,6 +846,9 @@ fn bench_main(
             .map(|n| n.get())
             .unwrap_or(1)
     );
+    if repeat > 1 {
+        say!("throughput wall times: the shortest of {repeat} runs of each case");
+    }
     say!("\nplane wave (elastic), t = 12 us: plateau error against the exact finite-strain tau_xx (-rho c_d V (1 - V/4c_d)), front error against c_d t");
     say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | gathered % | plateau err % | front err mm |");
     say!("|---|---|---|---|---|---|---|---|---|---|---|---|");
@@ -845,7 +857,7 @@ fn bench_main(
         dxs.push((2, 0.25e-3));
         dxs.push((3, 1e-3));
     }
-    let rows = bench::plane_wave(&dxs, threads);
+    let rows = bench::plane_wave(&dxs, threads, repeat);
     for r in &rows {
         let ps = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
         say!(
@@ -950,7 +962,7 @@ fn bench_main(
     say!("| threads | particles | steps | wall s | M particle-steps/s | per core | gathered % |");
     say!("|---|---|---|---|---|---|---|");
     for &t in threads {
-        let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t);
+        let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t, repeat);
         let ps = p as f64 * n as f64 / w / 1e6;
         say!(
             "| {t} | {p} | {n} | {w:.2} | {ps:.2} | {:.2} | {:.1} |",

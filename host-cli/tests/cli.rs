@@ -361,6 +361,7 @@ fn bad_input_is_a_clear_error() {
             "zrr-fatigue presets",
         ),
         (vec!["check", "zrr", "--height", "tall"], "--height"),
+        (vec!["bench", "--repeat", "0"], "--repeat"),
     ] {
         let o = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
