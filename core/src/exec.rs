@@ -11,10 +11,9 @@ pub trait Executor {
     fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync));
 
     /// How many items can run at once (1 for a serial executor). A stage may group its
-    /// chunks by it for load balance; the results never depend on it.
-    fn workers(&self) -> usize {
-        1
-    }
+    /// chunks by it (the force fusion makes one group per worker, so an executor that says 1
+    /// gets one item); the results never depend on it.
+    fn workers(&self) -> usize;
 }
 
 /// Runs chunks one after another on the calling thread.
@@ -26,6 +25,10 @@ impl Executor for Serial {
         for it in items.iter_mut() {
             f(it);
         }
+    }
+
+    fn workers(&self) -> usize {
+        1
     }
 }
 

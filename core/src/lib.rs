@@ -15,7 +15,8 @@
 //!    [`Executor`] with identical bits).
 //!
 //! Determinism rules (see `docs/determinism.md`): all transcendental math through `libm`,
-//! no fused multiply-add, fixed summation order (gather, never scatter, in parallel loops),
+//! no fused multiply-add, fixed summation order (each particle's terms in point order, whether
+//! gathered or scattered by the one fusion group that owns the particle),
 //! `u32` indices in stored state, no hash-map iteration.
 #![no_std]
 #![deny(unsafe_code)]

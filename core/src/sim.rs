@@ -12,8 +12,10 @@
 //! f_I = Σ_q w_q ∇_X Φ_I(X_q) · P_q,  a_I^{n+1} = −f_I / M_I                    (eq. 13)
 //! ```
 //!
-//! with the row-sum lumped mass `M_I = Σ_q ρ₀ w_q Φ_I(X_q)` (eq. 11). Internal forces are
-//! gathered: each particle sums its own (point, slot) list in a fixed order.
+//! with the row-sum lumped mass `M_I = Σ_q ρ₀ w_q Φ_I(X_q)` (eq. 11). Each particle's internal
+//! force sums its points' terms in increasing point index: added by the point stage as each
+//! cell finishes (the fused sums, [`Sim::fuse_for`]) or gathered from its own (point, slot)
+//! list, with the same bits.
 
 use crate::arena::Carver;
 use crate::error::{BuildError, Quantity, StepError, Storage};
@@ -36,8 +38,8 @@ const IN_GROUP: u32 = 1 << 31;
 const HALO_CHUNKS: usize = 8;
 /// Capacity of the Gauss-point chunk list: the global chunks plus the two halo runs.
 const QP_CHUNKS: usize = MAX_CHUNKS + 2 * HALO_CHUNKS;
-/// `f_slot` of a particle whose points lie in more than one fusion group: its force is
-/// gathered.
+/// `f_slot` of a particle whose force is gathered: its points lie in more than one fusion
+/// group (or it has none, when there are several groups).
 const GATHERED: u32 = u32::MAX;
 
 /// Counts of the material paths taken in the last step.

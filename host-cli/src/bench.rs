@@ -29,7 +29,7 @@ pub struct WaveRow {
     /// Front position error (m) at 12 µs.
     pub front_err: f64,
     /// Fraction of the particles whose forces are gathered, not fused into the point stage
-    /// (those on the borders of the threads' fusion groups).
+    /// (those on the borders of the threads' fusion groups, and any without points).
     pub gathered: f64,
 }
 

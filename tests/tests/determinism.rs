@@ -105,7 +105,8 @@ fn any_thread_count_gives_the_serial_bits() {
     // 1 mm plane wave: 8000 Gauss points in 4 chunks, 2000 particles in 2 chunks.
     let spec = preset("plane-wave", PresetOptions::default()).unwrap();
     let serial = digest_after(spec.clone(), 60, 0);
-    for t in [1, 2, 4] {
+    // (3 threads: 3 fusion groups over 4 chunks, of unequal sizes)
+    for t in [1, 2, 3, 4] {
         assert_eq!(digest_after(spec.clone(), 60, t), serial, "{t} threads");
     }
     for (spec, steps) in [(zrr33(), 300u64), (cleave(), 35), (block3d(), 10)] {
@@ -114,6 +115,30 @@ fn any_thread_count_gives_the_serial_bits() {
             assert_eq!(digest_after(spec.clone(), steps, t), serial, "{t} threads");
         }
     }
+    // erosion in a multi-chunk case (the cell rule zeroes a cell's stresses before its
+    // forces are fused): the smoke plate at 0.2 mm with a low cleavage stress
+    let mut eroding = preset(
+        "smoke",
+        PresetOptions {
+            spacing: Some(0.2e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    eroding.material.sigma_cr = 2.5e9;
+    let serial = digest_after(eroding.clone(), 176, 0);
+    for t in [2, 3] {
+        assert_eq!(
+            digest_after(eroding.clone(), 176, t),
+            serial,
+            "eroding smoke, {t} threads"
+        );
+    }
+    let (g, gathered, _) = fusion_after_one_step(eroding, 3);
+    assert!(
+        g >= 2 && gathered > 0,
+        "eroding smoke: {g} groups, {gathered} gathered"
+    );
     // ... and these runs take both force paths: with more than one thread the point chunks
     // run in fusion groups, whose own particles get fused sums while the particles on the
     // group borders are gathered (one group, the serial step, fuses every particle; the
@@ -124,7 +149,7 @@ fn any_thread_count_gives_the_serial_bits() {
         ("zrr33", zrr33()),
         ("block3d", block3d()),
     ] {
-        for t in [1, 2, 4] {
+        for t in [1, 2, 3, 4] {
             let (g, gathered, n) = fusion_after_one_step(spec.clone(), t);
             if t == 1 {
                 assert_eq!((g, gathered), (1, 0), "{name}, 1 thread");
