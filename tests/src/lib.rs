@@ -36,6 +36,24 @@ pub mod cases {
         s
     }
 
+    /// Steps of [`cleave_fine`] (past its first erosions).
+    pub const CLEAVE_FINE_STEPS: u64 = 176;
+
+    /// The cleavage case at 0.2 mm: the same low σ_cr, enough points for several chunks, so
+    /// erosion meets chunk, part and fusion-group borders.
+    pub fn cleave_fine() -> SceneSpec {
+        let mut s = preset(
+            "smoke",
+            PresetOptions {
+                spacing: Some(0.2e-3),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        s.material.sigma_cr = 2.5e9;
+        s
+    }
+
     /// The case of [`BLOCK3D`].
     pub fn block3d() -> SceneSpec {
         preset(

@@ -116,20 +116,12 @@ fn any_thread_count_gives_the_serial_bits() {
         }
     }
     // erosion in a multi-chunk case (the cell rule zeroes a cell's stresses before its
-    // forces are fused): the smoke plate at 0.2 mm with a low cleavage stress
-    let mut eroding = preset(
-        "smoke",
-        PresetOptions {
-            spacing: Some(0.2e-3),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    eroding.material.sigma_cr = 2.5e9;
-    let serial = digest_after(eroding.clone(), 176, 0);
+    // forces are fused)
+    let eroding = cleave_fine();
+    let serial = digest_after(eroding.clone(), CLEAVE_FINE_STEPS, 0);
     for t in [2, 3] {
         assert_eq!(
-            digest_after(eroding.clone(), 176, t),
+            digest_after(eroding.clone(), CLEAVE_FINE_STEPS, t),
             serial,
             "eroding smoke, {t} threads"
         );

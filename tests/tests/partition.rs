@@ -46,9 +46,6 @@ fn split(spec: SceneSpec, steps: u64, n: usize) -> (u64, u64) {
     .unwrap()
 }
 
-const SMOKE_DX: f64 = 0.2e-3;
-const SMOKE_STEPS: u64 = 176;
-
 fn block3d_fine() -> SceneSpec {
     preset(
         "plane-wave",
@@ -90,22 +87,15 @@ fn zrr_split_gives_the_pinned_bits_for_any_part_count() {
 
 #[test]
 fn erosion_and_3d_split_match_the_single_process_run() {
-    // smoke at 1 mm with a low cleavage stress erodes cells (cell rule across a part's halo)
-    let mut spec = preset(
-        "smoke",
-        PresetOptions {
-            spacing: Some(SMOKE_DX),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    spec.material.sigma_cr = 2.5e9;
+    // the smoke plate at 0.2 mm with a low cleavage stress erodes cells (cell rule across a
+    // part's halo)
+    let spec = cleave_fine();
     assert!(chunks(&spec) >= 3, "{} chunks", chunks(&spec));
-    let (want, eroded) = serial(spec.clone(), SMOKE_STEPS);
+    let (want, eroded) = serial(spec.clone(), CLEAVE_FINE_STEPS);
     assert!(eroded > 0, "the case erodes");
     for n in [2, 3] {
         assert_eq!(
-            split(spec.clone(), SMOKE_STEPS, n),
+            split(spec.clone(), CLEAVE_FINE_STEPS, n),
             want,
             "eroding smoke in {n} parts"
         );
