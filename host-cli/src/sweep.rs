@@ -119,10 +119,14 @@ pub fn changes(runs: &[(f64, Outcome)]) -> Vec<(f64, Outcome, f64, Outcome)> {
 /// Whether the outcomes follow the paper's order: no `penetrates` below a `mode-switch` or
 /// `brittle` run. When they do not, a single transition velocity does not describe the sweep.
 pub fn monotonic(runs: &[(f64, Outcome)]) -> bool {
-    let stops = |o: Outcome| o == Outcome::ModeSwitch || o == Outcome::Brittle;
     !runs
         .iter()
         .any(|p| p.1 == Outcome::Penetrates && runs.iter().any(|m| stops(m.1) && m.0 > p.0))
+}
+
+/// Whether the band did not run through: a `mode-switch` or a `brittle` outcome.
+fn stops(o: Outcome) -> bool {
+    o == Outcome::ModeSwitch || o == Outcome::Brittle
 }
 
 /// The lowest bracket `(v₁, v₂)` where a `mode-switch` (or `brittle`) run is followed by a
@@ -130,9 +134,7 @@ pub fn monotonic(runs: &[(f64, Outcome)]) -> bool {
 pub fn bracket(runs: &[(f64, Outcome)]) -> Option<(f64, f64)> {
     changes(runs)
         .into_iter()
-        .find(|c| {
-            (c.1 == Outcome::ModeSwitch || c.1 == Outcome::Brittle) && c.3 == Outcome::Penetrates
-        })
+        .find(|c| stops(c.1) && c.3 == Outcome::Penetrates)
         .map(|c| (c.0, c.2))
 }
 
