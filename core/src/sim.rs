@@ -667,11 +667,10 @@ impl<'a> Sim<'a> {
             return;
         }
         // borders at equal point-chunk counts
-        let mut ends: heapless::Vec<u32, { MAX_GROUPS + 1 }> = heapless::Vec::new();
+        self.fuse_chunk.clear();
         for k in 0..=g {
-            let _ = ends.push((k * nc / g) as u32);
+            let _ = self.fuse_chunk.push((k * nc / g) as u32);
         }
-        self.fuse_chunk = ends;
         self.fuse_base.clear();
         if g == 1 {
             // every particle in its own index (one with no points keeps a zero sum, which is
