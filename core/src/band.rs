@@ -12,17 +12,25 @@
 //!   than `near`, and no band longer than `near` by the end (decided by
 //!   [`BandTracker::finish`]: a notch-flank crack followed by a running band is not brittle);
 //! * `mode-switch`: a band longer than `near` has arrested (tip speed below `arrest_speed`
-//!   after running), and cleavage starts within `near` of its tip (and nearer to it than to
-//!   the notch tip); cleavage at the tip of a band that is still running is recorded
-//!   (`running_tip_cleavage`) but decides nothing, since the band goes on;
+//!   after running), cleavage starts within `near` of its tip (and nearer to it than to the
+//!   notch tip), **and that crack grows** `grow` (default 2 mm) from its first cell before the
+//!   band has run on `near` past the tip it had when the crack started. Until then the crack
+//!   is *pending* ([`BandTracker::pending_crack`]); a band that runs on drops it
+//!   ([`BandTracker::passed_crack`]). Cleavage at the tip of a band that is still running is
+//!   recorded (`running_tip_cleavage`) but starts nothing, since the band goes on;
 //! * `penetrates`: the band tip comes within two spacings of the far edge;
-//! * `undecided`: none of these by the end of the run.
+//! * `undecided`: none of these by the end of the run (a pending crack that never grew, at a
+//!   band that never ran on, leaves the run undecided).
 //!
-//! After a mode switch the tracker follows the crack: the cleavage events linked to the
-//! deciding one (each within `link` = 4 spacings of one already linked: eroded cells next to
-//! each other, up to [`CRACK_CAP`] of them), and reports its reach from the band tip and its
-//! direction (the farthest linked event). A run that stops when decided waits until the crack
-//! has grown `near` from the tip, or `settle` after the decision ([`BandTracker::settled`]).
+//! The growth condition is why the decision is not the first cell: at 0.0875 mm a two-cell
+//! crack 1 mm behind an arrested 25 m/s tip stopped at once, 17 µs before the crack that ran,
+//! and at 0.0875 mm, 37 m/s, σ_cr 7 GPa, a crack near a paused tip was passed by the band
+//! 6 µs later (docs/validation.md).
+//!
+//! A crack is the cleavage events linked to its first one (each within `link` = 4 spacings of
+//! one already linked: eroded cells next to each other; up to [`CRACK_CAP`] events in all).
+//! After the mode switch the tracker goes on linking events and reports the crack's reach from
+//! the band tip and its direction (the farthest linked event).
 
 use crate::event::{Event, EventKind};
 use crate::material::Phase;
@@ -44,13 +52,17 @@ pub struct TrackParams {
     pub criterion: Criterion,
     /// Window of the tip-speed slope (s). Default 2 µs.
     pub window: f64,
-    /// Distance within which cleavage counts as "at" the notch or band tip (m). Default 3 mm.
+    /// Distance within which cleavage counts as "at" the notch or band tip (m), and how far a
+    /// band must run past a pending crack to drop it. Default 3 mm ("within a few mm",
+    /// physics.md §10).
     pub near: f64,
     /// Tip speed below which a grown band counts as arrested (m/s). Default 100.
     pub arrest_speed: f64,
-    /// Longest wait after a mode switch for its crack to grow `near` from the band tip before
-    /// a run that stops when decided stops anyway (s). Default 10 µs.
-    pub settle: f64,
+    /// How far a crack at an arrested tip must grow from its first cell to be the mode switch
+    /// (m). Default 2 mm: 16 spacings at 0.125 mm, several times the few-cell patches that
+    /// erode in a tip's stress concentration and stop (docs/validation.md, where 1 and 3 mm
+    /// are compared by `shearband classify`).
+    pub grow: f64,
 }
 
 impl Default for TrackParams {
@@ -60,7 +72,7 @@ impl Default for TrackParams {
             window: 2e-6,
             near: 3e-3,
             arrest_speed: 100.0,
-            settle: 10e-6,
+            grow: 2e-3,
         }
     }
 }
@@ -93,10 +105,27 @@ impl Outcome {
 /// Capacity of the length history used for the speed.
 const HISTORY: usize = 64;
 
-/// How many linked cleavage events of the mode-switch crack are kept (later ones are not
-/// linked, so the reported reach stops growing; the 25 m/s crack at 0.125 mm had 134 events at
-/// 7.6 mm and 319 at 12.5 mm, docs/validation.md).
+/// How many linked cleavage events of the tip cracks are kept (later ones are not linked, so
+/// the reported reach stops growing; the 25 m/s crack at 0.125 mm had 134 events at 7.6 mm and
+/// 319 at 12.5 mm, docs/validation.md).
 pub const CRACK_CAP: usize = 256;
+
+/// How many cracks can be pending at once at an arrested tip (later ones are ignored).
+pub const PENDING_CAP: usize = 16;
+
+/// A crack that started at an arrested band tip and has not yet grown `grow`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipCrack {
+    /// Time and position of its first cleavage event.
+    pub start: (f64, [f64; 3]),
+    /// The band tip and length when it started (m).
+    pub tip: [f64; 2],
+    /// Band length when it started (m).
+    pub length: f64,
+    /// Distance from its first event to the farthest linked one (m).
+    pub growth: f64,
+    id: u32,
+}
 
 /// The band state and what was decided, updated at output steps.
 #[derive(Clone, Debug)]
@@ -121,16 +150,17 @@ pub struct BandTracker {
     pub arrest: Option<(f64, f64)>,
     /// First cleavage event: time and position.
     pub first_cleavage: Option<(f64, [f64; 3])>,
-    /// Cleavage angle at the decision, relative to the notch direction (+x), in degrees,
-    /// from the band tip (mode switch) or the notch tip (brittle) to the cleaved cells'
-    /// centroid near it.
+    /// Cleavage angle at the decision, relative to the notch direction (+x), in degrees: for a
+    /// mode switch from the band tip to the farthest event of the crack that grew; for
+    /// brittle from the notch tip to the first crack cell.
     pub cleavage_angle: Option<f64>,
-    /// The crack that decided a `mode-switch` or `brittle` outcome: time and position.
+    /// The crack that decided a `mode-switch` or `brittle` outcome: the time and position of
+    /// its first event (a mode switch is decided later, when that crack has grown `grow`).
     pub deciding_crack: Option<(f64, [f64; 3])>,
-    /// After a mode switch: the farthest linked cleavage event from the band tip at the
-    /// decision (distance in m, position); the crack's reach and direction.
+    /// After a mode switch: the farthest linked cleavage event from the band tip the crack
+    /// started at (distance in m, position); the crack's reach and direction.
     pub crack_far: Option<(f64, [f64; 2])>,
-    /// Band tip when the mode switch was decided (m).
+    /// Band tip when the deciding crack started (m).
     pub crack_from: [f64; 2],
     /// Outcome and when it was decided.
     pub outcome: Outcome,
@@ -143,11 +173,19 @@ pub struct BandTracker {
     /// First cleavage within `near` of the tip of a band that was still running (not the
     /// mode switch: the band went on; reported, and the band may still arrest or penetrate).
     pub running_tip_cleavage: Option<(f64, [f64; 3])>,
+    /// The latest pending crack the band ran past (dropped, with how far it had grown), and
+    /// how many were dropped in all.
+    pub passed_crack: Option<TipCrack>,
+    /// Number of pending cracks the band ran past.
+    pub passed_cracks: u32,
     /// The latest crack at the tip of the running band: the arrest is seen only at output
     /// steps over the speed window, so a crack that starts as the band stops arrives first.
     last_tip_crack: Option<(f64, [f64; 3])>,
     history: heapless::Deque<(f64, f64), HISTORY>,
-    crack: heapless::Vec<[f64; 2], CRACK_CAP>,
+    pending: heapless::Vec<TipCrack, PENDING_CAP>,
+    /// Linked events: position and the id of the crack they belong to.
+    crack: heapless::Vec<([f64; 2], u32), CRACK_CAP>,
+    next_id: u32,
     link: f64,
     far_x: f64,
     reach: f64,
@@ -157,7 +195,13 @@ impl BandTracker {
     /// A tracker for `sim`'s scene; the origin is the tip of the scene's last slot (the notch
     /// tip, or the tip of a pre-crack ahead of it).
     pub fn new(sim: &Sim<'_>, params: TrackParams) -> Self {
-        let spec = sim.scene().spec();
+        Self::for_scene(sim.scene(), sim.material().t0, params)
+    }
+
+    /// A tracker for a scene without a solver (replaying a recorded run); `t0` is the initial
+    /// temperature (K).
+    pub fn for_scene(scene: &crate::scene::Scene, t0: f64, params: TrackParams) -> Self {
+        let spec = scene.spec();
         let origin = spec
             .slots
             .last()
@@ -180,14 +224,18 @@ impl BandTracker {
             crack_from: origin,
             outcome: Outcome::Undecided,
             decided_at: None,
-            peak_temperature: sim.material().t0,
+            peak_temperature: t0,
             history: heapless::Deque::new(),
+            pending: heapless::Vec::new(),
             crack: heapless::Vec::new(),
-            link: 4.0 * sim.scene().h_min_plane(),
-            far_x: spec.origin[0] + spec.size[0] - 2.0 * sim.scene().h_min_plane(),
-            reach: 2.0 * sim.scene().h_min_plane(),
+            next_id: 0,
+            link: 4.0 * scene.h_min_plane(),
+            far_x: spec.origin[0] + spec.size[0] - 2.0 * scene.h_min_plane(),
+            reach: 2.0 * scene.h_min_plane(),
             notch_cleavage: None,
             running_tip_cleavage: None,
+            passed_crack: None,
+            passed_cracks: 0,
             last_tip_crack: None,
         }
     }
@@ -200,11 +248,17 @@ impl BandTracker {
         if self.first_cleavage.is_none() {
             self.first_cleavage = Some((e.time, e.at));
         }
+        let p = [e.at[0], e.at[1]];
         if self.outcome == Outcome::ModeSwitch {
-            self.follow_crack([e.at[0], e.at[1]]);
+            self.follow_crack(p);
             return;
         }
         if self.outcome != Outcome::Undecided {
+            return;
+        }
+        // a pending crack growing (it may grow beyond `near` of the tip)
+        if let Some(id) = self.linked(p) {
+            self.grow_crack(id, p, e.time);
             return;
         }
         let d_notch = libm::hypot(e.at[0] - self.origin[0], e.at[1] - self.origin[1]);
@@ -220,15 +274,13 @@ impl BandTracker {
         }
         if grown && d_tip <= self.params.near && d_tip < d_notch {
             if self.arrest.is_some() {
-                // A crack at the tip of a grown band that has arrested: the mode switch.
-                self.outcome = Outcome::ModeSwitch;
-                self.decide(e.time, self.tip, e.at);
-                self.start_crack(self.tip, e.at);
+                // A crack at the tip of a grown band that has arrested: pending until it grows.
+                self.start_crack(e.time, e.at);
             } else {
                 // A crack at the tip of a band still running: cells erode in the tip's stress
                 // concentration but the band goes on (seen at 0.125 mm, 37 m/s); recorded,
-                // not decisive — unless the arrest is detected within the speed window after it
-                // (see `track_band`).
+                // not a start — unless the arrest is detected within the speed window after it
+                // (see `advance`).
                 if self.running_tip_cleavage.is_none() {
                     self.running_tip_cleavage = Some((e.time, e.at));
                 }
@@ -237,19 +289,65 @@ impl BandTracker {
         }
     }
 
-    fn decide(&mut self, t: f64, from: [f64; 2], at: [f64; 3]) {
-        self.decided_at = Some(t);
-        self.deciding_crack = Some((t, at));
-        let (dx, dy) = (at[0] - from[0], at[1] - from[1]);
-        self.cleavage_angle = Some(libm::atan2(dy, dx) * 180.0 / core::f64::consts::PI);
+    /// The crack a point links to: the first linked event within `link` of it.
+    fn linked(&self, p: [f64; 2]) -> Option<u32> {
+        let link = self.link;
+        self.crack
+            .iter()
+            .find(|(c, _)| libm::hypot(p[0] - c[0], p[1] - c[1]) <= link)
+            .map(|&(_, id)| id)
     }
 
-    fn start_crack(&mut self, from: [f64; 2], at: [f64; 3]) {
-        self.crack_from = from;
-        self.crack.clear();
-        let p = [at[0], at[1]];
-        let _ = self.crack.push(p);
-        self.crack_far = Some((libm::hypot(p[0] - from[0], p[1] - from[1]), p));
+    /// A new pending crack at the current (arrested) band tip.
+    fn start_crack(&mut self, t: f64, at: [f64; 3]) {
+        let c = TipCrack {
+            start: (t, at),
+            tip: self.tip,
+            length: self.length,
+            growth: 0.0,
+            id: self.next_id,
+        };
+        if self.pending.push(c).is_err() || self.crack.push(([at[0], at[1]], c.id)).is_err() {
+            self.pending.retain(|k| k.id != c.id);
+            return;
+        }
+        self.next_id += 1;
+        // a crack whose one cell already counts (only with `grow` = 0)
+        self.grow_crack(c.id, [at[0], at[1]], t);
+    }
+
+    /// A pending crack gets the event at `p`: it grows, and is the mode switch once it has
+    /// grown `grow`.
+    fn grow_crack(&mut self, id: u32, p: [f64; 2], t: f64) {
+        if self.crack.iter().all(|&(c, _)| c != p) {
+            let _ = self.crack.push((p, id));
+        }
+        let Some(k) = self.pending.iter_mut().find(|k| k.id == id) else {
+            return;
+        };
+        let g = libm::hypot(p[0] - k.start.1[0], p[1] - k.start.1[1]);
+        if g > k.growth {
+            k.growth = g;
+        }
+        if k.growth < self.params.grow {
+            return;
+        }
+        let k = *k;
+        self.outcome = Outcome::ModeSwitch;
+        self.decided_at = Some(t);
+        self.deciding_crack = Some(k.start);
+        self.crack_from = k.tip;
+        self.pending.clear();
+        // reach over this crack's events; later events link to any kept one
+        self.crack_far = None;
+        let from = k.tip;
+        for &(c, cid) in self.crack.iter() {
+            let d = libm::hypot(c[0] - from[0], c[1] - from[1]);
+            if cid == id && self.crack_far.is_none_or(|(far, _)| d > far) {
+                self.crack_far = Some((d, c));
+            }
+        }
+        self.cleavage_angle = self.crack_angle();
     }
 
     /// A cleavage event after the mode switch: linked to the crack when it lies within
@@ -258,15 +356,10 @@ impl BandTracker {
         if self.crack.is_full() {
             return;
         }
-        let link = self.link;
-        if !self
-            .crack
-            .iter()
-            .any(|c| libm::hypot(p[0] - c[0], p[1] - c[1]) <= link)
-        {
+        let Some(id) = self.linked(p) else {
             return;
-        }
-        let _ = self.crack.push(p);
+        };
+        let _ = self.crack.push((p, id));
         let d = libm::hypot(p[0] - self.crack_from[0], p[1] - self.crack_from[1]);
         if self.crack_far.is_none_or(|(far, _)| d > far) {
             self.crack_far = Some((d, p));
@@ -274,25 +367,29 @@ impl BandTracker {
     }
 
     /// The crack's direction after a mode switch: degrees from +x (the notch direction) from
-    /// the band tip at the decision to the farthest linked cleavage event.
+    /// the band tip the crack started at to the farthest linked cleavage event.
     pub fn crack_angle(&self) -> Option<f64> {
         let (_, p) = self.crack_far?;
         let from = self.crack_from;
         Some(libm::atan2(p[1] - from[1], p[0] - from[0]) * 180.0 / core::f64::consts::PI)
     }
 
-    /// Decided, and nothing more to wait for at time `t`: a mode switch waits until its crack
-    /// reaches `near` from the band tip or `settle` has passed since the decision, so that a
-    /// run stopped here reports the crack's direction, not just its first cell.
-    pub fn settled(&self, t: f64) -> bool {
-        match self.decided_at {
-            None => false,
-            Some(td) => {
-                self.outcome != Outcome::ModeSwitch
-                    || self.crack_far.is_some_and(|(d, _)| d >= self.params.near)
-                    || t >= td + self.params.settle
+    /// The pending crack that has grown farthest (a crack at an arrested tip that has not yet
+    /// grown `grow`), if any.
+    pub fn pending_crack(&self) -> Option<TipCrack> {
+        let mut best: Option<TipCrack> = None;
+        for k in self.pending.iter() {
+            if best.is_none_or(|b| k.growth > b.growth) {
+                best = Some(*k);
             }
         }
+        best
+    }
+
+    /// Decided: nothing more to wait for (a mode switch is decided only once its crack has
+    /// grown, so its direction is known).
+    pub fn settled(&self) -> bool {
+        self.decided_at.is_some()
     }
 
     /// Close the classification at the end of a run: a crack at the notch with no band
@@ -304,8 +401,10 @@ impl BandTracker {
         if let Some((t, at)) = self.notch_cleavage {
             if self.length <= self.params.near {
                 self.outcome = Outcome::Brittle;
-                let o = self.origin;
-                self.decide(t, o, at);
+                self.decided_at = Some(t);
+                self.deciding_crack = Some((t, at));
+                let (dx, dy) = (at[0] - self.origin[0], at[1] - self.origin[1]);
+                self.cleavage_angle = Some(libm::atan2(dy, dx) * 180.0 / core::f64::consts::PI);
             }
         }
     }
@@ -313,8 +412,9 @@ impl BandTracker {
 
 impl BandTracker {
     /// Take one output step's band (cell count, length, tip) at time `t`: initiation, the
-    /// smoothed speed, arrest, penetration, and the mode switch of a crack that came just before
-    /// the arrest was seen. Called by [`Sim::track_band`]; public for tests and other hosts.
+    /// smoothed speed, arrest, penetration, a crack that came just before the arrest was seen,
+    /// and pending cracks the band has run past. Called by [`Sim::track_band`]; public for
+    /// tests and other hosts (and for replaying a recorded history).
     pub fn advance(&mut self, t: f64, cells: u32, best: f64, tip: [f64; 2]) {
         self.cells = cells;
         if cells > 0 && self.initiation.is_none() {
@@ -346,16 +446,14 @@ impl BandTracker {
         {
             self.arrest = Some((t, best));
             // a crack at the tip within the speed window before the arrest was seen: the band
-            // was already stopping, so that crack is the mode switch
+            // was already stopping, so that crack starts at the arrested tip
             if let Some((tc, at)) = self.last_tip_crack {
                 let near = libm::hypot(at[0] - tip[0], at[1] - tip[1]) <= self.params.near;
                 if self.outcome == Outcome::Undecided
                     && near
                     && t - tc <= self.params.window + 1e-12
                 {
-                    self.outcome = Outcome::ModeSwitch;
-                    self.decide(tc, tip, at);
-                    self.start_crack(tip, at);
+                    self.start_crack(tc, at);
                 }
             }
         }
@@ -367,9 +465,32 @@ impl BandTracker {
             // decided on is kept; the tip may still jump as cells next to it erode)
             self.arrest = None;
         }
+        if self.outcome == Outcome::Undecided {
+            self.drop_passed(best);
+        }
         if self.outcome == Outcome::Undecided && tip[0] >= self.far_x {
             self.outcome = Outcome::Penetrates;
             self.decided_at = Some(t);
+        }
+    }
+
+    /// Drop the pending cracks the band has run `near` past (longer by `near` than when they
+    /// started), with their events.
+    fn drop_passed(&mut self, length: f64) {
+        let near = self.params.near;
+        let mut dropped = false;
+        for k in self.pending.iter() {
+            if length >= k.length + near {
+                self.passed_crack = Some(*k);
+                self.passed_cracks += 1;
+                dropped = true;
+            }
+        }
+        if dropped {
+            self.pending.retain(|k| length < k.length + near);
+            let pending = &self.pending;
+            self.crack
+                .retain(|&(_, id)| pending.iter().any(|k| k.id == id));
         }
     }
 }

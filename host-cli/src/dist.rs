@@ -605,7 +605,7 @@ pub fn run(
         if sim.time() + 0.5 * sim.dt() >= next_out || sim.time() >= end - 0.5 * sim.dt() {
             worst = worst.max(output(&mut sim, &mut tracker)?);
             next_out += every;
-            if opts.stop_when_decided && tracker.settled(sim.time()) {
+            if opts.stop_when_decided && tracker.settled() {
                 break Stop::Decided;
             }
         }

@@ -5,6 +5,7 @@
 pub mod analysis;
 pub mod bench;
 pub mod case;
+pub mod classify;
 pub mod dist;
 pub mod guard;
 pub mod mcaplog;

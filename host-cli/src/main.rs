@@ -202,6 +202,21 @@ enum Cmd {
     },
     /// Strain-rate profiles ahead of the band tip, in a frame moving with the tip, from a
     /// run's snapshots (writes profile.csv and profile.svg into the run directory).
+    /// Classify a finished run again from its history.csv and events.csv (the tracker's
+    /// rules replayed, optionally with other settings), without running it again.
+    Classify {
+        /// The run's output directory (with case.toml, history.csv and events.csv).
+        dir: PathBuf,
+        /// How far a crack at an arrested band tip must grow to be the mode switch, e.g. 2mm.
+        #[arg(long)]
+        grow: Option<String>,
+        /// Distance within which cleavage counts as at a tip, e.g. 3mm.
+        #[arg(long)]
+        near: Option<String>,
+        /// Tip speed below which a grown band counts as arrested, e.g. 100 (m/s).
+        #[arg(long)]
+        arrest_speed: Option<f64>,
+    },
     Profile {
         /// The run's output directory (with history.csv and snapshots.pvd).
         dir: PathBuf,
@@ -543,6 +558,52 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             for f in files {
                 say!("  {}", f.display());
             }
+            Ok(0)
+        }
+        Cmd::Classify {
+            dir,
+            grow,
+            near,
+            arrest_speed,
+        } => {
+            let mut p = shearband_core::TrackParams::default();
+            let len = |name: &str, v: &str| match parse(v, Unit::Length) {
+                Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+                Ok(_) => Err(Fail(
+                    2,
+                    format!("--{name} {v}: must be a length of 0 or more"),
+                )),
+                Err(e) => Err(Fail(2, format!("--{name} {e}"))),
+            };
+            if let Some(g) = &grow {
+                p.grow = len("grow", g)?;
+            }
+            if let Some(n) = &near {
+                p.near = len("near", n)?;
+                if p.near == 0.0 {
+                    return Err(Fail(2, "--near must be positive".into()));
+                }
+            }
+            if let Some(a) = arrest_speed {
+                if !(a.is_finite() && a > 0.0) {
+                    return Err(Fail(
+                        2,
+                        format!("--arrest-speed {a}: must be a positive speed in m/s"),
+                    ));
+                }
+                p.arrest_speed = a;
+            }
+            let r = shearband_host::classify::replay(&dir, p).map_err(|e| Fail(2, e))?;
+            say!(
+                "replayed    {} output steps to {:.1} us, {} cleavage events (grow {:.1} mm, near {:.1} mm, arrest below {:.0} m/s)",
+                r.rows,
+                r.end * 1e6,
+                r.cleavages,
+                p.grow * 1e3,
+                p.near * 1e3,
+                p.arrest_speed
+            );
+            print_band(&r.band);
             Ok(0)
         }
         Cmd::Profile {
@@ -1057,7 +1118,6 @@ fn exit_code(stop: &Stop, report: bool) -> u8 {
 
 /// The end-of-run report on stdout (shared by single-process and distributed runs).
 fn print_summary(s: &Summary) {
-    let b = &s.band;
     let e = &s.energy;
     say!(
         "case        {} ({}D), V = {} m/s",
@@ -1065,6 +1125,52 @@ fn print_summary(s: &Summary) {
         s.dim,
         s.velocity
     );
+    print_band(&s.band);
+    say!(
+        "energy      external {:.3e} J = kinetic {:.3e} + internal {:.3e} (dissipated {:.3e}, eroded {:.3e}); balance {:.2e} (worst {:.2e})",
+        e.external,
+        e.kinetic,
+        e.internal,
+        e.dissipated,
+        e.eroded,
+        if e.external != 0.0 { e.balance() / e.external } else { 0.0 },
+        s.worst_balance
+    );
+    say!(
+        "run         {} particles, {} Gauss points, {} steps of {:.3e} s, wall {:.1} s (set-up {:.1} s), {:.2} M particle-steps/s",
+        s.particles,
+        s.qpoints,
+        s.steps,
+        s.dt,
+        s.wall,
+        s.setup_wall,
+        s.particles as f64 * s.steps as f64 / s.wall.max(1e-9) / 1e6
+    );
+    if let Some((n, d)) = s.digest {
+        say!("digest      {n}:{d:016x} (state bits at the end; the same for any thread or rank count)");
+    }
+    if let Some(di) = &s.dist {
+        let halo: u64 = di.per_rank.iter().map(|r| r[4]).sum();
+        say!(
+            "ranks       {} parts; halo {:.1} kB sent per step in all; per rank: {}",
+            di.ranks,
+            halo as f64 / 1e3,
+            di.per_rank
+                .iter()
+                .map(|r| format!(
+                    "{} own / {} kept particles, {:.1} MiB",
+                    r[1],
+                    r[0],
+                    r[3] as f64 / 1048576.0
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
+}
+
+/// The classification lines of a report (a run's end or `shearband classify`).
+fn print_band(b: &shearband_core::BandTracker) {
     say!(
         "outcome     {}{}",
         b.outcome.name(),
@@ -1116,50 +1222,30 @@ fn print_summary(s: &Summary) {
             at[1] * 1e3
         );
     }
+    if let Some(k) = b.pending_crack() {
+        say!(
+            "            pending: a crack at the arrested tip from {:.1} us, ({:.1}, {:.1}) mm, grown {:.2} mm of the {:.1} mm a mode switch needs",
+            k.start.0 * 1e6,
+            k.start.1[0] * 1e3,
+            k.start.1[1] * 1e3,
+            k.growth * 1e3,
+            b.params.grow * 1e3
+        );
+    }
+    if let Some(k) = b.passed_crack {
+        say!(
+            "            the band ran past {} crack{} at its arrested tip (the last from {:.1} us, ({:.1}, {:.1}) mm, grown {:.2} mm)",
+            b.passed_cracks,
+            if b.passed_cracks == 1 { "" } else { "s" },
+            k.start.0 * 1e6,
+            k.start.1[0] * 1e3,
+            k.start.1[1] * 1e3,
+            k.growth * 1e3
+        );
+    }
     say!(
         "temperature peak {:.0} K (rise {:.0} K)",
         b.peak_temperature,
         b.peak_temperature - 293.0
     );
-    say!(
-        "energy      external {:.3e} J = kinetic {:.3e} + internal {:.3e} (dissipated {:.3e}, eroded {:.3e}); balance {:.2e} (worst {:.2e})",
-        e.external,
-        e.kinetic,
-        e.internal,
-        e.dissipated,
-        e.eroded,
-        if e.external != 0.0 { e.balance() / e.external } else { 0.0 },
-        s.worst_balance
-    );
-    say!(
-        "run         {} particles, {} Gauss points, {} steps of {:.3e} s, wall {:.1} s (set-up {:.1} s), {:.2} M particle-steps/s",
-        s.particles,
-        s.qpoints,
-        s.steps,
-        s.dt,
-        s.wall,
-        s.setup_wall,
-        s.particles as f64 * s.steps as f64 / s.wall.max(1e-9) / 1e6
-    );
-    if let Some((n, d)) = s.digest {
-        say!("digest      {n}:{d:016x} (state bits at the end; the same for any thread or rank count)");
-    }
-    if let Some(di) = &s.dist {
-        let halo: u64 = di.per_rank.iter().map(|r| r[4]).sum();
-        say!(
-            "ranks       {} parts; halo {:.1} kB sent per step in all; per rank: {}",
-            di.ranks,
-            halo as f64 / 1e3,
-            di.per_rank
-                .iter()
-                .map(|r| format!(
-                    "{} own / {} kept particles, {:.1} MiB",
-                    r[1],
-                    r[0],
-                    r[3] as f64 / 1048576.0
-                ))
-                .collect::<Vec<_>>()
-                .join("; ")
-        );
-    }
 }

@@ -196,7 +196,7 @@ pub fn run(
             if out.disk_full() {
                 break Stop::DiskFull;
             }
-            if opts.stop_when_decided && tracker.settled(sim.time()) {
+            if opts.stop_when_decided && tracker.settled() {
                 break Stop::Decided;
             }
         }

@@ -182,11 +182,11 @@ fn opt_us(v: Option<f64>) -> String {
 
 /// The table as CSV.
 pub fn table_csv(rows: &[SweepRow]) -> String {
-    let mut s = String::from("velocity_m_s,outcome,decided_us,initiation_us,arrest_us,arrest_length_mm,band_length_mm,peak_band_speed_m_s,peak_temperature_K,first_cleavage_us,crack_reach_mm,crack_angle_deg,wall_s,stop\n");
+    let mut s = String::from("velocity_m_s,outcome,decided_us,initiation_us,arrest_us,arrest_length_mm,band_length_mm,peak_band_speed_m_s,peak_temperature_K,first_cleavage_us,crack_start_us,crack_reach_mm,crack_angle_deg,wall_s,stop\n");
     for r in rows {
         let b = &r.summary.band;
         s.push_str(&format!(
-            "{},{},{},{},{},{},{:.3},{:.1},{:.1},{},{},{},{:.2},{}\n",
+            "{},{},{},{},{},{},{:.3},{:.1},{:.1},{},{},{},{},{:.2},{}\n",
             r.velocity,
             b.outcome.name(),
             opt_us(b.decided_at),
@@ -199,6 +199,7 @@ pub fn table_csv(rows: &[SweepRow]) -> String {
             b.peak_speed,
             b.peak_temperature,
             opt_us(b.first_cleavage.map(|c| c.0)),
+            opt_us(b.deciding_crack.map(|c| c.0)),
             b.crack_far
                 .map(|c| format!("{:.2}", c.0 * 1e3))
                 .unwrap_or_else(|| "-".into()),

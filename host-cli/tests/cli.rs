@@ -368,6 +368,51 @@ fn bad_input_is_a_clear_error() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(want), "{args:?}: {err}");
     }
+    // `classify` on a directory that is not a run, or with a broken history
+    let run = d.join("not-a-run");
+    std::fs::create_dir_all(&run).unwrap();
+    let classify = |extra: &[&str]| {
+        let o = bin()
+            .arg("classify")
+            .arg(&run)
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let (code, err) = classify(&[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("case.toml"), "{err}");
+    std::fs::write(run.join("case.toml"), &good).unwrap();
+    std::fs::write(
+        run.join("events.csv"),
+        "time_us,kind,point,x_mm,y_mm,z_mm\n",
+    )
+    .unwrap();
+    std::fs::write(run.join("history.csv"), "time_us,band_cells\n0,0\n").unwrap();
+    let (code, err) = classify(&[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("history.csv") && err.contains("band_length_mm"),
+        "{err}"
+    );
+    std::fs::write(
+        run.join("history.csv"),
+        "time_us,band_cells,band_length_mm,tip_x_mm,tip_y_mm\n0,0,0,5,x\n",
+    )
+    .unwrap();
+    let (code, err) = classify(&[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("history.csv:2") && err.contains("`x`"),
+        "{err}"
+    );
+    let (code, err) = classify(&["--grow=-1mm"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--grow"), "{err}");
     // a spacing too fine for the machine's memory: a clear error with the size, no attempt
     let o = bin()
         .args(["run", "zrr", "--spacing", "0.01mm", "-q", "--out-dir"])

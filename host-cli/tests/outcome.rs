@@ -70,5 +70,36 @@ fn reduced_zrr_at_37_m_s_penetrates() {
     // heated by hundreds of K (physics.md §7: several hundred K in the experiments)
     let rise = s["peak_temperature_K"].as_f64().unwrap() - T0;
     assert!((100.0..1300.0).contains(&rise), "peak rise {rise} K");
+
+    // `shearband classify` replays the written history and events through the tracker: the
+    // run's own classification, up to the files' rounding (0.1 µm, 1 ps)
+    let o = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .arg("classify")
+        .arg(&d)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let decided = s["decided_at_us"].as_f64().unwrap();
+    assert!(
+        out.contains(&format!(
+            "outcome     penetrates (decided at {decided:.1} us)"
+        )),
+        "{out}"
+    );
+    let peak = out
+        .split("peak speed ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse::<f64>().ok())
+        .expect("peak speed in the replay");
+    assert!(
+        (peak - v).abs() <= 1.0,
+        "replay peak {peak} m/s, run {v} m/s"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
