@@ -16,8 +16,10 @@
 //!   notch tip), **and that crack grows** `grow` (default 2 mm) from its first cell before the
 //!   band has run on `near` past the tip it had when the crack started. Until then the crack
 //!   is *pending* ([`BandTracker::pending_crack`]); a band that runs on drops it
-//!   ([`BandTracker::passed_crack`]). Cleavage at the tip of a band that is still running is
-//!   recorded (`running_tip_cleavage`) but starts nothing, since the band goes on;
+//!   ([`BandTracker::passed_crack`]), and so does a crack that gains no event for `stale`
+//!   (5 µs: it stopped). Cleavage at the tip of a band that is still running is recorded
+//!   (`running_tip_cleavage`) and starts nothing, since the band goes on, except in the speed
+//!   window before an arrest is seen (those cells came as the tip stopped);
 //! * `penetrates`: the band tip comes within two spacings of the far edge;
 //! * `undecided`: none of these by the end of the run (a pending crack that never grew, at a
 //!   band that never ran on, leaves the run undecided).
@@ -63,6 +65,10 @@ pub struct TrackParams {
     /// erode in a tip's stress concentration and stop (docs/validation.md, where 1 and 3 mm
     /// are compared by `shearband classify`).
     pub grow: f64,
+    /// A pending crack that gains no event for this long has stopped and is dropped (s), so
+    /// that a crack that stopped cannot lend its cells or its start to a later one. Default
+    /// 5 µs: a running crack (1-2 km/s, docs/validation.md) cleaves a cell every few ns.
+    pub stale: f64,
 }
 
 impl Default for TrackParams {
@@ -73,6 +79,7 @@ impl Default for TrackParams {
             near: 3e-3,
             arrest_speed: 100.0,
             grow: 2e-3,
+            stale: 5e-6,
         }
     }
 }
@@ -113,6 +120,10 @@ pub const CRACK_CAP: usize = 256;
 /// How many cracks can be pending at once at an arrested tip (later ones are ignored).
 pub const PENDING_CAP: usize = 16;
 
+/// How many cleavage events at a running tip are kept for the speed window (a crack that
+/// starts as the band stops, seen before the arrest is; older ones are dropped first).
+const TIP_EVENTS: usize = 64;
+
 /// A crack that started at an arrested band tip and has not yet grown `grow`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TipCrack {
@@ -124,6 +135,8 @@ pub struct TipCrack {
     pub length: f64,
     /// Distance from its first event to the farthest linked one (m).
     pub growth: f64,
+    /// Time of its latest event (s).
+    pub last: f64,
     id: u32,
 }
 
@@ -178,9 +191,12 @@ pub struct BandTracker {
     pub passed_crack: Option<TipCrack>,
     /// Number of pending cracks the band ran past.
     pub passed_cracks: u32,
-    /// The latest crack at the tip of the running band: the arrest is seen only at output
-    /// steps over the speed window, so a crack that starts as the band stops arrives first.
-    last_tip_crack: Option<(f64, [f64; 3])>,
+    /// Number of pending cracks that stopped (no event for `stale`) and were dropped.
+    pub stopped_cracks: u32,
+    /// The latest cleavage events at the tip of the running band, within the speed window:
+    /// the arrest is seen only at output steps over that window, so a crack that starts as
+    /// the band stops arrives first.
+    tip_events: heapless::Deque<(f64, [f64; 3]), TIP_EVENTS>,
     history: heapless::Deque<(f64, f64), HISTORY>,
     pending: heapless::Vec<TipCrack, PENDING_CAP>,
     /// Linked events: position and the id of the crack they belong to.
@@ -236,7 +252,8 @@ impl BandTracker {
             running_tip_cleavage: None,
             passed_crack: None,
             passed_cracks: 0,
-            last_tip_crack: None,
+            stopped_cracks: 0,
+            tip_events: heapless::Deque::new(),
         }
     }
 
@@ -284,7 +301,36 @@ impl BandTracker {
                 if self.running_tip_cleavage.is_none() {
                     self.running_tip_cleavage = Some((e.time, e.at));
                 }
-                self.last_tip_crack = Some((e.time, e.at));
+                let w = self.params.window + 1e-12;
+                while self
+                    .tip_events
+                    .front()
+                    .is_some_and(|&(t, _)| e.time - t > w)
+                {
+                    self.tip_events.pop_front();
+                }
+                if self.tip_events.is_full() {
+                    self.tip_events.pop_front();
+                }
+                let _ = self.tip_events.push_back((e.time, e.at));
+            }
+        }
+    }
+
+    /// The running-tip events of the speed window before an arrest seen at `t`: they came at
+    /// the tip as it stopped, so they are cracks at the arrested tip (linked to each other
+    /// as later events are), in their order.
+    fn seed_from_tip_events(&mut self, t: f64) {
+        let w = self.params.window + 1e-12;
+        while let Some((tc, at)) = self.tip_events.pop_front() {
+            if t - tc > w || self.outcome != Outcome::Undecided {
+                continue;
+            }
+            let p = [at[0], at[1]];
+            if let Some(id) = self.linked(p) {
+                self.grow_crack(id, p, tc);
+            } else if libm::hypot(p[0] - self.tip[0], p[1] - self.tip[1]) <= self.params.near {
+                self.start_crack(tc, at);
             }
         }
     }
@@ -305,6 +351,7 @@ impl BandTracker {
             tip: self.tip,
             length: self.length,
             growth: 0.0,
+            last: t,
             id: self.next_id,
         };
         if self.pending.push(c).is_err() || self.crack.push(([at[0], at[1]], c.id)).is_err() {
@@ -319,12 +366,15 @@ impl BandTracker {
     /// A pending crack gets the event at `p`: it grows, and is the mode switch once it has
     /// grown `grow`.
     fn grow_crack(&mut self, id: u32, p: [f64; 2], t: f64) {
-        if self.crack.iter().all(|&(c, _)| c != p) {
-            let _ = self.crack.push((p, id));
+        // an event counts only once it is kept (a full crack store grows nothing)
+        let kept = self.crack.iter().any(|&(c, _)| c == p) || self.crack.push((p, id)).is_ok();
+        if !kept {
+            return;
         }
         let Some(k) = self.pending.iter_mut().find(|k| k.id == id) else {
             return;
         };
+        k.last = t;
         let g = libm::hypot(p[0] - k.start.1[0], p[1] - k.start.1[1]);
         if g > k.growth {
             k.growth = g;
@@ -338,12 +388,13 @@ impl BandTracker {
         self.deciding_crack = Some(k.start);
         self.crack_from = k.tip;
         self.pending.clear();
-        // reach over this crack's events; later events link to any kept one
+        // only this crack's events are kept and followed; its reach over them
+        self.crack.retain(|&(_, cid)| cid == id);
         self.crack_far = None;
         let from = k.tip;
-        for &(c, cid) in self.crack.iter() {
+        for &(c, _) in self.crack.iter() {
             let d = libm::hypot(c[0] - from[0], c[1] - from[1]);
-            if cid == id && self.crack_far.is_none_or(|(far, _)| d > far) {
+            if self.crack_far.is_none_or(|(far, _)| d > far) {
                 self.crack_far = Some((d, c));
             }
         }
@@ -375,8 +426,11 @@ impl BandTracker {
     }
 
     /// The pending crack that has grown farthest (a crack at an arrested tip that has not yet
-    /// grown `grow`), if any.
+    /// grown `grow`), if any, while the outcome is undecided.
     pub fn pending_crack(&self) -> Option<TipCrack> {
+        if self.outcome != Outcome::Undecided {
+            return None;
+        }
         let mut best: Option<TipCrack> = None;
         for k in self.pending.iter() {
             if best.is_none_or(|b| k.growth > b.growth) {
@@ -445,17 +499,9 @@ impl BandTracker {
             && speed < self.params.arrest_speed
         {
             self.arrest = Some((t, best));
-            // a crack at the tip within the speed window before the arrest was seen: the band
-            // was already stopping, so that crack starts at the arrested tip
-            if let Some((tc, at)) = self.last_tip_crack {
-                let near = libm::hypot(at[0] - tip[0], at[1] - tip[1]) <= self.params.near;
-                if self.outcome == Outcome::Undecided
-                    && near
-                    && t - tc <= self.params.window + 1e-12
-                {
-                    self.start_crack(tc, at);
-                }
-            }
+            // cracks at the tip within the speed window before the arrest was seen: the band
+            // was already stopping, so they start at the arrested tip
+            self.seed_from_tip_events(t);
         }
         if self.arrest.is_some()
             && speed >= self.params.arrest_speed
@@ -466,7 +512,7 @@ impl BandTracker {
             self.arrest = None;
         }
         if self.outcome == Outcome::Undecided {
-            self.drop_passed(best);
+            self.drop_cracks(t, best);
         }
         if self.outcome == Outcome::Undecided && tip[0] >= self.far_x {
             self.outcome = Outcome::Penetrates;
@@ -474,20 +520,25 @@ impl BandTracker {
         }
     }
 
-    /// Drop the pending cracks the band has run `near` past (longer by `near` than when they
-    /// started), with their events.
-    fn drop_passed(&mut self, length: f64) {
-        let near = self.params.near;
+    /// Drop, with their events, the pending cracks the band has run `near` past (longer by
+    /// `near` than when they started) and those that stopped (no event for `stale` up to `t`).
+    fn drop_cracks(&mut self, t: f64, length: f64) {
+        let (near, stale) = (self.params.near, self.params.stale);
+        let passed = |k: &TipCrack| length >= k.length + near;
+        let stopped = |k: &TipCrack| t - k.last > stale;
         let mut dropped = false;
         for k in self.pending.iter() {
-            if length >= k.length + near {
+            if passed(k) {
                 self.passed_crack = Some(*k);
                 self.passed_cracks += 1;
+                dropped = true;
+            } else if stopped(k) {
+                self.stopped_cracks += 1;
                 dropped = true;
             }
         }
         if dropped {
-            self.pending.retain(|k| length < k.length + near);
+            self.pending.retain(|k| !passed(k) && !stopped(k));
             let pending = &self.pending;
             self.crack
                 .retain(|&(_, id)| pending.iter().any(|k| k.id == id));

@@ -104,21 +104,30 @@ pub fn replay(dir: &Path, params: TrackParams) -> Result<Replay, String> {
             "band_length_mm",
             "tip_x_mm",
             "tip_y_mm",
+            "peak_temperature_K",
         ],
-    )?;
+    )
+    .map_err(|e| {
+        format!("{e} (classify reads the history of a single-process run; a split run's differs)")
+    })?;
     let (mut next, mut rows, mut end) = (0usize, 0usize, 0.0);
-    for (i, l) in h_lines.enumerate() {
+    let lines: Vec<&str> = h_lines.collect();
+    for (i, l) in lines.iter().enumerate() {
         let f: Vec<&str> = l.split(',').collect();
         if f.len() <= *c.iter().max().unwrap_or(&0) {
             return Err(format!("{h_name}:{}: too few fields", i + 2));
         }
         let n = |k: usize| num(&h_name, i + 2, f[c[k]]);
         let t = n(0)? * 1e-6;
-        // the events drained at this output step: all up to its time (both rounded to 1 ps)
-        while next < events.len() && events[next].time <= t + 1e-12 {
+        // the events drained at this output step: all up to its time (both rounded to 1 ps);
+        // at the last row all that are left (a failed step's events carry the time it would
+        // have reached, and the run's final record drains them too)
+        let last = i + 1 == lines.len();
+        while next < events.len() && (last || events[next].time <= t + 1e-12) {
             band.on_event(&events[next]);
             next += 1;
         }
+        band.peak_temperature = n(5)?;
         let cells = n(1)?;
         if cells < 0.0 || cells > u32::MAX as f64 {
             return Err(format!("{h_name}:{}: band_cells out of range", i + 2));

@@ -200,10 +200,9 @@ enum Cmd {
         #[arg(long)]
         no_failure: bool,
     },
-    /// Strain-rate profiles ahead of the band tip, in a frame moving with the tip, from a
-    /// run's snapshots (writes profile.csv and profile.svg into the run directory).
     /// Classify a finished run again from its history.csv and events.csv (the tracker's
-    /// rules replayed, optionally with other settings), without running it again.
+    /// rules replayed, optionally with other settings), without running it again; for
+    /// single-process runs.
     Classify {
         /// The run's output directory (with case.toml, history.csv and events.csv).
         dir: PathBuf,
@@ -216,7 +215,12 @@ enum Cmd {
         /// Tip speed below which a grown band counts as arrested, e.g. 100 (m/s).
         #[arg(long)]
         arrest_speed: Option<f64>,
+        /// How long a pending crack may gain no event before it counts as stopped, e.g. 5us.
+        #[arg(long)]
+        stale: Option<String>,
     },
+    /// Strain-rate profiles ahead of the band tip, in a frame moving with the tip, from a
+    /// run's snapshots (writes profile.csv and profile.svg into the run directory).
     Profile {
         /// The run's output directory (with history.csv and snapshots.pvd).
         dir: PathBuf,
@@ -565,6 +569,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             grow,
             near,
             arrest_speed,
+            stale,
         } => {
             let mut p = shearband_core::TrackParams::default();
             let len = |name: &str, v: &str| match parse(v, Unit::Length) {
@@ -593,15 +598,23 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 }
                 p.arrest_speed = a;
             }
+            if let Some(v) = &stale {
+                p.stale = match parse(v, Unit::Time) {
+                    Ok(x) if x.is_finite() && x > 0.0 => x,
+                    Ok(_) => return Err(Fail(2, format!("--stale {v}: must be a positive time"))),
+                    Err(e) => return Err(Fail(2, format!("--stale {e}"))),
+                };
+            }
             let r = shearband_host::classify::replay(&dir, p).map_err(|e| Fail(2, e))?;
             say!(
-                "replayed    {} output steps to {:.1} us, {} cleavage events (grow {:.1} mm, near {:.1} mm, arrest below {:.0} m/s)",
+                "replayed    {} output steps to {:.1} us, {} cleavage events (grow {:.1} mm, near {:.1} mm, arrest below {:.0} m/s, stale after {:.1} us)",
                 r.rows,
                 r.end * 1e6,
                 r.cleavages,
                 p.grow * 1e3,
                 p.near * 1e3,
-                p.arrest_speed
+                p.arrest_speed,
+                p.stale * 1e6
             );
             print_band(&r.band);
             Ok(0)
@@ -1241,6 +1254,14 @@ fn print_band(b: &shearband_core::BandTracker) {
             k.start.1[0] * 1e3,
             k.start.1[1] * 1e3,
             k.growth * 1e3
+        );
+    }
+    if b.stopped_cracks > 0 && b.outcome == shearband_core::Outcome::Undecided {
+        say!(
+            "            {} crack{} at the arrested tip stopped before growing {:.1} mm",
+            b.stopped_cracks,
+            if b.stopped_cracks == 1 { "" } else { "s" },
+            b.params.grow * 1e3
         );
     }
     say!(

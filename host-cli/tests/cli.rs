@@ -401,7 +401,7 @@ fn bad_input_is_a_clear_error() {
     );
     std::fs::write(
         run.join("history.csv"),
-        "time_us,band_cells,band_length_mm,tip_x_mm,tip_y_mm\n0,0,0,5,x\n",
+        "time_us,band_cells,band_length_mm,tip_x_mm,tip_y_mm,peak_temperature_K\n0,0,0,5,x,293\n",
     )
     .unwrap();
     let (code, err) = classify(&[]);
@@ -413,6 +413,20 @@ fn bad_input_is_a_clear_error() {
     let (code, err) = classify(&["--grow=-1mm"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--grow"), "{err}");
+    let (code, err) = classify(&["--near", "0"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--near"), "{err}");
+    std::fs::write(
+        run.join("events.csv"),
+        "time_us,kind,point,x_mm,y_mm,z_mm\n1.0,cleavage,3,nan,1,0\n",
+    )
+    .unwrap();
+    let (code, err) = classify(&[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("events.csv:2") && err.contains("not finite"),
+        "{err}"
+    );
     // a spacing too fine for the machine's memory: a clear error with the size, no attempt
     let o = bin()
         .args(["run", "zrr", "--spacing", "0.01mm", "-q", "--out-dir"])

@@ -98,61 +98,158 @@ fn a_crack_at_an_arrested_tip_that_grows_is_the_mode_switch() {
     });
 }
 
-/// A crack at an arrested tip that never grows leaves the run undecided (it is reported as
-/// pending); a band that then runs `near` (3 mm) past the tip it had drops it.
+/// A crack at an arrested tip that never grows leaves the run undecided; a band that runs
+/// `near` (3 mm) past the tip it had drops it, and so does a crack that gains no cell for
+/// `stale` (5 µs).
 #[test]
-fn a_crack_the_band_runs_past_is_not_the_mode_switch() {
+fn a_crack_the_band_runs_past_or_that_stops_is_not_the_mode_switch() {
     let us = 1e-6;
-    with_tracker(|tr| {
+    // a 12 mm band arrested at (62, 49) mm from 52 µs, a two-cell crack at its tip at 60.5 µs
+    let arrested_with_crack = |tr: &mut BandTracker| {
         tr.initiation = Some(30.0 * us);
-        // runs at 1 km/s to 12 mm (52 µs), stands to 70 µs, then runs on at 1 km/s
-        let l = |t: f64| {
-            let t = t / us;
-            (t - 40.0).min(12.0) * 1e-3 + (t - 70.0).max(0.0) * 1e-3
-        };
-        let at = |t_us: u32, tr: &mut BandTracker| {
-            let t = t_us as f64 * us;
-            tr.advance(t, 10, l(t), [50e-3 + l(t), 49e-3]);
-        };
-        for k in 40..=60 {
-            at(k, tr);
-        }
-        assert!(tr.arrest.is_some());
-        // a two-cell crack at the arrested tip
-        tr.on_event(&cleavage(60.5 * us, 62.3e-3, 48.6e-3));
-        tr.on_event(&cleavage(60.6 * us, 62.5e-3, 48.6e-3));
-        for k in 61..=72 {
-            at(k, tr);
-        }
-        let k = tr
-            .pending_crack()
-            .expect("still pending: the band ran on only 2 mm");
-        assert!((k.growth - 0.2e-3).abs() < 1e-12, "{}", k.growth);
-        assert!((tr.length - 14e-3).abs() < 1e-12);
-        at(73, tr);
-        assert!(tr.pending_crack().is_none(), "15 mm ≥ 12 + 3 mm: dropped");
-        assert_eq!(tr.passed_cracks, 1);
-        assert_eq!(tr.passed_crack.unwrap().start.0, 60.5 * us);
-        // an event next to the dropped crack starts nothing (the band is running)
-        tr.on_event(&cleavage(74.0 * us, 62.4e-3, 46.0e-3));
-        assert_eq!(tr.outcome, Outcome::Undecided);
-        tr.finish();
-        assert_eq!(tr.outcome, Outcome::Undecided);
-    });
-    // the same crack, and the band never runs on: undecided at the end, the crack pending
-    with_tracker(|tr| {
-        tr.initiation = Some(30.0 * us);
-        for k in 0..=20u32 {
-            let t = (40 + k) as f64 * us;
+        for k in 40..=60u32 {
+            let t = k as f64 * us;
             let l = (t / us - 40.0).min(12.0) * 1e-3;
             tr.advance(t, 10, l, [50e-3 + l, 49e-3]);
         }
+        assert!(tr.arrest.is_some());
         tr.on_event(&cleavage(60.5 * us, 62.3e-3, 48.6e-3));
-        tr.advance(80.0 * us, 10, 12e-3, [62e-3, 49e-3]);
+        tr.on_event(&cleavage(60.6 * us, 62.5e-3, 48.6e-3));
+        let k = tr.pending_crack().expect("pending");
+        assert!((k.growth - 0.2e-3).abs() < 1e-12, "{}", k.growth);
+    };
+    // the band runs on at 1 km/s from 63 µs: 14 mm at 65 µs (pending), 15 mm at 66 (dropped)
+    with_tracker(|tr| {
+        arrested_with_crack(tr);
+        for k in 61..=66u32 {
+            let t = k as f64 * us;
+            let l = 12e-3 + (t / us - 63.0).max(0.0) * 1e-3;
+            tr.advance(t, 10, l, [50e-3 + l, 49e-3]);
+            if k == 65 {
+                assert!(tr.pending_crack().is_some(), "2 mm past: still pending");
+            }
+        }
+        assert!(tr.pending_crack().is_none(), "15 mm ≥ 12 + 3 mm: dropped");
+        assert_eq!(tr.passed_cracks, 1);
+        assert_eq!(tr.stopped_cracks, 0);
+        assert_eq!(tr.passed_crack.unwrap().start.0, 60.5 * us);
+        // 2.6 mm below the dropped crack's cells: kept, this would have grown it 2.6 mm; now
+        // it is 4.7 mm from the running tip (65, 49) and starts nothing
+        tr.on_event(&cleavage(67.0 * us, 62.4e-3, 46.0e-3));
+        assert_eq!(tr.outcome, Outcome::Undecided);
+        assert!(tr.pending_crack().is_none());
+        tr.finish();
+        assert_eq!(tr.outcome, Outcome::Undecided);
+    });
+    // the band stands: the run ends within `stale` of the crack's last cell (pending and
+    // reported), or later (the crack stopped and is dropped; a later cell starts a new one)
+    with_tracker(|tr| {
+        arrested_with_crack(tr);
+        tr.advance(65.0 * us, 10, 12e-3, [62e-3, 49e-3]);
         tr.finish();
         assert_eq!(tr.outcome, Outcome::Undecided);
         assert_eq!(tr.pending_crack().unwrap().start.0, 60.5 * us);
         assert!(!tr.settled());
+    });
+    with_tracker(|tr| {
+        arrested_with_crack(tr);
+        tr.advance(66.0 * us, 10, 12e-3, [62e-3, 49e-3]);
+        assert!(
+            tr.pending_crack().is_none(),
+            "5.4 µs without a cell: stopped"
+        );
+        assert_eq!(tr.stopped_cracks, 1);
+        assert_eq!(tr.passed_cracks, 0);
+        // a cell next to it at 70 µs starts a new crack there, and its growth counts from it
+        tr.on_event(&cleavage(70.0 * us, 62.5e-3, 48.4e-3));
+        let k = tr.pending_crack().expect("a new crack");
+        assert_eq!((k.start.0, k.growth), (70.0 * us, 0.0));
+        tr.on_event(&cleavage(70.5 * us, 62.5e-3, 46.6e-3));
+        assert_eq!(tr.outcome, Outcome::Undecided, "1.8 mm from its own start");
+        tr.on_event(&cleavage(71.0 * us, 62.5e-3, 46.2e-3));
+        assert_eq!(tr.outcome, Outcome::ModeSwitch);
+        assert_eq!(tr.deciding_crack.unwrap().0, 70.0 * us);
+    });
+}
+
+/// Two cracks at one arrested tip: the one that grows decides, and only its cells give the
+/// reach and direction. On a 0.5 mm plate, so that cells link within 2 mm (4 spacings).
+#[test]
+fn of_two_cracks_the_one_that_grows_decides() {
+    let us = 1e-6;
+    let scene = Scene::new_checked(
+        preset(
+            "zrr",
+            PresetOptions {
+                spacing: Some(0.5e-3),
+                ..Default::default()
+            },
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let mut tr = BandTracker::for_scene(&scene, 293.0, Default::default());
+    tr.initiation = Some(15e-6);
+    tr.length = 12e-3;
+    tr.tip = [62e-3, 49e-3];
+    tr.arrest = Some((55e-6, 12e-3));
+    // crack A, 1.5 mm behind the tip, grows 0.4 mm
+    tr.on_event(&cleavage(60.0 * us, 60.5e-3, 49e-3));
+    tr.on_event(&cleavage(60.1 * us, 60.5e-3, 49.4e-3));
+    // crack B, 1.5 mm ahead of the tip and 3 mm from A's cells: a crack of its own
+    tr.on_event(&cleavage(61.0 * us, 63.5e-3, 49e-3));
+    let k = tr.pending_crack().unwrap();
+    assert_eq!(k.start.0, 60.0 * us, "A has grown more");
+    assert!((k.growth - 0.4e-3).abs() < 1e-12);
+    // B grows 1.5 mm, then 2.5 mm: the mode switch, on B
+    tr.on_event(&cleavage(61.3 * us, 63.5e-3, 47.5e-3));
+    assert_eq!(tr.outcome, Outcome::Undecided);
+    tr.on_event(&cleavage(61.5 * us, 63.5e-3, 46.5e-3));
+    assert_eq!(tr.outcome, Outcome::ModeSwitch);
+    assert_eq!(tr.decided_at, Some(61.5 * us));
+    assert_eq!(tr.deciding_crack, Some((61.0 * us, [63.5e-3, 49e-3, 0.0])));
+    // the reach over B's cells only, from the tip it started at
+    let (d, p) = tr.crack_far.unwrap();
+    assert_eq!(p, [63.5e-3, 46.5e-3]);
+    assert!((d - 1.5e-3f64.hypot(2.5e-3)).abs() < 1e-12, "{d}");
+    // a later cell next to A only is not followed
+    tr.on_event(&cleavage(62.0 * us, 60.5e-3, 50.5e-3));
+    tr.on_event(&cleavage(62.1 * us, 60.5e-3, 52.0e-3));
+    assert_eq!(tr.crack_far.unwrap().1, [63.5e-3, 46.5e-3]);
+    // and one next to B is
+    tr.on_event(&cleavage(62.2 * us, 63.6e-3, 45.0e-3));
+    assert_eq!(tr.crack_far.unwrap().1, [63.6e-3, 45.0e-3]);
+}
+
+/// Several cells cleave at the tip while it is still seen running, then the arrest is seen
+/// within the speed window: all of them start the crack, from the earliest.
+#[test]
+fn the_cells_before_the_arrest_is_seen_all_start_the_crack() {
+    let us = 1e-6;
+    with_tracker(|tr| {
+        tr.initiation = Some(30.0 * us);
+        // runs at 1 km/s to 12 mm at 52 µs, then stands; the arrest is seen at 54 µs
+        for k in 40..=53u32 {
+            let t = k as f64 * us;
+            let l = (t / us - 40.0).min(12.0) * 1e-3;
+            tr.advance(t, 10, l, [50e-3 + l, 49e-3]);
+            if k == 52 {
+                // three cells at the tip, running down 1.5 mm
+                tr.on_event(&cleavage(52.2 * us, 62.2e-3, 48.8e-3));
+                tr.on_event(&cleavage(52.6 * us, 62.2e-3, 48.0e-3));
+                tr.on_event(&cleavage(53.0 * us, 62.2e-3, 47.3e-3));
+            }
+        }
+        assert!(tr.arrest.is_none() && tr.pending_crack().is_none());
+        tr.advance(54.0 * us, 10, 12e-3, [62e-3, 49e-3]);
+        assert!(tr.arrest.is_some());
+        let k = tr.pending_crack().expect("seeded at the arrest");
+        assert_eq!(k.start.0, 52.2 * us, "from the earliest cell");
+        assert!((k.growth - 1.5e-3).abs() < 1e-12, "{}", k.growth);
+        tr.on_event(&cleavage(54.5 * us, 62.2e-3, 46.7e-3));
+        assert_eq!(tr.outcome, Outcome::ModeSwitch);
+        assert_eq!(tr.decided_at, Some(54.5 * us));
+        assert_eq!(tr.deciding_crack.unwrap().0, 52.2 * us);
     });
 }
 
