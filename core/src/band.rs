@@ -16,8 +16,8 @@
 //!   notch tip), **and that crack grows** `grow` (default 2 mm) from its first cell before the
 //!   band has run on `near` past the tip it had when the crack started. Until then the crack
 //!   is *pending* ([`BandTracker::pending_crack`]); a band that runs on drops it
-//!   ([`BandTracker::passed_crack`]), and so does a crack that gains no event for `stale`
-//!   (5 µs: it stopped). Cleavage at the tip of a band that is still running is recorded
+//!   ([`BandTracker::passed_crack`]). A crack that pauses and grows again is the same crack
+//!   (its cells are connected). Cleavage at the tip of a band that is still running is recorded
 //!   (`running_tip_cleavage`) and starts nothing, since the band goes on, except in the speed
 //!   window before an arrest is seen (those cells came as the tip stopped);
 //! * `penetrates`: the band tip comes within two spacings of the far edge;
@@ -65,10 +65,6 @@ pub struct TrackParams {
     /// erode in a tip's stress concentration and stop (docs/validation.md, where 1 and 3 mm
     /// are compared by `shearband classify`).
     pub grow: f64,
-    /// A pending crack that gains no event for this long has stopped and is dropped (s), so
-    /// that a crack that stopped cannot lend its cells or its start to a later one. Default
-    /// 5 µs: a running crack (1-2 km/s, docs/validation.md) cleaves a cell every few ns.
-    pub stale: f64,
 }
 
 impl Default for TrackParams {
@@ -79,7 +75,6 @@ impl Default for TrackParams {
             near: 3e-3,
             arrest_speed: 100.0,
             grow: 2e-3,
-            stale: 5e-6,
         }
     }
 }
@@ -191,8 +186,9 @@ pub struct BandTracker {
     pub passed_crack: Option<TipCrack>,
     /// Number of pending cracks the band ran past.
     pub passed_cracks: u32,
-    /// Number of pending cracks that stopped (no event for `stale`) and were dropped.
-    pub stopped_cracks: u32,
+    /// Number of pending cracks dropped to make room for a new one (the least recently grown
+    /// first) when [`PENDING_CAP`] cracks or [`CRACK_CAP`] events were already kept.
+    pub evicted_cracks: u32,
     /// The latest cleavage events at the tip of the running band, within the speed window:
     /// the arrest is seen only at output steps over that window, so a crack that starts as
     /// the band stops arrives first.
@@ -252,7 +248,7 @@ impl BandTracker {
             running_tip_cleavage: None,
             passed_crack: None,
             passed_cracks: 0,
-            stopped_cracks: 0,
+            evicted_cracks: 0,
             tip_events: heapless::Deque::new(),
         }
     }
@@ -344,8 +340,22 @@ impl BandTracker {
             .map(|&(_, id)| id)
     }
 
-    /// A new pending crack at the current (arrested) band tip.
+    /// A new pending crack at the current (arrested) band tip; when the stores are full, the
+    /// pending crack that grew least recently makes room.
     fn start_crack(&mut self, t: f64, at: [f64; 3]) {
+        if self.pending.is_full() || self.crack.is_full() {
+            let mut old: Option<TipCrack> = None;
+            for k in self.pending.iter() {
+                if old.is_none_or(|o| k.last < o.last) {
+                    old = Some(*k);
+                }
+            }
+            if let Some(o) = old {
+                self.pending.retain(|k| k.id != o.id);
+                self.crack.retain(|&(_, id)| id != o.id);
+                self.evicted_cracks += 1;
+            }
+        }
         let c = TipCrack {
             start: (t, at),
             tip: self.tip,
@@ -512,7 +522,7 @@ impl BandTracker {
             self.arrest = None;
         }
         if self.outcome == Outcome::Undecided {
-            self.drop_cracks(t, best);
+            self.drop_passed(best);
         }
         if self.outcome == Outcome::Undecided && tip[0] >= self.far_x {
             self.outcome = Outcome::Penetrates;
@@ -521,24 +531,20 @@ impl BandTracker {
     }
 
     /// Drop, with their events, the pending cracks the band has run `near` past (longer by
-    /// `near` than when they started) and those that stopped (no event for `stale` up to `t`).
-    fn drop_cracks(&mut self, t: f64, length: f64) {
-        let (near, stale) = (self.params.near, self.params.stale);
+    /// `near` than when they started).
+    fn drop_passed(&mut self, length: f64) {
+        let near = self.params.near;
         let passed = |k: &TipCrack| length >= k.length + near;
-        let stopped = |k: &TipCrack| t - k.last > stale;
         let mut dropped = false;
         for k in self.pending.iter() {
             if passed(k) {
                 self.passed_crack = Some(*k);
                 self.passed_cracks += 1;
                 dropped = true;
-            } else if stopped(k) {
-                self.stopped_cracks += 1;
-                dropped = true;
             }
         }
         if dropped {
-            self.pending.retain(|k| !passed(k) && !stopped(k));
+            self.pending.retain(|k| !passed(k));
             let pending = &self.pending;
             self.crack
                 .retain(|&(_, id)| pending.iter().any(|k| k.id == id));

@@ -215,9 +215,6 @@ enum Cmd {
         /// Tip speed below which a grown band counts as arrested, e.g. 100 (m/s).
         #[arg(long)]
         arrest_speed: Option<f64>,
-        /// How long a pending crack may gain no event before it counts as stopped, e.g. 5us.
-        #[arg(long)]
-        stale: Option<String>,
     },
     /// Strain-rate profiles ahead of the band tip, in a frame moving with the tip, from a
     /// run's snapshots (writes profile.csv and profile.svg into the run directory).
@@ -569,7 +566,6 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             grow,
             near,
             arrest_speed,
-            stale,
         } => {
             let mut p = shearband_core::TrackParams::default();
             let len = |name: &str, v: &str| match parse(v, Unit::Length) {
@@ -598,23 +594,15 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 }
                 p.arrest_speed = a;
             }
-            if let Some(v) = &stale {
-                p.stale = match parse(v, Unit::Time) {
-                    Ok(x) if x.is_finite() && x > 0.0 => x,
-                    Ok(_) => return Err(Fail(2, format!("--stale {v}: must be a positive time"))),
-                    Err(e) => return Err(Fail(2, format!("--stale {e}"))),
-                };
-            }
             let r = shearband_host::classify::replay(&dir, p).map_err(|e| Fail(2, e))?;
             say!(
-                "replayed    {} output steps to {:.1} us, {} cleavage events (grow {:.1} mm, near {:.1} mm, arrest below {:.0} m/s, stale after {:.1} us)",
+                "replayed    {} output steps to {:.1} us, {} cleavage events (grow {:.1} mm, near {:.1} mm, arrest below {:.0} m/s)",
                 r.rows,
                 r.end * 1e6,
                 r.cleavages,
                 p.grow * 1e3,
                 p.near * 1e3,
-                p.arrest_speed,
-                p.stale * 1e6
+                p.arrest_speed
             );
             print_band(&r.band);
             Ok(0)
@@ -1256,12 +1244,11 @@ fn print_band(b: &shearband_core::BandTracker) {
             k.growth * 1e3
         );
     }
-    if b.stopped_cracks > 0 && b.outcome == shearband_core::Outcome::Undecided {
+    if b.evicted_cracks > 0 && b.outcome == shearband_core::Outcome::Undecided {
         say!(
-            "            {} crack{} at the arrested tip stopped before growing {:.1} mm",
-            b.stopped_cracks,
-            if b.stopped_cracks == 1 { "" } else { "s" },
-            b.params.grow * 1e3
+            "            {} crack{} at the arrested tip dropped for room (the least recently grown)",
+            b.evicted_cracks,
+            if b.evicted_cracks == 1 { "" } else { "s" }
         );
     }
     say!(

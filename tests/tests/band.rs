@@ -98,11 +98,10 @@ fn a_crack_at_an_arrested_tip_that_grows_is_the_mode_switch() {
     });
 }
 
-/// A crack at an arrested tip that never grows leaves the run undecided; a band that runs
-/// `near` (3 mm) past the tip it had drops it, and so does a crack that gains no cell for
-/// `stale` (5 µs).
+/// A crack at an arrested tip that never grows leaves the run undecided, and a band that runs
+/// `near` (3 mm) past the tip it had drops it; one that pauses and grows again decides.
 #[test]
-fn a_crack_the_band_runs_past_or_that_stops_is_not_the_mode_switch() {
+fn a_crack_the_band_runs_past_is_not_the_mode_switch() {
     let us = 1e-6;
     // a 12 mm band arrested at (62, 49) mm from 52 µs, a two-cell crack at its tip at 60.5 µs
     let arrested_with_crack = |tr: &mut BandTracker| {
@@ -131,7 +130,6 @@ fn a_crack_the_band_runs_past_or_that_stops_is_not_the_mode_switch() {
         }
         assert!(tr.pending_crack().is_none(), "15 mm ≥ 12 + 3 mm: dropped");
         assert_eq!(tr.passed_cracks, 1);
-        assert_eq!(tr.stopped_cracks, 0);
         assert_eq!(tr.passed_crack.unwrap().start.0, 60.5 * us);
         // 2.6 mm below the dropped crack's cells: kept, this would have grown it 2.6 mm; now
         // it is 4.7 mm from the running tip (65, 49) and starts nothing
@@ -141,35 +139,73 @@ fn a_crack_the_band_runs_past_or_that_stops_is_not_the_mode_switch() {
         tr.finish();
         assert_eq!(tr.outcome, Outcome::Undecided);
     });
-    // the band stands: the run ends within `stale` of the crack's last cell (pending and
-    // reported), or later (the crack stopped and is dropped; a later cell starts a new one)
+    // the band stands: a crack that pauses and grows again is the same crack, its growth
+    // counted from its first cell
     with_tracker(|tr| {
         arrested_with_crack(tr);
-        tr.advance(65.0 * us, 10, 12e-3, [62e-3, 49e-3]);
+        tr.advance(70.0 * us, 10, 12e-3, [62e-3, 49e-3]);
+        assert_eq!(tr.pending_crack().unwrap().start.0, 60.5 * us);
+        tr.on_event(&cleavage(71.0 * us, 62.3e-3, 46.8e-3));
+        assert_eq!(tr.outcome, Outcome::Undecided, "1.8 mm from its first cell");
+        tr.on_event(&cleavage(71.5 * us, 62.3e-3, 46.5e-3));
+        assert_eq!(tr.outcome, Outcome::ModeSwitch);
+        assert_eq!(tr.deciding_crack.unwrap().0, 60.5 * us);
+        assert_eq!(tr.decided_at, Some(71.5 * us));
+    });
+    // the run ends with the crack pending: undecided, the crack reported
+    with_tracker(|tr| {
+        arrested_with_crack(tr);
+        tr.advance(80.0 * us, 10, 12e-3, [62e-3, 49e-3]);
         tr.finish();
         assert_eq!(tr.outcome, Outcome::Undecided);
         assert_eq!(tr.pending_crack().unwrap().start.0, 60.5 * us);
         assert!(!tr.settled());
     });
-    with_tracker(|tr| {
-        arrested_with_crack(tr);
-        tr.advance(66.0 * us, 10, 12e-3, [62e-3, 49e-3]);
-        assert!(
-            tr.pending_crack().is_none(),
-            "5.4 µs without a cell: stopped"
-        );
-        assert_eq!(tr.stopped_cracks, 1);
-        assert_eq!(tr.passed_cracks, 0);
-        // a cell next to it at 70 µs starts a new crack there, and its growth counts from it
-        tr.on_event(&cleavage(70.0 * us, 62.5e-3, 48.4e-3));
-        let k = tr.pending_crack().expect("a new crack");
-        assert_eq!((k.start.0, k.growth), (70.0 * us, 0.0));
-        tr.on_event(&cleavage(70.5 * us, 62.5e-3, 46.6e-3));
-        assert_eq!(tr.outcome, Outcome::Undecided, "1.8 mm from its own start");
-        tr.on_event(&cleavage(71.0 * us, 62.5e-3, 46.2e-3));
-        assert_eq!(tr.outcome, Outcome::ModeSwitch);
-        assert_eq!(tr.deciding_crack.unwrap().0, 70.0 * us);
-    });
+}
+
+/// When the crack store is full, a new crack at the tip takes the room of the pending crack
+/// that grew least recently.
+#[test]
+fn a_new_crack_makes_room_when_the_store_is_full() {
+    let us = 1e-6;
+    let scene = Scene::new_checked(
+        preset(
+            "zrr",
+            PresetOptions {
+                spacing: Some(0.5e-3),
+                ..Default::default()
+            },
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let mut tr = BandTracker::for_scene(&scene, 293.0, Default::default());
+    tr.initiation = Some(15e-6);
+    tr.length = 12e-3;
+    tr.tip = [62e-3, 49e-3];
+    tr.arrest = Some((55e-6, 12e-3));
+    // crack A: CRACK_CAP cells in a 0.75 mm square 1.5 mm behind the tip (it grows < 2 mm)
+    let n = shearband_core::band::CRACK_CAP;
+    for i in 0..n {
+        let (a, b) = ((i % 16) as f64, (i / 16) as f64);
+        tr.on_event(&cleavage(
+            60.0 * us + i as f64 * 1e-9,
+            60.5e-3 + a * 0.05e-3,
+            49e-3 + b * 0.05e-3,
+        ));
+    }
+    assert_eq!(tr.pending_crack().unwrap().start.0, 60.0 * us);
+    assert_eq!(tr.evicted_cracks, 0);
+    // crack B, 2.7 mm from the tip and over 2 mm (the link) from A's cells: A makes room
+    tr.on_event(&cleavage(61.0 * us, 63.0e-3, 51.5e-3));
+    assert_eq!(tr.evicted_cracks, 1);
+    let k = tr.pending_crack().unwrap();
+    assert_eq!(k.start.0, 61.0 * us);
+    // and B can grow and decide
+    tr.on_event(&cleavage(61.2 * us, 63.0e-3, 53.0e-3));
+    tr.on_event(&cleavage(61.4 * us, 63.0e-3, 54.0e-3));
+    assert_eq!(tr.outcome, Outcome::ModeSwitch);
+    assert_eq!(tr.deciding_crack.unwrap().0, 61.0 * us);
 }
 
 /// Two cracks at one arrested tip: the one that grows decides, and only its cells give the
