@@ -380,3 +380,65 @@ fn the_arrest_and_the_deciding_crack_are_kept_after_a_mode_switch() {
         assert_eq!(tr.decided_at, Some(60.8 * us));
     });
 }
+
+/// Dilatational wave speed of the C-300 constants (physics.md §8).
+const C_D: f64 = 5864.0;
+/// Shear wave speed (physics.md §8): no crack runs faster (the Rayleigh speed is below it).
+const C_S: f64 = 3134.0;
+/// The impact face is held at V until this time and then clamped (physics.md §3, the paper's
+/// loading), which sends a tensile wave into the plate.
+const CLAMP_AT: f64 = 47e-6;
+/// Allowance for the clamp's velocity ramp (0.5 µs) and the discrete wave front arriving
+/// spread out.
+const EARLY: f64 = 0.5e-6;
+
+fn replay(name: &str) -> BandTracker {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/classify")
+        .join(name);
+    shearband_host::classify::replay(&dir, Default::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .band
+}
+
+/// Recorded 25 m/s runs (history.csv and the cleavage events of `events.csv`, 0.125 mm and
+/// 0.0875 mm graded, clamp): the band arrests, and the crack that decides the mode switch
+/// starts only once the clamp's tensile wave can have reached the arrested tip, and grows its
+/// 2 mm no faster than the shear wave speed. At 0.0875 mm the first-cell rule decided on a
+/// two-cell crack at 41.9 µs, 15 µs before that wave could arrive; this replay fails then.
+#[test]
+fn recorded_25_m_s_runs_mode_switch_on_the_crack_the_clamp_wave_starts() {
+    for name in ["zrr-25ms-0125mm", "zrr-25ms-00875mm"] {
+        let tr = replay(name);
+        assert_eq!(tr.outcome, Outcome::ModeSwitch, "{name}");
+        assert!(tr.arrest.is_some(), "{name}");
+        let (start, _) = tr.deciding_crack.unwrap();
+        let wave = CLAMP_AT + tr.crack_from[0] / C_D;
+        assert!(
+            start >= wave - EARLY,
+            "{name}: crack at {:.1} µs, the clamp's wave reaches the tip at {:.1} µs",
+            start * 1e6,
+            wave * 1e6
+        );
+        let t = tr.decided_at.unwrap();
+        assert!(
+            t - start >= tr.params.grow / C_S,
+            "{name}: grew 2 mm in {:.2} µs",
+            (t - start) * 1e6
+        );
+        // the crack the tracker follows runs well beyond the growth that decided it
+        assert!(tr.crack_far.unwrap().0 > tr.params.grow, "{name}");
+    }
+}
+
+/// A recorded 37 m/s run at 0.0875 mm with σ_cr = 7 GPa: a crack forms at the paused tip at
+/// 60.8 µs, and the band then runs on from 65 µs, 9 mm past it by 71 µs. The band did not stay
+/// arrested, so by physics.md §10 this is not a mode switch (the first-cell rule said it was).
+#[test]
+fn a_recorded_band_that_runs_past_its_tip_crack_is_not_a_mode_switch() {
+    let tr = replay("zrr-37ms-00875mm-scr7");
+    assert_eq!(tr.outcome, Outcome::Undecided);
+    assert!(tr.passed_cracks >= 1);
+    let k = tr.passed_crack.unwrap();
+    assert!(tr.length >= k.length + tr.params.near);
+}
