@@ -186,7 +186,7 @@ pub struct BandTracker {
     pub passed_crack: Option<TipCrack>,
     /// Number of pending cracks the band ran past.
     pub passed_cracks: u32,
-    /// Number of pending cracks dropped to make room for a new one (the least recently grown
+    /// Number of pending cracks dropped to make room for another (the one grown least
     /// first) when [`PENDING_CAP`] cracks or [`CRACK_CAP`] events were already kept.
     pub evicted_cracks: u32,
     /// The latest cleavage events at the tip of the running band, within the speed window:
@@ -319,13 +319,20 @@ impl BandTracker {
     fn seed_from_tip_events(&mut self, t: f64) {
         let w = self.params.window + 1e-12;
         while let Some((tc, at)) = self.tip_events.pop_front() {
-            if t - tc > w || self.outcome != Outcome::Undecided {
+            if t - tc > w {
                 continue;
             }
             let p = [at[0], at[1]];
+            if self.outcome == Outcome::ModeSwitch {
+                // decided by an earlier one: the rest may extend the deciding crack
+                self.follow_crack(p);
+                continue;
+            }
+            let d_tip = libm::hypot(p[0] - self.tip[0], p[1] - self.tip[1]);
+            let d_notch = libm::hypot(p[0] - self.origin[0], p[1] - self.origin[1]);
             if let Some(id) = self.linked(p) {
                 self.grow_crack(id, p, tc);
-            } else if libm::hypot(p[0] - self.tip[0], p[1] - self.tip[1]) <= self.params.near {
+            } else if d_tip <= self.params.near && d_tip < d_notch {
                 self.start_crack(tc, at);
             }
         }
@@ -340,21 +347,35 @@ impl BandTracker {
             .map(|&(_, id)| id)
     }
 
+    /// Make room in the stores: drop the pending crack (other than `keep`) that has grown
+    /// least (of equal ones, the one that grew least recently), with its events. False when
+    /// there is none to drop.
+    fn evict(&mut self, keep: Option<u32>) -> bool {
+        let mut worst: Option<TipCrack> = None;
+        for k in self.pending.iter() {
+            if Some(k.id) == keep {
+                continue;
+            }
+            if worst
+                .is_none_or(|o| k.growth < o.growth || (k.growth == o.growth && k.last < o.last))
+            {
+                worst = Some(*k);
+            }
+        }
+        let Some(o) = worst else {
+            return false;
+        };
+        self.pending.retain(|k| k.id != o.id);
+        self.crack.retain(|&(_, id)| id != o.id);
+        self.evicted_cracks += 1;
+        true
+    }
+
     /// A new pending crack at the current (arrested) band tip; when the stores are full, the
-    /// pending crack that grew least recently makes room.
+    /// pending crack that has grown least makes room.
     fn start_crack(&mut self, t: f64, at: [f64; 3]) {
         if self.pending.is_full() || self.crack.is_full() {
-            let mut old: Option<TipCrack> = None;
-            for k in self.pending.iter() {
-                if old.is_none_or(|o| k.last < o.last) {
-                    old = Some(*k);
-                }
-            }
-            if let Some(o) = old {
-                self.pending.retain(|k| k.id != o.id);
-                self.crack.retain(|&(_, id)| id != o.id);
-                self.evicted_cracks += 1;
-            }
+            self.evict(None);
         }
         let c = TipCrack {
             start: (t, at),
@@ -376,10 +397,17 @@ impl BandTracker {
     /// A pending crack gets the event at `p`: it grows, and is the mode switch once it has
     /// grown `grow`.
     fn grow_crack(&mut self, id: u32, p: [f64; 2], t: f64) {
-        // an event counts only once it is kept (a full crack store grows nothing)
-        let kept = self.crack.iter().any(|&(c, _)| c == p) || self.crack.push((p, id)).is_ok();
-        if !kept {
+        if !self.pending.iter().any(|k| k.id == id) {
             return;
+        }
+        // an event counts only once it is kept: a full store makes room from another crack
+        if !self.crack.iter().any(|&(c, _)| c == p) {
+            if self.crack.is_full() && !self.evict(Some(id)) {
+                return;
+            }
+            if self.crack.push((p, id)).is_err() {
+                return;
+            }
         }
         let Some(k) = self.pending.iter_mut().find(|k| k.id == id) else {
             return;
@@ -502,6 +530,11 @@ impl BandTracker {
         if speed > self.peak_speed {
             self.peak_speed = speed;
         }
+        // pending cracks the band has run past go first, so that a cell seeded below cannot
+        // grow one of them
+        if self.outcome == Outcome::Undecided {
+            self.drop_passed(best);
+        }
         if self.initiation.is_some()
             && self.arrest.is_none()
             && best > self.params.near
@@ -520,9 +553,6 @@ impl BandTracker {
             // it ran again: the arrest was a pause (after a mode switch the arrest it was
             // decided on is kept; the tip may still jump as cells next to it erode)
             self.arrest = None;
-        }
-        if self.outcome == Outcome::Undecided {
-            self.drop_passed(best);
         }
         if self.outcome == Outcome::Undecided && tip[0] >= self.far_x {
             self.outcome = Outcome::Penetrates;

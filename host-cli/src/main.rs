@@ -1246,7 +1246,7 @@ fn print_band(b: &shearband_core::BandTracker) {
     }
     if b.evicted_cracks > 0 && b.outcome == shearband_core::Outcome::Undecided {
         say!(
-            "            {} crack{} at the arrested tip dropped for room (the least recently grown)",
+            "            {} crack{} at the arrested tip dropped for room (the one grown least)",
             b.evicted_cracks,
             if b.evicted_cracks == 1 { "" } else { "s" }
         );

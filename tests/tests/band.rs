@@ -163,10 +163,10 @@ fn a_crack_the_band_runs_past_is_not_the_mode_switch() {
     });
 }
 
-/// When the crack store is full, a new crack at the tip takes the room of the pending crack
-/// that grew least recently.
+/// When the stores are full, a crack that grows or starts takes the room of the pending crack
+/// that has grown least.
 #[test]
-fn a_new_crack_makes_room_when_the_store_is_full() {
+fn a_growing_crack_makes_room_when_the_store_is_full() {
     let us = 1e-6;
     let scene = Scene::new_checked(
         preset(
@@ -179,33 +179,53 @@ fn a_new_crack_makes_room_when_the_store_is_full() {
         .unwrap(),
     )
     .unwrap();
-    let mut tr = BandTracker::for_scene(&scene, 293.0, Default::default());
-    tr.initiation = Some(15e-6);
-    tr.length = 12e-3;
-    tr.tip = [62e-3, 49e-3];
-    tr.arrest = Some((55e-6, 12e-3));
-    // crack A: CRACK_CAP cells in a 0.75 mm square 1.5 mm behind the tip (it grows < 2 mm)
+    let fresh = || {
+        let mut tr = BandTracker::for_scene(&scene, 293.0, Default::default());
+        tr.initiation = Some(15e-6);
+        tr.length = 12e-3;
+        tr.tip = [62e-3, 49e-3];
+        tr.arrest = Some((55e-6, 12e-3));
+        tr
+    };
+    // crack A: `m` cells in a 0.75 mm square 1.5 mm behind the tip (it grows ~1 mm, < 2 mm)
+    let patch = |tr: &mut BandTracker, m: usize| {
+        for i in 0..m {
+            let (a, b) = ((i % 16) as f64, (i / 16) as f64);
+            tr.on_event(&cleavage(
+                60.0 * us + i as f64 * 1e-9,
+                60.5e-3 + a * 0.05e-3,
+                49e-3 + b * 0.05e-3,
+            ));
+        }
+        assert_eq!(tr.pending_crack().unwrap().start.0, 60.0 * us);
+    };
     let n = shearband_core::band::CRACK_CAP;
-    for i in 0..n {
-        let (a, b) = ((i % 16) as f64, (i / 16) as f64);
-        tr.on_event(&cleavage(
-            60.0 * us + i as f64 * 1e-9,
-            60.5e-3 + a * 0.05e-3,
-            49e-3 + b * 0.05e-3,
-        ));
-    }
-    assert_eq!(tr.pending_crack().unwrap().start.0, 60.0 * us);
+    // the store full of A: crack B (2.7 mm from the tip, > 2 mm from A's cells) takes A's room
+    let mut tr = fresh();
+    patch(&mut tr, n);
     assert_eq!(tr.evicted_cracks, 0);
-    // crack B, 2.7 mm from the tip and over 2 mm (the link) from A's cells: A makes room
     tr.on_event(&cleavage(61.0 * us, 63.0e-3, 51.5e-3));
     assert_eq!(tr.evicted_cracks, 1);
-    let k = tr.pending_crack().unwrap();
-    assert_eq!(k.start.0, 61.0 * us);
-    // and B can grow and decide
+    assert_eq!(tr.pending_crack().unwrap().start.0, 61.0 * us);
     tr.on_event(&cleavage(61.2 * us, 63.0e-3, 53.0e-3));
     tr.on_event(&cleavage(61.4 * us, 63.0e-3, 54.0e-3));
     assert_eq!(tr.outcome, Outcome::ModeSwitch);
     assert_eq!(tr.deciding_crack.unwrap().0, 61.0 * us);
+    // one cell of room left: B starts in it, and its first growth takes A's room, not its own
+    let mut tr = fresh();
+    patch(&mut tr, n - 1);
+    tr.on_event(&cleavage(61.0 * us, 63.0e-3, 51.5e-3));
+    assert_eq!(tr.evicted_cracks, 0, "B fits");
+    tr.on_event(&cleavage(61.2 * us, 63.0e-3, 53.0e-3));
+    assert_eq!(
+        tr.evicted_cracks, 1,
+        "B grows: A, which grew least of the others, goes"
+    );
+    let k = tr.pending_crack().unwrap();
+    assert_eq!(k.start.0, 61.0 * us);
+    assert!((k.growth - 1.5e-3).abs() < 1e-12);
+    tr.on_event(&cleavage(61.4 * us, 63.0e-3, 54.0e-3));
+    assert_eq!(tr.outcome, Outcome::ModeSwitch);
 }
 
 /// Two cracks at one arrested tip: the one that grows decides, and only its cells give the
