@@ -7,6 +7,7 @@
 //! 1 ps in times), and lets a finished run be classified again with other tracker settings
 //! without running it again.
 
+use crate::table::{columns, number};
 use shearband_core::{BandTracker, Event, EventKind, Scene, TrackParams};
 use std::path::Path;
 
@@ -21,31 +22,6 @@ pub struct Replay {
     pub cleavages: usize,
     /// Time of the last history row (s).
     pub end: f64,
-}
-
-/// Columns of a CSV header, by name.
-fn columns<'a>(file: &str, header: &'a str, want: &[&str]) -> Result<Vec<usize>, String> {
-    let names: Vec<&'a str> = header.trim_end().split(',').collect();
-    want.iter()
-        .map(|w| {
-            names
-                .iter()
-                .position(|n| n == w)
-                .ok_or_else(|| format!("{file}: no column `{w}` in its header"))
-        })
-        .collect()
-}
-
-fn num(file: &str, line: usize, field: &str) -> Result<f64, String> {
-    let v: f64 = field
-        .trim()
-        .parse()
-        .map_err(|_| format!("{file}:{line}: `{field}` is not a number"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("{file}:{line}: `{field}` is not finite"))
-    }
 }
 
 /// Replay the run in `dir` (its `case.toml`, `history.csv` and `events.csv`) with `params`.
@@ -66,23 +42,13 @@ pub fn replay(dir: &Path, params: TrackParams) -> Result<Replay, String> {
     // the cleavage events, in file order (the order the run fed them)
     let ev_name = dir.join("events.csv").display().to_string();
     let ev_text = read("events.csv")?;
-    let mut ev_lines = ev_text.lines();
-    let head = ev_lines.next().ok_or(format!("{ev_name}: empty"))?;
-    let c = columns(
-        &ev_name,
-        head,
-        &["time_us", "kind", "point", "x_mm", "y_mm", "z_mm"],
-    )?;
     let mut events = Vec::new();
-    for (i, l) in ev_lines.enumerate() {
-        let f: Vec<&str> = l.split(',').collect();
-        if f.len() <= *c.iter().max().unwrap_or(&0) {
-            return Err(format!("{ev_name}:{}: too few fields", i + 2));
-        }
-        if f[c[1]] != "cleavage" {
+    let want = ["time_us", "kind", "point", "x_mm", "y_mm", "z_mm"];
+    for (line, f) in columns(&ev_name, &ev_text, &want)? {
+        if f[1] != "cleavage" {
             continue;
         }
-        let n = |k: usize| num(&ev_name, i + 2, f[c[k]]);
+        let n = |k: usize| number(&ev_name, line, f[k]);
         events.push(Event {
             time: n(0)? * 1e-6,
             point: n(2)? as u32,
@@ -93,36 +59,25 @@ pub fn replay(dir: &Path, params: TrackParams) -> Result<Replay, String> {
 
     let h_name = dir.join("history.csv").display().to_string();
     let h_text = read("history.csv")?;
-    let mut h_lines = h_text.lines();
-    let head = h_lines.next().ok_or(format!("{h_name}: empty"))?;
-    let c = columns(
-        &h_name,
-        head,
-        &[
-            "time_us",
-            "band_cells",
-            "band_length_mm",
-            "tip_x_mm",
-            "tip_y_mm",
-            "peak_temperature_K",
-        ],
-    )
-    .map_err(|e| {
+    let want = [
+        "time_us",
+        "band_cells",
+        "band_length_mm",
+        "tip_x_mm",
+        "tip_y_mm",
+        "peak_temperature_K",
+    ];
+    let rows = columns(&h_name, &h_text, &want).map_err(|e| {
         format!("{e} (classify reads the history of a single-process run; a split run's differs)")
     })?;
-    let (mut next, mut rows, mut end) = (0usize, 0usize, 0.0);
-    let lines: Vec<&str> = h_lines.collect();
-    for (i, l) in lines.iter().enumerate() {
-        let f: Vec<&str> = l.split(',').collect();
-        if f.len() <= *c.iter().max().unwrap_or(&0) {
-            return Err(format!("{h_name}:{}: too few fields", i + 2));
-        }
-        let n = |k: usize| num(&h_name, i + 2, f[c[k]]);
+    let mut next = 0usize;
+    for (i, (line, f)) in rows.iter().enumerate() {
+        let n = |k: usize| number(&h_name, *line, f[k]);
         let t = n(0)? * 1e-6;
         // the events drained at this output step: all up to its time (both rounded to 1 ps);
         // at the last row all that are left (a failed step's events carry the time it would
         // have reached, and the run's final record drains them too)
-        let last = i + 1 == lines.len();
+        let last = i + 1 == rows.len();
         while next < events.len() && (last || events[next].time <= t + 1e-12) {
             band.on_event(&events[next]);
             next += 1;
@@ -130,20 +85,18 @@ pub fn replay(dir: &Path, params: TrackParams) -> Result<Replay, String> {
         band.peak_temperature = n(5)?;
         let cells = n(1)?;
         if cells < 0.0 || cells > u32::MAX as f64 {
-            return Err(format!("{h_name}:{}: band_cells out of range", i + 2));
+            return Err(format!("{h_name}:{line}: band_cells out of range"));
         }
         band.advance(t, cells as u32, n(2)? * 1e-3, [n(3)? * 1e-3, n(4)? * 1e-3]);
-        rows += 1;
-        end = t;
     }
-    if rows == 0 {
+    let Some((line, f)) = rows.last() else {
         return Err(format!("{h_name}: no rows"));
-    }
+    };
     band.finish();
     Ok(Replay {
         band,
-        rows,
+        rows: rows.len(),
         cleavages: next,
-        end,
+        end: number(&h_name, *line, f[0])? * 1e-6,
     })
 }

@@ -14,6 +14,7 @@ pub mod plot;
 pub mod profile;
 pub mod run;
 pub mod sweep;
+pub mod table;
 pub mod units;
 
 use shearband_core::{Executor, Plan, Scene};

@@ -81,30 +81,15 @@ fn parse_floats(s: &str) -> Result<Vec<f64>, String> {
 
 /// `(time, tip x, tip y, speed)` rows of a run's `history.csv` (SI).
 pub fn read_history(text: &str) -> Result<Vec<[f64; 4]>, String> {
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().ok_or("empty history")?.split(',').collect();
-    let col = |n: &str| {
-        head.iter()
-            .position(|h| *h == n)
-            .ok_or(format!("history.csv has no {n}"))
-    };
-    let (ct, cx, cy, cs) = (
-        col("time_us")?,
-        col("tip_x_mm")?,
-        col("tip_y_mm")?,
-        col("tip_speed_m_s")?,
-    );
-    let mut rows = Vec::new();
-    for l in lines {
-        let f: Vec<&str> = l.split(',').collect();
-        let g = |c: usize| {
-            f.get(c)
-                .and_then(|v| v.parse::<f64>().ok())
-                .unwrap_or(f64::NAN)
-        };
-        rows.push([g(ct) * 1e-6, g(cx) * 1e-3, g(cy) * 1e-3, g(cs)]);
-    }
-    Ok(rows)
+    let file = "history.csv";
+    let want = ["time_us", "tip_x_mm", "tip_y_mm", "tip_speed_m_s"];
+    crate::table::columns(file, text, &want)?
+        .into_iter()
+        .map(|(line, f)| {
+            let n = |k: usize| crate::table::number(file, line, f[k]);
+            Ok([n(0)? * 1e-6, n(1)? * 1e-3, n(2)? * 1e-3, n(3)?])
+        })
+        .collect()
 }
 
 /// `(time, file)` entries of a `.pvd` collection.
