@@ -192,7 +192,7 @@ pub struct BandTracker {
     /// The latest cleavage events at the tip of the running band, within the speed window:
     /// the arrest is seen only at output steps over that window, so a crack that starts as
     /// the band stops arrives first.
-    tip_events: heapless::Deque<(f64, [f64; 3]), TIP_EVENTS>,
+    tip_events: heapless::Deque<Event, TIP_EVENTS>,
     history: heapless::Deque<(f64, f64), HISTORY>,
     pending: heapless::Vec<TipCrack, PENDING_CAP>,
     /// Linked events: position and the id of the crack they belong to.
@@ -298,42 +298,25 @@ impl BandTracker {
                     self.running_tip_cleavage = Some((e.time, e.at));
                 }
                 let w = self.params.window + 1e-12;
-                while self
-                    .tip_events
-                    .front()
-                    .is_some_and(|&(t, _)| e.time - t > w)
-                {
+                while self.tip_events.front().is_some_and(|f| e.time - f.time > w) {
                     self.tip_events.pop_front();
                 }
                 if self.tip_events.is_full() {
                     self.tip_events.pop_front();
                 }
-                let _ = self.tip_events.push_back((e.time, e.at));
+                let _ = self.tip_events.push_back(*e);
             }
         }
     }
 
-    /// The running-tip events of the speed window before an arrest seen at `t`: they came at
-    /// the tip as it stopped, so they are cracks at the arrested tip (linked to each other
-    /// as later events are), in their order.
+    /// The running-tip events of the speed window before an arrest seen at `t` (call once
+    /// the arrest is set): they came at the tip as it stopped, so they are fed again, in their
+    /// order, as events at the arrested tip.
     fn seed_from_tip_events(&mut self, t: f64) {
         let w = self.params.window + 1e-12;
-        while let Some((tc, at)) = self.tip_events.pop_front() {
-            if t - tc > w {
-                continue;
-            }
-            let p = [at[0], at[1]];
-            if self.outcome == Outcome::ModeSwitch {
-                // decided by an earlier one: the rest may extend the deciding crack
-                self.follow_crack(p);
-                continue;
-            }
-            let d_tip = libm::hypot(p[0] - self.tip[0], p[1] - self.tip[1]);
-            let d_notch = libm::hypot(p[0] - self.origin[0], p[1] - self.origin[1]);
-            if let Some(id) = self.linked(p) {
-                self.grow_crack(id, p, tc);
-            } else if d_tip <= self.params.near && d_tip < d_notch {
-                self.start_crack(tc, at);
+        while let Some(e) = self.tip_events.pop_front() {
+            if t - e.time <= w {
+                self.on_event(&e);
             }
         }
     }
@@ -429,12 +412,8 @@ impl BandTracker {
         // only this crack's events are kept and followed; its reach over them
         self.crack.retain(|&(_, cid)| cid == id);
         self.crack_far = None;
-        let from = k.tip;
-        for &(c, _) in self.crack.iter() {
-            let d = libm::hypot(c[0] - from[0], c[1] - from[1]);
-            if self.crack_far.is_none_or(|(far, _)| d > far) {
-                self.crack_far = Some((d, c));
-            }
+        for i in 0..self.crack.len() {
+            self.reach_to(self.crack[i].0);
         }
         self.cleavage_angle = self.crack_angle();
     }
@@ -449,6 +428,11 @@ impl BandTracker {
             return;
         };
         let _ = self.crack.push((p, id));
+        self.reach_to(p);
+    }
+
+    /// The deciding crack's reach from the band tip it started at, extended to `p`.
+    fn reach_to(&mut self, p: [f64; 2]) {
         let d = libm::hypot(p[0] - self.crack_from[0], p[1] - self.crack_from[1]);
         if self.crack_far.is_none_or(|(far, _)| d > far) {
             self.crack_far = Some((d, p));
