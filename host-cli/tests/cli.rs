@@ -368,65 +368,39 @@ fn bad_input_is_a_clear_error() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(want), "{args:?}: {err}");
     }
-    // `classify` on a directory that is not a run, or with a broken history
+    // `classify` on a directory that is not a run, or with a broken history: exit 2 and a
+    // message with every one of `want`
     let run = d.join("not-a-run");
     std::fs::create_dir_all(&run).unwrap();
-    let classify = |extra: &[&str]| {
+    let fails = |extra: &[&str], want: &[&str]| {
         let o = bin()
             .arg("classify")
             .arg(&run)
             .args(extra)
             .output()
             .unwrap();
-        (
-            o.status.code(),
-            String::from_utf8_lossy(&o.stderr).to_string(),
-        )
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(want.iter().all(|w| err.contains(w)), "{want:?}: {err}");
     };
-    let (code, err) = classify(&[]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("case.toml"), "{err}");
-    std::fs::write(run.join("case.toml"), &good).unwrap();
-    std::fs::write(
-        run.join("events.csv"),
-        "time_us,kind,point,x_mm,y_mm,z_mm\n",
-    )
-    .unwrap();
-    std::fs::write(run.join("history.csv"), "time_us,band_cells\n0,0\n").unwrap();
-    let (code, err) = classify(&[]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("history.csv") && err.contains("band_length_mm"),
-        "{err}"
-    );
-    std::fs::write(
-        run.join("history.csv"),
+    let write = |name: &str, text: &str| std::fs::write(run.join(name), text).unwrap();
+    fails(&[], &["case.toml"]);
+    write("case.toml", &good);
+    write("events.csv", "time_us,kind,point,x_mm,y_mm,z_mm\n");
+    write("history.csv", "time_us,band_cells\n0,0\n");
+    fails(&[], &["history.csv", "band_length_mm"]);
+    write(
+        "history.csv",
         "time_us,band_cells,band_length_mm,tip_x_mm,tip_y_mm,peak_temperature_K\n0,0,0,5,x,293\n",
-    )
-    .unwrap();
-    let (code, err) = classify(&[]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("history.csv:2") && err.contains("`x`"),
-        "{err}"
     );
-    let (code, err) = classify(&["--grow=-1mm"]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("--grow"), "{err}");
-    let (code, err) = classify(&["--near", "0"]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("--near"), "{err}");
-    std::fs::write(
-        run.join("events.csv"),
+    fails(&[], &["history.csv:2", "`x`"]);
+    fails(&["--grow=-1mm"], &["--grow"]);
+    fails(&["--near", "0"], &["--near"]);
+    write(
+        "events.csv",
         "time_us,kind,point,x_mm,y_mm,z_mm\n1.0,cleavage,3,nan,1,0\n",
-    )
-    .unwrap();
-    let (code, err) = classify(&[]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("events.csv:2") && err.contains("not finite"),
-        "{err}"
     );
+    fails(&[], &["events.csv:2", "not finite"]);
     // a spacing too fine for the machine's memory: a clear error with the size, no attempt
     let o = bin()
         .args(["run", "zrr", "--spacing", "0.01mm", "-q", "--out-dir"])

@@ -1,8 +1,7 @@
 //! The failure-mode classifier on synthetic histories (the tracker's rules, physics.md §10).
 
 use shearband_core::presets::{preset, PresetOptions};
-use shearband_core::{BandTracker, Event, EventKind, Outcome, Scene, Sim};
-use shearband_host::Buffers;
+use shearband_core::{BandTracker, Event, EventKind, Outcome, Scene};
 
 fn cleavage(t: f64, x: f64, y: f64) -> Event {
     Event {
@@ -13,23 +12,34 @@ fn cleavage(t: f64, x: f64, y: f64) -> Event {
     }
 }
 
-fn with_tracker(f: impl FnOnce(&mut BandTracker)) {
-    let scene = Scene::new_checked(
-        preset(
-            "zrr",
-            PresetOptions {
-                spacing: Some(2e-3),
-                ..Default::default()
-            },
-        )
-        .unwrap(),
+/// A tracker with the default settings on the `zrr` plate at `spacing` (cracks link within
+/// 4 spacings).
+fn tracker(spacing: f64) -> BandTracker {
+    let spec = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(spacing),
+            ..Default::default()
+        },
     )
     .unwrap();
-    let mut b = Buffers::for_scene(&scene);
-    let sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-    let mut tr = BandTracker::new(&sim, Default::default());
+    let t0 = spec.material.t0;
+    let tr = BandTracker::for_scene(&Scene::new_checked(spec).unwrap(), t0, Default::default());
     assert_eq!(tr.origin, [50e-3, 50e-3]);
-    f(&mut tr);
+    tr
+}
+
+/// On the 2 mm plate (links within 8 mm).
+fn with_tracker(f: impl FnOnce(&mut BandTracker)) {
+    f(&mut tracker(2e-3));
+}
+
+/// A 12 mm band from 15 µs, arrested at 55 µs with its tip at (62, 49) mm.
+fn arrested_at_12_mm(tr: &mut BandTracker) {
+    tr.initiation = Some(15e-6);
+    tr.length = 12e-3;
+    tr.tip = [62e-3, 49e-3];
+    tr.arrest = Some((55e-6, 12e-3));
 }
 
 #[test]
@@ -168,23 +178,10 @@ fn a_crack_the_band_runs_past_is_not_the_mode_switch() {
 #[test]
 fn a_growing_crack_makes_room_when_the_store_is_full() {
     let us = 1e-6;
-    let scene = Scene::new_checked(
-        preset(
-            "zrr",
-            PresetOptions {
-                spacing: Some(0.5e-3),
-                ..Default::default()
-            },
-        )
-        .unwrap(),
-    )
-    .unwrap();
+    // on the 0.5 mm plate (links within 2 mm)
     let fresh = || {
-        let mut tr = BandTracker::for_scene(&scene, 293.0, Default::default());
-        tr.initiation = Some(15e-6);
-        tr.length = 12e-3;
-        tr.tip = [62e-3, 49e-3];
-        tr.arrest = Some((55e-6, 12e-3));
+        let mut tr = tracker(0.5e-3);
+        arrested_at_12_mm(&mut tr);
         tr
     };
     // crack A: `m` cells in a 0.75 mm square 1.5 mm behind the tip (it grows ~1 mm, < 2 mm)
@@ -233,22 +230,8 @@ fn a_growing_crack_makes_room_when_the_store_is_full() {
 #[test]
 fn of_two_cracks_the_one_that_grows_decides() {
     let us = 1e-6;
-    let scene = Scene::new_checked(
-        preset(
-            "zrr",
-            PresetOptions {
-                spacing: Some(0.5e-3),
-                ..Default::default()
-            },
-        )
-        .unwrap(),
-    )
-    .unwrap();
-    let mut tr = BandTracker::for_scene(&scene, 293.0, Default::default());
-    tr.initiation = Some(15e-6);
-    tr.length = 12e-3;
-    tr.tip = [62e-3, 49e-3];
-    tr.arrest = Some((55e-6, 12e-3));
+    let mut tr = tracker(0.5e-3);
+    arrested_at_12_mm(&mut tr);
     // crack A, 1.5 mm behind the tip, grows 0.4 mm
     tr.on_event(&cleavage(60.0 * us, 60.5e-3, 49e-3));
     tr.on_event(&cleavage(60.1 * us, 60.5e-3, 49.4e-3));
