@@ -110,6 +110,9 @@ pub enum Quantity {
     Energy,
     /// A Gauss point's temperature exceeds the limit (the value; see `sim::T_LIMIT`).
     Temperature,
+    /// A boundary group's projection system `C M⁻¹ Cᵀ` could not be factored with the masses
+    /// the host supplied (the index is the group; a split run factors it at its first step).
+    Boundary,
 }
 
 /// Why a step stopped. The state is left as it was at the failing stage, so what was
@@ -139,6 +142,7 @@ impl core::fmt::Display for StepError {
             Quantity::Velocity => "runaway velocity (unstable) at particle",
             Quantity::Energy => "energy balance lost (unstable); fastest particle",
             Quantity::Temperature => "non-physical temperature (local runaway) at Gauss point",
+            Quantity::Boundary => "singular boundary projection (check the masses) in group",
         };
         write!(
             f,

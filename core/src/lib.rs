@@ -50,7 +50,7 @@ pub use part::{Part, Share};
 pub use plan::Plan;
 pub use rk::Basis;
 pub use scene::{
-    After, Boundary, Collocation, Face, KernelParams, Refine, Scene, SceneSpec, Shape, Slot,
-    SpecError,
+    After, Boundary, Collocation, Enforcement, Face, KernelParams, Refine, Scene, SceneSpec, Shape,
+    Slot, SpecError,
 };
 pub use sim::{Energy, PathCounts, Sim};

@@ -173,7 +173,7 @@ impl Plan {
         let n = self.particles as usize;
         let q = self.qpoints as usize;
         let d = self.dim as usize;
-        let per_particle = 3 + 1 + 4 * d; // x0, mass, d, v, a, summed forces
+        let per_particle = 3 + 2 + 4 * d; // x0, mass, constraint scratch, d, v, a, summed forces
         let per_qp = 3 + 1 + 6 + 4 + 1 + d * d + if self.backstress { 6 } else { 0 };
         n * per_particle
             + q * per_qp

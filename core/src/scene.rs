@@ -166,6 +166,26 @@ impl Boundary {
     }
 }
 
+/// How the velocity constraints correct the velocities after the kick.
+///
+/// The constraints are `C v = v̄` with `C_{JI} = Φ_I(X_J)` at the collocation points `X_J`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Enforcement {
+    /// The lumped-mass projection `v ← v + M⁻¹ Cᵀ μ`, `(C M⁻¹ Cᵀ) μ = v̄ − C v` (default): the
+    /// smallest change in kinetic-energy norm that meets the constraints, i.e. a Lagrange
+    /// multiplier whose reaction `Cᵀ μ` reaches every particle whose shape function is non-zero
+    /// at a collocation point, as the traction on the face does. A roller then holds uniaxial
+    /// strain exactly (no layer next to it: docs/validation.md, "Roller faces").
+    Projection,
+    /// Only the constrained (first-layer) particles take the correction: solve
+    /// `Σ_{J∈B} Φ_J(X_I) v_J = v̄ − Σ_{J∉B} Φ_J(X_I) v_J` for `v_B` (the transformation method
+    /// as coded before 2026-12-16; the runs in docs/validation.md dated before then used it).
+    /// The second-layer particles, whose shape functions also reach the face, get no share of
+    /// the reaction, so a roller lets them move: τ_xx is 8 % low in the two cells next to the
+    /// plane wave's roller faces at 1 mm.
+    BoundaryRows,
+}
+
 /// Discretisation parameters of the reproducing kernel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KernelParams {
@@ -176,6 +196,8 @@ pub struct KernelParams {
     pub basis: Basis,
     /// Collocation points of the velocity constraints. Default [`Collocation::Face`].
     pub collocation: Collocation,
+    /// How the constraints correct the velocities. Default [`Enforcement::Projection`].
+    pub enforcement: Enforcement,
 }
 
 impl Default for KernelParams {
@@ -184,6 +206,7 @@ impl Default for KernelParams {
             dilation: 1.1,
             basis: Basis::Linear,
             collocation: Collocation::Face,
+            enforcement: Enforcement::Projection,
         }
     }
 }
@@ -863,11 +886,12 @@ impl Scene {
     }
 
     /// Upper bound on the half-bandwidth of boundary group `b`'s block in its row order:
-    /// rows `r` and `c` can only couple when their sites are within the kernel reach.
+    /// rows `r` and `c` can only couple when their sites are within twice the kernel reach
+    /// (the projection's `C M⁻¹ Cᵀ` couples two collocation points that share a particle).
     pub fn boundary_band(&self, b: &Boundary) -> u32 {
         let o_ax = b.face.other_axis();
         let n_in = self.cells[o_ax];
-        let reach = libm::ceil(2.0 * self.spec.kernel.dilation + 2.0 * self.spec.jitter) as u32 + 1;
+        let reach = libm::ceil(4.0 * self.spec.kernel.dilation + 4.0 * self.spec.jitter) as u32 + 1;
         (reach + 1) * n_in + reach
     }
 

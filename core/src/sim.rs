@@ -26,7 +26,7 @@ use crate::material::{self, Material, Path, Phase, PointState, Transition};
 use crate::part::{self, Share, CELL, LOCAL};
 use crate::plan::Plan;
 use crate::rk::shape_functions;
-use crate::scene::{Scene, MAX_BOUNDARIES};
+use crate::scene::{Enforcement, Scene, MAX_BOUNDARIES};
 
 /// Widest neighbour table the set-up supports (the per-point scratch is on the stack).
 pub const MAX_WIDTH: usize = 512;
@@ -120,6 +120,8 @@ pub struct Sim<'a> {
     pub(crate) disp: &'a mut [f64],
     pub(crate) vel: &'a mut [f64],
     pub(crate) acc: &'a mut [f64],
+    /// Velocity corrections of the boundary projection (NaN between uses).
+    pub(crate) dv: &'a mut [f64],
     /// Internal forces summed by the fused point stage before they become `acc` (so a step
     /// that fails in the point stage leaves `acc` as it was, as the gather does), at the
     /// particles' slots `f_slot`.
@@ -173,6 +175,9 @@ pub struct Sim<'a> {
     pub(crate) bc_group_row: [u32; MAX_BOUNDARIES + 1],
     pub(crate) bc_group_lu: [usize; MAX_BOUNDARIES + 1],
     pub(crate) bc_shared: bool,
+    /// Whether the projection systems `C M⁻¹ Cᵀ` of the boundary groups are factored with the
+    /// final masses ([`Enforcement::Projection`]; a split run's ghosts get theirs after set-up).
+    bc_factored: bool,
     pub(crate) qp_chunks: heapless::Vec<u32, { QP_CHUNKS + 1 }>,
     /// The chunks of `qp_chunks` with the part's own points, `[first, end)` (all of them in
     /// a single-process run); the others are halo points.
@@ -264,6 +269,7 @@ impl<'a> Sim<'a> {
             w_ext: 0.0,
             x0: cf.take(3 * n),
             mass: cf.take(n),
+            dv: cf.take(n),
             disp: cf.take(dim * n),
             vel: cf.take(dim * n),
             acc: cf.take(dim * n),
@@ -307,6 +313,7 @@ impl<'a> Sim<'a> {
             bc_group_row: [0; MAX_BOUNDARIES + 1],
             bc_group_lu: [0; MAX_BOUNDARIES + 1],
             bc_shared: false,
+            bc_factored: false,
             qp_chunks: heapless::Vec::new(),
             p_chunks: heapless::Vec::new(),
             events: heapless::Deque::new(),
@@ -517,12 +524,14 @@ impl<'a> Sim<'a> {
         self.work.fill(0.0);
         self.dissip.fill(0.0);
         self.pw.fill(0.0);
+        self.dv.fill(f64::NAN);
         // Boundary groups: rows Φ_J(X_I) and the dense LU of the in-group block.
         let mut row = 0usize;
         let mut ent = 0usize;
         let mut lu_off = 0usize;
         self.bc_row_off[0] = 0;
         let groups = self.scene.spec().boundaries.clone();
+        let project = self.scene.spec().kernel.enforcement == Enforcement::Projection;
         for (g, b) in groups.iter().enumerate() {
             self.bc_group_row[g] = row as u32;
             self.bc_group_lu[g] = lu_off;
@@ -585,7 +594,7 @@ impl<'a> Sim<'a> {
                 }
                 self.bc_row_off[r0 + r + 1] = ent as u32;
             }
-            if !band_factor(lu, nb, bw) {
+            if !project && !band_factor(lu, nb, bw) {
                 return Err(BuildError::Boundary { group: g as u32 });
             }
             lu_off += nb * wd;
@@ -594,6 +603,12 @@ impl<'a> Sim<'a> {
         self.bc_group_row[ng] = row as u32;
         self.bc_group_lu[ng] = lu_off;
         self.bc_shared = self.boundaries_coupled();
+        // a part's ghost masses are partial sums until the host writes them (`masses_mut`)
+        if project && whole {
+            self.factor_projection()
+                .map_err(|g| BuildError::Boundary { group: g })?;
+            self.bc_factored = true;
+        }
         // Executor chunks: Gauss-point chunks end on a cell boundary (cell erosion stays in a
         // chunk). The own points and particles get up to MAX_CHUNKS chunks each (all of them
         // in a single-process run), a part's halo points before and after its own ones up to
@@ -814,6 +829,7 @@ impl<'a> Sim<'a> {
     /// Mutable lumped masses: a distributed host writes its ghosts' from their owners once
     /// after set-up (their local sums miss the points only the owner has).
     pub fn masses_mut(&mut self) -> &mut [f64] {
+        self.bc_factored = false;
         self.mass
     }
 
@@ -1129,14 +1145,19 @@ impl<'a> Sim<'a> {
         &self.phase[q0..q1]
     }
 
-    /// Whether two boundary groups of the same velocity component are coupled: one holds a
-    /// particle of the other, or one's collocation rows reach a particle of the other. Only
+    /// Whether two boundary groups of the same velocity component are coupled: with
+    /// [`Enforcement::Projection`], their collocation rows share a particle; with
+    /// [`Enforcement::BoundaryRows`], one holds a particle of the other, or one's collocation
+    /// rows reach a particle of the other. Only
     /// then does one group's solve change another's right-hand side, and
     /// [`Sim::apply_boundaries`] iterates; uncoupled groups (the plane wave's opposite roller
     /// faces) are exact after one pass, so further passes would repeat the same numbers.
     /// Uses `scratch` as a per-particle mark (free during set-up).
-    /// A part of a split run keeps the rule "any two groups of one component" (it sees only
-    /// its own rows, and every part must iterate as the whole scene does).
+    /// Every part of a split run holds all rows of every group (their particles are its
+    /// ghosts), so it finds what the whole scene finds for the projection, which must be the
+    /// same: a second pass moves velocities by round-off. With boundary rows a part keeps
+    /// the rule "any two groups of one component" (a repeated pass of that solve reproduces
+    /// its bits).
     fn boundaries_coupled(&mut self) -> bool {
         let groups = self.scene.spec().boundaries.clone();
         let n = self.mass.len();
@@ -1145,6 +1166,32 @@ impl<'a> Sim<'a> {
                 .filter(|&g| groups[g].component == comp)
                 .collect();
             if same.len() < 2 {
+                continue;
+            }
+            if self.scene.spec().kernel.enforcement == Enforcement::Projection {
+                // a group's correction moves every particle of its rows, and its residual
+                // reads them all: coupled when two groups' rows share a particle
+                let mark = &mut self.scratch[..n];
+                mark.fill(0);
+                for &g in same.iter() {
+                    let tag = g as u32 + 1;
+                    let (r0, r1) = (
+                        self.bc_group_row[g] as usize,
+                        self.bc_group_row[g + 1] as usize,
+                    );
+                    for e in self.bc_row_off[r0] as usize..self.bc_row_off[r1] as usize {
+                        let code = self.bc_nbr[e];
+                        let p = if code & IN_GROUP != 0 {
+                            self.bc_list[r0 + (code & !IN_GROUP) as usize] as usize
+                        } else {
+                            code as usize
+                        };
+                        if mark[p] != 0 && mark[p] != tag {
+                            return true;
+                        }
+                        mark[p] = tag;
+                    }
+                }
                 continue;
             }
             if self.plan.has_maps() {
@@ -1177,9 +1224,85 @@ impl<'a> Sim<'a> {
         false
     }
 
-    /// Enforce the velocity constraints at time `t` (transformation method): for each active
-    /// group, solve `Σ_{J∈B} Φ_J(X_I) v_J = v̄(t) − Σ_{J∉B} Φ_J(X_I) v_J` for `v_B`.
-    fn apply_boundaries(&mut self, t: f64, dt: f64) {
+    /// Particle of entry `e` of a boundary row of the group whose rows start at `r0`.
+    #[inline]
+    fn bc_particle(&self, r0: usize, e: usize) -> usize {
+        let code = self.bc_nbr[e];
+        if code & IN_GROUP != 0 {
+            self.bc_list[r0 + (code & !IN_GROUP) as usize] as usize
+        } else {
+            code as usize
+        }
+    }
+
+    /// Factor every group's projection system `A = C M⁻¹ Cᵀ` ([`Enforcement::Projection`]),
+    /// banded in the group's row order: `A_{rs} = Σ_I Φ_I(X_r) Φ_I(X_s) / m_I`, over the
+    /// particles the two rows share. `Err(group)` if one is not positive definite (a
+    /// rank-deficient `C` or a non-positive mass).
+    fn factor_projection(&mut self) -> Result<(), u32> {
+        let ng = self.scene.spec().boundaries.len();
+        for g in 0..ng {
+            let (r0, r1) = (
+                self.bc_group_row[g] as usize,
+                self.bc_group_row[g + 1] as usize,
+            );
+            let nb = r1 - r0;
+            let bw = self.plan.bc_band[g] as usize;
+            let wd = 2 * bw + 1;
+            let off = self.bc_group_lu[g];
+            for r in 0..nb {
+                for k in 0..wd {
+                    let mut a = 0.0;
+                    if let Some(c) = (r + k).checked_sub(bw).filter(|&c| c < nb) {
+                        let rows = |r: usize| {
+                            self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize
+                        };
+                        for e in rows(r) {
+                            let p = self.bc_particle(r0, e);
+                            for f in rows(c) {
+                                if self.bc_particle(r0, f) == p {
+                                    a += self.bc_phi[e] * self.bc_phi[f] / self.mass[p];
+                                }
+                            }
+                        }
+                    }
+                    self.bc_lu[off + r * wd + k] = a;
+                }
+            }
+            if !band_factor(&mut self.bc_lu[off..off + nb * wd], nb, bw) {
+                return Err(g as u32);
+            }
+        }
+        Ok(())
+    }
+
+    /// Enforce the velocity constraints `C v = v̄(t)` at time `t` as the scene's
+    /// [`Enforcement`] says.
+    fn apply_boundaries(&mut self, t: f64, dt: f64) -> Result<(), StepError> {
+        if self.scene.spec().kernel.enforcement == Enforcement::BoundaryRows {
+            self.apply_rows(t, dt);
+            return Ok(());
+        }
+        if !self.bc_factored {
+            if let Err(g) = self.factor_projection() {
+                return Err(StepError {
+                    step: self.step,
+                    time: self.time,
+                    quantity: Quantity::Boundary,
+                    index: g,
+                    at: [0.0; 3],
+                    value: f64::NAN,
+                });
+            }
+            self.bc_factored = true;
+        }
+        self.apply_projection(t, dt);
+        Ok(())
+    }
+
+    /// [`Enforcement::BoundaryRows`]: for each active group, solve
+    /// `Σ_{J∈B} Φ_J(X_I) v_J = v̄(t) − Σ_{J∉B} Φ_J(X_I) v_J` for `v_B`.
+    fn apply_rows(&mut self, t: f64, dt: f64) {
         let ng = self.scene.spec().boundaries.len();
         let sweeps = self.boundary_sweeps();
         for _ in 0..sweeps {
@@ -1222,6 +1345,62 @@ impl<'a> Sim<'a> {
         }
     }
 
+    fn apply_projection(&mut self, t: f64, dt: f64) {
+        let ng = self.scene.spec().boundaries.len();
+        let sweeps = self.boundary_sweeps();
+        for _ in 0..sweeps {
+            for g in 0..ng {
+                let b = self.scene.spec().boundaries[g];
+                let Some(vbar) = b.velocity(t) else { continue };
+                let c = b.component as usize;
+                let (r0, r1) = (
+                    self.bc_group_row[g] as usize,
+                    self.bc_group_row[g + 1] as usize,
+                );
+                let nb = r1 - r0;
+                for r in 0..nb {
+                    let mut s = vbar;
+                    for e in self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize
+                    {
+                        let p = self.bc_particle(r0, e);
+                        s -= self.bc_phi[e] * self.vel[p * self.dim + c];
+                    }
+                    self.bc_rhs[r] = s;
+                }
+                let bw = self.plan.bc_band[g] as usize;
+                let lu = &self.bc_lu[self.bc_group_lu[g]..self.bc_group_lu[g] + nb * (2 * bw + 1)];
+                band_solve(lu, nb, bw, &mut self.bc_rhs[..nb]);
+                let (e0, e1) = (self.bc_row_off[r0] as usize, self.bc_row_off[r1] as usize);
+                for e in e0..e1 {
+                    let p = self.bc_particle(r0, e);
+                    self.dv[p] = 0.0;
+                }
+                for r in 0..nb {
+                    let mu = self.bc_rhs[r];
+                    for e in self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize
+                    {
+                        let p = self.bc_particle(r0, e);
+                        self.dv[p] += self.bc_phi[e] * mu / self.mass[p];
+                    }
+                }
+                for e in e0..e1 {
+                    let p = self.bc_particle(r0, e);
+                    let dv = self.dv[p];
+                    if dv.is_nan() {
+                        continue;
+                    }
+                    let i = p * self.dim + c;
+                    let old = self.vel[i];
+                    let new = old + dv;
+                    let before_kick = old - dt * self.acc[i];
+                    self.w_ext += self.mass[p] * (new - old) * 0.5 * (new + before_kick);
+                    self.vel[i] = new;
+                    self.dv[p] = f64::NAN;
+                }
+            }
+        }
+    }
+
     /// Advance one step with the serial executor.
     pub fn step(&mut self) -> Result<(), StepError> {
         self.step_with(&crate::exec::Serial)
@@ -1257,9 +1436,11 @@ impl<'a> Sim<'a> {
         for i in 0..self.vel.len() {
             self.vel[i] += dt * self.acc[i];
         }
-        self.apply_boundaries(self.time + 0.5 * dt, dt);
-        let mut bad_v = None;
+        let mut bad_v = self.apply_boundaries(self.time + 0.5 * dt, dt).err();
         for i in 0..self.vel.len() {
+            if bad_v.is_some() {
+                break;
+            }
             let v = self.vel[i];
             if !(libm::fabs(v) <= self.v_limit) {
                 let p = i / dim;

@@ -4,7 +4,8 @@
 use serde::{Deserialize, Serialize};
 use shearband_core::material::Model;
 use shearband_core::{
-    After, Basis, Boundary, Collocation, Face, KernelParams, Material, SceneSpec, Shape, Slot,
+    After, Basis, Boundary, Collocation, Enforcement, Face, KernelParams, Material, SceneSpec,
+    Shape, Slot,
 };
 
 /// A case file.
@@ -74,6 +75,13 @@ pub struct KernelFile {
     pub basis: String,
     /// `face` or `particles`.
     pub collocation: String,
+    /// `projection` (default) or `boundary-rows` (the constraint solve before 2026-12-16).
+    #[serde(default = "default_enforcement")]
+    pub enforcement: String,
+}
+
+fn default_enforcement() -> String {
+    "projection".into()
 }
 
 impl Default for KernelFile {
@@ -94,6 +102,11 @@ impl From<&KernelParams> for KernelFile {
             collocation: match k.collocation {
                 Collocation::Face => "face",
                 Collocation::Particles => "particles",
+            }
+            .into(),
+            enforcement: match k.enforcement {
+                Enforcement::Projection => "projection",
+                Enforcement::BoundaryRows => "boundary-rows",
             }
             .into(),
         }
@@ -493,6 +506,14 @@ impl CaseFile {
                 &[
                     ("face", Collocation::Face),
                     ("particles", Collocation::Particles),
+                ],
+            )?,
+            enforcement: pick(
+                "kernel.enforcement",
+                &self.kernel.enforcement,
+                &[
+                    ("projection", Enforcement::Projection),
+                    ("boundary-rows", Enforcement::BoundaryRows),
                 ],
             )?,
         };

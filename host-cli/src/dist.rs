@@ -205,6 +205,7 @@ fn quantity_code(q: Quantity) -> f64 {
         Quantity::Velocity => 3.0,
         Quantity::Energy => 4.0,
         Quantity::Temperature => 5.0,
+        Quantity::Boundary => 6.0,
     }
 }
 
@@ -215,14 +216,15 @@ fn quantity_of(c: f64) -> Quantity {
         2 => Quantity::Jacobian,
         3 => Quantity::Velocity,
         4 => Quantity::Energy,
-        _ => Quantity::Temperature,
+        5 => Quantity::Temperature,
+        _ => Quantity::Boundary,
     }
 }
 
 /// Where in the step an error arises (the single-process step stops at the first).
 fn stage(q: Quantity) -> f64 {
     match q {
-        Quantity::Velocity => 0.0,
+        Quantity::Velocity | Quantity::Boundary => 0.0,
         Quantity::Acceleration => 2.0,
         Quantity::Energy => 3.0,
         _ => 1.0, // the Gauss-point stage

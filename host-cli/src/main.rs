@@ -87,6 +87,11 @@ struct CaseArgs {
     /// the projectile separating, physics.md §10.
     #[arg(long)]
     release: bool,
+    /// How the velocity constraints correct the velocities: `projection` (the default, a
+    /// lumped-mass Lagrange multiplier) or `boundary-rows` (only the first particle layer is
+    /// corrected: the solve before 2026-12-16, for reproducing older runs).
+    #[arg(long, value_parser = ["projection", "boundary-rows"])]
+    enforcement: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -365,6 +370,13 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
     }
     if let Some(e) = end {
         spec.end_time = e;
+    }
+    match c.enforcement.as_deref() {
+        Some("boundary-rows") => {
+            spec.kernel.enforcement = shearband_core::Enforcement::BoundaryRows
+        }
+        Some(_) => spec.kernel.enforcement = shearband_core::Enforcement::Projection,
+        None => {}
     }
     shearband_core::Scene::new_checked(spec.clone())
         .map_err(|e| bad(format!("{}: {e}", c.case)))?;

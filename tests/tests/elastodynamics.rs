@@ -86,6 +86,64 @@ fn plane_wave_front_plateau_and_lateral_ratio() {
     }
 }
 
+/// Mean `τ_xx` over `10 ≤ X ≤ 50 mm` of the Gauss points in the first cell row next to the
+/// bottom roller and of those in the middle of the strip (`8 ≤ Y ≤ 12 mm`), at 12 µs.
+fn roller_layer(spec: SceneSpec) -> (f64, f64) {
+    run(spec, |sim| {
+        run_until(sim, 12e-6);
+        let h = sim.scene().spec().spacing;
+        let (xq, t) = (sim.qp_positions(), sim.stress());
+        let (mut wall, mut nw, mut mid, mut nm) = (0.0, 0, 0.0, 0);
+        for q in 0..sim.qpoints() {
+            let (x, y) = (xq[3 * q], xq[3 * q + 1]);
+            if !(0.010..=0.050).contains(&x) {
+                continue;
+            }
+            if y < h {
+                wall += t[6 * q];
+                nw += 1;
+            } else if (0.008..=0.012).contains(&y) {
+                mid += t[6 * q];
+                nm += 1;
+            }
+        }
+        (wall / nw as f64, mid / nm as f64)
+    })
+}
+
+/// Uniaxial strain does not depend on Y, so the cells next to a roller must carry the same
+/// `τ_xx` as the middle of the strip. The lumped-mass projection (the default enforcement)
+/// gives the second-layer particles, whose shape functions reach the face, their share of the
+/// roller's reaction, and the first cell row matches the middle to 0.2 % at 1 mm (the rows
+/// share the same dispersive ringing along X, so their means differ by far less than its
+/// ±5 %). The 1 % tolerance separates it from the first-layer-only solve, whose second layer
+/// drifts sideways and leaves that row 8 % low; the test checks that it still does, so it
+/// cannot pass by accident.
+#[test]
+fn roller_faces_hold_uniaxial_strain_to_the_wall() {
+    let spec = preset("plane-wave", PresetOptions::default()).unwrap();
+    let (wall, mid) = roller_layer(spec.clone());
+    eprintln!(
+        "projection: wall row {wall:.4e}, middle {mid:.4e} ({:+.3} %)",
+        100.0 * (wall / mid - 1.0)
+    );
+    assert!(
+        (wall / mid - 1.0).abs() < 0.01,
+        "wall row {wall} vs middle {mid}"
+    );
+    let mut rows = spec;
+    rows.kernel.enforcement = shearband_core::Enforcement::BoundaryRows;
+    let (wall, mid) = roller_layer(rows);
+    eprintln!(
+        "boundary rows: wall row {wall:.4e}, middle {mid:.4e} ({:+.3} %)",
+        100.0 * (wall / mid - 1.0)
+    );
+    assert!(
+        wall / mid - 1.0 < -0.05,
+        "boundary-rows wall row {wall} vs middle {mid}"
+    );
+}
+
 /// Error of the y-averaged σ_xx against the d'Alembert solution for a sin² velocity pulse,
 /// in the L2 norm over 0 ≤ X ≤ 90 mm, relative to the pulse amplitude.
 fn pulse_error(dx: f64) -> (f64, usize, u64) {

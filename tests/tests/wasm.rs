@@ -2,6 +2,7 @@
 //! headless Chromium giving the native outcome. `scripts/test-all.sh` installs wasm-bindgen-cli,
 //! Debian's chromium and the node tools; this test builds the packages itself.
 
+use shearband_tests::cases::{BLOCK3D, CLEAVE, TINY_PLANE_WAVE, ZRR33};
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
@@ -51,42 +52,10 @@ fn wasm_under_node_gives_the_native_bits() {
     // path, and the 3D block.
     type Case = (&'static str, f64, f64, u32, f64, u8, (u64, u64));
     let cases: [Case; 4] = [
-        (
-            "plane-wave",
-            10.0,
-            4.0,
-            20,
-            0.0,
-            2,
-            (6753, 0x9e5b_5e86_e990_73ad),
-        ),
-        (
-            "zrr",
-            33.0,
-            2.0,
-            300,
-            0.0,
-            2,
-            (135003, 0x36c5_fb84_73fc_3d1b),
-        ),
-        (
-            "smoke",
-            60.0,
-            1.0,
-            35,
-            2.5e9,
-            2,
-            (5415, 0x1ee0_3081_9e52_e0e6),
-        ),
-        (
-            "plane-wave",
-            10.0,
-            4.0,
-            10,
-            0.0,
-            3,
-            (52503, 0x1dd6_678f_62c5_0e27),
-        ),
+        ("plane-wave", 10.0, 4.0, 20, 0.0, 2, TINY_PLANE_WAVE),
+        ("zrr", 33.0, 2.0, 300, 0.0, 2, ZRR33),
+        ("smoke", 60.0, 1.0, 35, 2.5e9, 2, CLEAVE),
+        ("plane-wave", 10.0, 4.0, 10, 0.0, 3, BLOCK3D),
     ];
     for (preset, v, dx, steps, scr, dim, pinned) in cases {
         let want = format!("{} {:016x}", pinned.0, pinned.1);
