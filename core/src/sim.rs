@@ -1236,11 +1236,14 @@ impl<'a> Sim<'a> {
     }
 
     /// Factor every group's projection system `A = C M⁻¹ Cᵀ` ([`Enforcement::Projection`]),
-    /// banded in the group's row order: `A_{rs} = Σ_I Φ_I(X_r) Φ_I(X_s) / m_I`, over the
-    /// particles the two rows share. `Err(group)` if one is not positive definite (a
-    /// rank-deficient `C` or a non-positive mass).
+    /// banded in the group's row order: `A_{rs} = Σ_I Φ_I(X_s) (Φ_I(X_r) / m_I)`, over the
+    /// particles the two rows share (row `r` is spread over a per-particle array first, so
+    /// each entry costs one multiply-add per row of the band). `Err(group)` if one is not
+    /// positive definite (a rank-deficient `C` or a non-positive mass). Uses `dv` as scratch.
     fn factor_projection(&mut self) -> Result<(), u32> {
         let ng = self.scene.spec().boundaries.len();
+        self.dv.fill(0.0);
+        let mut bad = None;
         for g in 0..ng {
             let (r0, r1) = (
                 self.bc_group_row[g] as usize,
@@ -1250,30 +1253,34 @@ impl<'a> Sim<'a> {
             let bw = self.plan.bc_band[g] as usize;
             let wd = 2 * bw + 1;
             let off = self.bc_group_lu[g];
+            let rows =
+                |r: usize| self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize;
             for r in 0..nb {
+                for e in rows(r) {
+                    let p = self.bc_particle(r0, e);
+                    self.dv[p] = self.bc_phi[e] / self.mass[p];
+                }
                 for k in 0..wd {
                     let mut a = 0.0;
                     if let Some(c) = (r + k).checked_sub(bw).filter(|&c| c < nb) {
-                        let rows = |r: usize| {
-                            self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize
-                        };
-                        for e in rows(r) {
-                            let p = self.bc_particle(r0, e);
-                            for f in rows(c) {
-                                if self.bc_particle(r0, f) == p {
-                                    a += self.bc_phi[e] * self.bc_phi[f] / self.mass[p];
-                                }
-                            }
+                        for f in rows(c) {
+                            a += self.bc_phi[f] * self.dv[self.bc_particle(r0, f)];
                         }
                     }
                     self.bc_lu[off + r * wd + k] = a;
                 }
+                for e in rows(r) {
+                    let p = self.bc_particle(r0, e);
+                    self.dv[p] = 0.0;
+                }
             }
             if !band_factor(&mut self.bc_lu[off..off + nb * wd], nb, bw) {
-                return Err(g as u32);
+                bad = Some(g as u32);
+                break;
             }
         }
-        Ok(())
+        self.dv.fill(f64::NAN);
+        bad.map_or(Ok(()), Err)
     }
 
     /// Enforce the velocity constraints `C v = v̄(t)` at time `t` as the scene's

@@ -7,14 +7,14 @@ pub mod cases {
     use shearband_core::SceneSpec;
 
     /// `plane-wave` at 4 mm spacing, 20 steps: the bare-metal program's case.
-    pub const TINY_PLANE_WAVE: (u64, u64) = (6753, 0xd44e_1828_49dc_e9dd);
+    pub const TINY_PLANE_WAVE: (u64, u64) = (6753, 0x1d1c_cbfd_42c4_bd04);
 
     /// `zrr` at 2 mm, 33 m/s, 300 steps (51 µs): viscoplastic, past band initiation (~42 µs).
-    pub const ZRR33: (u64, u64) = (135003, 0x5c71_abf7_ecbf_a949);
+    pub const ZRR33: (u64, u64) = (135003, 0xfaa4_280c_8d2f_1960);
     /// `smoke` with σ_cr = 2.5 GPa, 35 steps: past cleavage (the erosion path).
-    pub const CLEAVE: (u64, u64) = (5409, 0x1634_6aa0_4352_6288);
+    pub const CLEAVE: (u64, u64) = (5409, 0xba2e_160b_dcfb_c1bc);
     /// `plane-wave` in 3D at 4 mm (a 25 × 5 × 4 block with rollers), 10 steps.
-    pub const BLOCK3D: (u64, u64) = (52503, 0x2e3b_2b86_fef8_161c);
+    pub const BLOCK3D: (u64, u64) = (52503, 0x4a5d_5b30_8d14_ee7d);
 
     /// The zrr case of [`ZRR33`].
     pub fn zrr33() -> SceneSpec {
