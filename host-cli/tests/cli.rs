@@ -332,6 +332,11 @@ fn bad_input_is_a_clear_error() {
             good.replace("spacing_mm = 1.0", "spacing_mm = 4.0"),
             "spacing",
         ),
+        (
+            "enforcement",
+            good.replace("enforcement = \"projection\"", "enforcement = \"rows\""),
+            "kernel.enforcement",
+        ),
     ];
     for (name, text, want) in cases {
         assert_ne!(text, good, "{name}: the edit did not apply");
@@ -355,6 +360,10 @@ fn bad_input_is_a_clear_error() {
         (vec!["check", "smoke", "--spacing=-1mm"], "spacing"),
         (vec!["check", "nonsense"], "presets are"),
         (vec!["check", "smoke", "--dim", "4"], "--dim"),
+        (
+            vec!["check", "smoke", "--enforcement", "lagrange"],
+            "--enforcement",
+        ),
         (vec!["check", "zrr", "--height", "30mm"], "60 mm to 1 m"),
         (
             vec!["check", "kalthoff", "--height", "200mm"],
