@@ -275,6 +275,14 @@ pub struct SceneSpec {
     pub end_time: f64,
     /// Time step as a fraction of `spacing / c_d` (physics.md §10 default 0.5).
     pub dt_safety: f64,
+    /// Linear bulk viscosity coefficient `b₁` (default 0: off, the paper's model has none).
+    /// Under compression (`tr D < 0`) the forces see the extra Kirchhoff stress
+    /// `τ_q = ρ₀ b₁ ℓ c_d (tr D) 1`, with `ℓ` the point's cell size: the linear term of the
+    /// von Neumann-Richtmyer-Landshoff viscosity of explicit codes (LS-DYNA's default
+    /// `b₁` is 0.06). It damps the dispersive ringing behind a step front
+    /// (docs/benchmarks.md), is not part of the stored stress, and its work is counted as
+    /// internal (dissipated) work. The step shrinks by `√(1 + b₁²) − b₁`.
+    pub bulk_viscosity: f64,
     /// Interval between output steps (s).
     pub output_interval: f64,
 }
@@ -468,6 +476,14 @@ impl Scene {
         pos_finite("output_interval", spec.output_interval)?;
         if !(spec.dt_safety.is_finite() && spec.dt_safety > 0.0 && spec.dt_safety <= 2.0) {
             return Err(SpecError::OutOfRange("dt_safety", spec.dt_safety, 0.0, 2.0));
+        }
+        if !(spec.bulk_viscosity >= 0.0 && spec.bulk_viscosity <= 1.0) {
+            return Err(SpecError::OutOfRange(
+                "bulk_viscosity",
+                spec.bulk_viscosity,
+                0.0,
+                1.0,
+            ));
         }
         if !(spec.jitter.is_finite() && (0.0..=0.45).contains(&spec.jitter)) {
             return Err(SpecError::OutOfRange("jitter", spec.jitter, 0.0, 0.45));
@@ -1026,9 +1042,16 @@ impl Scene {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The time step: `dt_safety · h_min / c_d` (physics.md §8.4, §10).
+    /// The time step: `dt_safety · h_min / c_d` (physics.md §8.4, §10), times
+    /// `√(1 + b₁²) − b₁` with a bulk viscosity (the stable step of a damped oscillator).
     pub fn dt(&self) -> f64 {
-        self.spec.dt_safety * self.h_min() / self.spec.material.dilatational_speed()
+        let dt = self.spec.dt_safety * self.h_min() / self.spec.material.dilatational_speed();
+        let b = self.spec.bulk_viscosity;
+        if b > 0.0 {
+            dt * (libm::sqrt(1.0 + b * b) - b)
+        } else {
+            dt
+        }
     }
 }
 

@@ -1486,6 +1486,9 @@ impl<'a> Sim<'a> {
             scene: &self.scene,
             disp: self.disp,
             vel: self.vel,
+            bulk: self.mat.density
+                * self.scene.spec().bulk_viscosity
+                * self.mat.dilatational_speed(),
         };
         let mut chunks: heapless::Vec<QpChunk<'_>, QP_CHUNKS> = heapless::Vec::new();
         {
@@ -1835,6 +1838,8 @@ struct QpCtx<'s> {
     scene: &'s Scene,
     disp: &'s [f64],
     vel: &'s [f64],
+    /// `ρ₀ b₁ c_d` of the bulk viscosity (0: off; see [`crate::SceneSpec::bulk_viscosity`]).
+    bulk: f64,
 }
 
 /// One chunk of Gauss points: the slices it owns and what it reports.
@@ -2132,8 +2137,21 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
         return None;
     }
     store(c, l, &s);
-    // Nominal stress times weight: Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i].
-    let tm = crate::linalg::sym_to_m3(&s.tau);
+    // Nominal stress times weight: Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i], τ with the bulk
+    // viscosity's τ_q = ρ₀ b₁ ℓ c_d (tr D) 1 under compression (not stored; its work is
+    // internal work)
+    let mut tm = crate::linalg::sym_to_m3(&s.tau);
+    if ctx.bulk > 0.0 {
+        let trd = d[0] + d[1] + d[2];
+        if trd < 0.0 {
+            let ell = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h[0];
+            let tq = ctx.bulk * ell * trd;
+            for a in 0..3 {
+                tm[a][a] += tq;
+            }
+            c.work[l] += wq * dt * tq * trd;
+        }
+    }
     let pw = &mut c.pw[l * dim * dim..(l + 1) * dim * dim];
     for j in 0..dim {
         for i in 0..dim {

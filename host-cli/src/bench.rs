@@ -28,14 +28,17 @@ pub struct WaveRow {
     pub plateau_lin_err: f64,
     /// Front position error (m) at 12 µs.
     pub front_err: f64,
+    /// Ringing: standard deviation along X of the y-averaged τ_xx over 10-50 mm, relative
+    /// to its mean (the peer's "plateau std", PEERS.md).
+    pub ringing: f64,
     /// Fraction of the particles whose forces are gathered, not fused into the point stage
     /// (those on the borders of the threads' fusion groups, and any without points).
     pub gathered: f64,
 }
 
 /// `(wall s, steps, particles, bytes per particle, (plateau error, the same against the
-/// linear plateau, front error m), gathered fraction)`.
-type RunStats = (f64, u64, usize, f64, (f64, f64, f64), f64);
+/// linear plateau, front error m, ringing), gathered fraction)`.
+type RunStats = (f64, u64, usize, f64, (f64, f64, f64, f64), f64);
 
 /// Run `spec` (to its end, or for `steps` steps) `repeat` times: the shortest wall, steps,
 /// particles, bytes per particle, and the plane-wave errors (plateau relative, front in m),
@@ -95,7 +98,17 @@ fn build_and_run_with(
     let exact = analysis::plane_wave_shock(&m, 10.0).tau_xx;
     let linear = -m.density * m.dilatational_speed() * 10.0;
     let (sx, _) = analysis::plateau(&sim, 0.010, 0.050);
-    let front = analysis::front(&analysis::profile_xx(&sim), 0.5 * exact).unwrap_or(f64::NAN);
+    let prof = analysis::profile_xx(&sim);
+    let front = analysis::front(&prof, 0.5 * exact).unwrap_or(f64::NAN);
+    let window: Vec<f64> = prof
+        .iter()
+        .filter(|p| (0.010..=0.050).contains(&p.0))
+        .map(|p| p.1)
+        .collect();
+    let cnt = window.len().max(1) as f64;
+    let mean = window.iter().sum::<f64>() / cnt;
+    let var = window.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / cnt;
+    let ringing = var.sqrt() / mean.abs();
     let want = m.dilatational_speed() * (sim.time() - 0.25e-6);
     let parts = sim.particles();
     (
@@ -104,7 +117,7 @@ fn build_and_run_with(
             n,
             parts,
             bytes / parts as f64,
-            (sx / exact - 1.0, sx / linear - 1.0, front - want),
+            (sx / exact - 1.0, sx / linear - 1.0, front - want, ringing),
             gathered as f64 / parts as f64,
         ),
         skipped as f64 / all.max(1) as f64,
@@ -130,11 +143,16 @@ pub fn skip_saving(name: &str, dx: f64, end: f64) -> (f64, f64, f64) {
 
 /// The plane-wave table over spacings, dimensions and thread counts (the shortest wall time
 /// of `repeat` runs each).
-pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize], repeat: usize) -> Vec<WaveRow> {
+pub fn plane_wave(
+    dxs: &[(u8, f64)],
+    threads: &[usize],
+    repeat: usize,
+    bulk_viscosity: f64,
+) -> Vec<WaveRow> {
     let mut rows = Vec::new();
     for &(dim, dx) in dxs {
         for &t in threads {
-            let spec = preset(
+            let mut spec = preset(
                 "plane-wave",
                 PresetOptions {
                     spacing: Some(dx),
@@ -143,7 +161,8 @@ pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize], repeat: usize) -> Vec<Wa
                 },
             )
             .unwrap();
-            let (wall, steps, particles, bpp, (pe, pl, fe), gathered) =
+            spec.bulk_viscosity = bulk_viscosity;
+            let (wall, steps, particles, bpp, (pe, pl, fe, ringing), gathered) =
                 build_and_run(spec, t, None, repeat);
             rows.push(WaveRow {
                 dim,
@@ -156,6 +175,7 @@ pub fn plane_wave(dxs: &[(u8, f64)], threads: &[usize], repeat: usize) -> Vec<Wa
                 plateau_err: pe,
                 plateau_lin_err: pl,
                 front_err: fe,
+                ringing,
                 gathered,
             });
         }

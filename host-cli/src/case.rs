@@ -38,6 +38,9 @@ pub struct CaseFile {
     /// Δt / (h / c_d).
     #[serde(default = "half")]
     pub dt_safety: f64,
+    /// Linear bulk viscosity `b₁` (0 = off, the paper's model; LS-DYNA's default is 0.06).
+    #[serde(default)]
+    pub bulk_viscosity: f64,
     /// Output interval (µs).
     #[serde(default = "one_f")]
     pub output_interval_us: f64,
@@ -316,6 +319,7 @@ impl From<&SceneSpec> for CaseFile {
             seed: s.seed,
             end_time_us: s.end_time / US,
             dt_safety: s.dt_safety,
+            bulk_viscosity: s.bulk_viscosity,
             output_interval_us: s.output_interval / US,
             kernel: KernelFile::from(&s.kernel),
             slots: s
@@ -532,6 +536,7 @@ impl CaseFile {
             material,
             end_time: self.end_time_us * US,
             dt_safety: self.dt_safety,
+            bulk_viscosity: self.bulk_viscosity,
             output_interval: self.output_interval_us * US,
         })
     }

@@ -92,6 +92,10 @@ struct CaseArgs {
     /// corrected: the solve before 2026-12-16, for reproducing older runs).
     #[arg(long, value_parser = ["projection", "boundary-rows"])]
     enforcement: Option<String>,
+    /// Linear bulk viscosity coefficient b1, 0 to 1 (default 0: off, as in the paper's model;
+    /// 0.06 is LS-DYNA's default): damps the ringing behind steep fronts, shortens the step.
+    #[arg(long)]
+    bulk_viscosity: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -371,6 +375,9 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
     if let Some(e) = end {
         spec.end_time = e;
     }
+    if let Some(b) = c.bulk_viscosity {
+        spec.bulk_viscosity = b;
+    }
     match c.enforcement.as_deref() {
         Some("boundary-rows") => {
             spec.kernel.enforcement = shearband_core::Enforcement::BoundaryRows
@@ -424,7 +431,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             if let Some(dx) = peer_case {
                 let dx =
                     parse(&dx, Unit::Length).map_err(|e| Fail(2, format!("--peer-case {e}")))?;
-                let r = &shearband_host::bench::plane_wave(&[(2, dx)], &[1], repeat)[0];
+                let r = &shearband_host::bench::plane_wave(&[(2, dx)], &[1], repeat, 0.0)[0];
                 say!(
                     "{} {} {} {} {}",
                     r.particles,
@@ -923,19 +930,19 @@ fn bench_main(
     if repeat > 1 {
         say!("throughput wall times: the shortest of {repeat} runs of each case");
     }
-    say!("\nplane wave (elastic), t = 12 us: plateau error against the exact finite-strain tau_xx (-rho c_d V (1 - V/4c_d)), front error against c_d t");
-    say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | gathered % | plateau err % | front err mm |");
-    say!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    say!("\nplane wave (elastic), t = 12 us: plateau error against the exact finite-strain tau_xx (-rho c_d V (1 - V/4c_d)), front error against c_d t, ringing = std of the y-averaged tau_xx along X over 10-50 mm / its mean");
+    say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | gathered % | plateau err % | ringing % | front err mm |");
+    say!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut dxs = vec![(2u8, 2e-3), (2, 1e-3), (2, 0.5e-3)];
     if !quick {
         dxs.push((2, 0.25e-3));
         dxs.push((3, 1e-3));
     }
-    let rows = bench::plane_wave(&dxs, threads, repeat);
+    let rows = bench::plane_wave(&dxs, threads, repeat, 0.0);
     for r in &rows {
         let ps = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
         say!(
-            "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} | {:.1} | {:+.3} | {:+.3} |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} | {:.1} | {:+.3} | {:.2} | {:+.3} |",
             r.dim,
             r.dx * 1e3,
             r.particles,
@@ -947,6 +954,25 @@ fn bench_main(
             r.bytes_per_particle,
             100.0 * r.gathered,
             100.0 * r.plateau_err,
+            100.0 * r.ringing,
+            r.front_err * 1e3
+        );
+    }
+    // the same strip with the bulk viscosity (not the paper's model: an option)
+    let b1 = 0.24;
+    say!("\nplane wave with a bulk viscosity b1 = {b1} (--bulk-viscosity; one thread, 2D)");
+    say!("| spacing mm | particles | steps | wall s | plateau err % | ringing % | front err mm |");
+    say!("|---|---|---|---|---|---|---|");
+    let damped: Vec<(u8, f64)> = dxs.iter().copied().filter(|d| d.0 == 2).collect();
+    for r in bench::plane_wave(&damped, &[1], repeat, b1) {
+        say!(
+            "| {} | {} | {} | {:.3} | {:+.3} | {:.2} | {:+.3} |",
+            r.dx * 1e3,
+            r.particles,
+            r.steps,
+            r.wall,
+            100.0 * r.plateau_err,
+            100.0 * r.ringing,
             r.front_err * 1e3
         );
     }

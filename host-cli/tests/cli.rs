@@ -364,6 +364,10 @@ fn bad_input_is_a_clear_error() {
             vec!["check", "smoke", "--enforcement", "lagrange"],
             "--enforcement",
         ),
+        (
+            vec!["check", "smoke", "--bulk-viscosity", "2"],
+            "bulk_viscosity",
+        ),
         (vec!["check", "zrr", "--height", "30mm"], "60 mm to 1 m"),
         (
             vec!["check", "kalthoff", "--height", "200mm"],

@@ -144,6 +144,46 @@ fn roller_faces_hold_uniaxial_strain_to_the_wall() {
     );
 }
 
+/// Standard deviation along X of the y-averaged `τ_xx` over `10 ≤ X ≤ 50 mm` at 12 µs,
+/// relative to its mean, and the energy balance relative to the external work.
+fn ringing(spec: SceneSpec) -> (f64, f64) {
+    run(spec, |sim| {
+        run_until(sim, 12e-6);
+        let prof: Vec<f64> = analysis::profile_xx(sim)
+            .into_iter()
+            .filter(|p| (0.010..=0.050).contains(&p.0))
+            .map(|p| p.1)
+            .collect();
+        let n = prof.len() as f64;
+        let mean = prof.iter().sum::<f64>() / n;
+        let var = prof.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+        let e = sim.energy();
+        ((var.sqrt() / mean).abs(), e.balance().abs() / e.external)
+    })
+}
+
+/// The bulk viscosity damps the dispersive ringing behind the plane wave's front: without it
+/// the plateau rings by ±5 % along X at 1 mm (an undamped scheme's response to a steep load,
+/// docs/benchmarks.md), with `b₁ = 0.24` by 0.3 %. The 1 % bound sits between the two. Its
+/// work is internal work: the energy balance stays within 1 % of the external work (the
+/// viscous work is 2.5 % of it here: left out, the balance is 2.6 %).
+#[test]
+fn bulk_viscosity_damps_the_ringing_and_keeps_the_energy_balance() {
+    let spec = preset("plane-wave", PresetOptions::default()).unwrap();
+    let (plain, _) = ringing(spec.clone());
+    let mut damped = spec;
+    damped.bulk_viscosity = 0.24;
+    let (std, balance) = ringing(damped);
+    eprintln!(
+        "ringing: {:.3} % undamped, {:.3} % with b1 = 0.24 (balance {balance:.2e})",
+        100.0 * plain,
+        100.0 * std
+    );
+    assert!(plain > 0.03, "undamped ringing {plain}");
+    assert!(std < 0.01, "damped ringing {std}");
+    assert!(balance < 0.01, "energy balance {balance}");
+}
+
 /// Error of the y-averaged σ_xx against the d'Alembert solution for a sin² velocity pulse,
 /// in the L2 norm over 0 ≤ X ≤ 90 mm, relative to the pulse amplitude.
 fn pulse_error(dx: f64) -> (f64, usize, u64) {

@@ -63,6 +63,12 @@ fn every_field_is_checked() {
         err(|s| s.jitter = 0.6),
         SpecError::OutOfRange("jitter", ..)
     ));
+    for b in [-0.1, 1.5, f64::NAN] {
+        assert!(matches!(
+            err(|s| s.bulk_viscosity = b),
+            SpecError::OutOfRange("bulk_viscosity", ..)
+        ));
+    }
     assert!(matches!(
         err(|s| s.kernel.dilation = 0.1),
         SpecError::OutOfRange("kernel.dilation", ..)
