@@ -38,7 +38,9 @@ pub enum BuildError {
         /// Particle index.
         particle: u32,
     },
-    /// The transformation matrix of boundary group `group` is singular.
+    /// The constraint system of boundary group `group` cannot be solved: its in-group block
+    /// is singular (boundary rows), or `C M⁻¹ Cᵀ` is not positive definite or exceeds its band
+    /// (projection).
     Boundary {
         /// Group index in the spec.
         group: u32,
@@ -125,9 +127,9 @@ pub struct StepError {
     pub time: f64,
     /// What failed.
     pub quantity: Quantity,
-    /// Particle or Gauss-point index.
+    /// Particle or Gauss-point index (the group for [`Quantity::Boundary`]).
     pub index: u32,
-    /// Reference position of that particle or point (m).
+    /// Reference position of that particle or point (m; zero for [`Quantity::Boundary`]).
     pub at: [f64; 3],
     /// The offending value.
     pub value: f64,

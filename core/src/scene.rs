@@ -107,10 +107,11 @@ pub enum After {
     Clamp,
 }
 
-/// A prescribed velocity component on part of a face, imposed by the transformation method.
+/// A prescribed velocity component on part of a face, imposed at collocation points on the
+/// face's first particle layer (see [`Enforcement`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Boundary {
-    /// The face whose first particle layer is constrained.
+    /// The face whose first particle layer carries the collocation points.
     pub face: Face,
     /// Range along the face's tangent axis (m); particles whose centre lies inside are taken.
     pub range: [f64; 2],
@@ -126,7 +127,7 @@ pub struct Boundary {
     pub after: After,
 }
 
-/// Where the transformation method makes the approximation equal the prescribed value.
+/// Where the constraint makes the approximation equal the prescribed value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Collocation {
     /// At the constrained particles themselves (half a spacing inside the face).
@@ -175,7 +176,8 @@ pub enum Enforcement {
     /// smallest change in kinetic-energy norm that meets the constraints, i.e. a Lagrange
     /// multiplier whose reaction `Cᵀ μ` reaches every particle whose shape function is non-zero
     /// at a collocation point, as the traction on the face does. A roller then holds uniaxial
-    /// strain exactly (no layer next to it: docs/validation.md, "Roller faces").
+    /// strain to the wall (docs/validation.md, "Roller faces"). Groups of one component whose
+    /// rows share particles are solved by block Gauss-Seidel to convergence.
     Projection,
     /// Only the constrained (first-layer) particles take the correction: solve
     /// `Σ_{J∈B} Φ_J(X_I) v_J = v̄ − Σ_{J∉B} Φ_J(X_I) v_J` for `v_B` (the transformation method
@@ -277,11 +279,11 @@ pub struct SceneSpec {
     pub dt_safety: f64,
     /// Linear bulk viscosity coefficient `b₁` (default 0: off, the paper's model has none).
     /// Under compression (`tr D < 0`) the forces see the extra Kirchhoff stress
-    /// `τ_q = ρ₀ b₁ ℓ c_d (tr D) 1`, with `ℓ` the point's cell size: the linear term of the
-    /// von Neumann-Richtmyer-Landshoff viscosity of explicit codes (LS-DYNA's default
-    /// `b₁` is 0.06). It damps the dispersive ringing behind a step front
-    /// (docs/benchmarks.md), is not part of the stored stress, and its work is counted as
-    /// internal (dissipated) work. The step shrinks by `√(1 + b₁²) − b₁`.
+    /// `τ_q = ρ₀ b₁ ℓ c_d (tr D) 1`, with `ℓ` the smallest cell size of the point's block: the
+    /// linear term of the von Neumann-Richtmyer-Landshoff viscosity of explicit codes
+    /// (LS-DYNA's default `b₁` is 0.06). It damps the dispersive ringing behind a step front
+    /// (docs/benchmarks.md), is not part of the stored stress, and its work is internal work,
+    /// all of it dissipated. The step shrinks by `√(1 + b₁²) − b₁`.
     pub bulk_viscosity: f64,
     /// Interval between output steps (s).
     pub output_interval: f64,

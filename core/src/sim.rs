@@ -32,6 +32,13 @@ use crate::scene::{Enforcement, Scene, MAX_BOUNDARIES};
 pub const MAX_WIDTH: usize = 512;
 /// Row-sum masses below this fraction of the particle's own cell mass are replaced by it.
 pub const MASS_FLOOR: f64 = 0.25;
+/// Most block Gauss-Seidel sweeps of the projection over coupled boundary groups.
+pub const MAX_PROJECTION_SWEEPS: u32 = 200;
+
+/// The projection's sweeps stop once a sweep begins with every residual `|v̄ − C v|` below
+/// this fraction of the first sweep's largest residual or `|v̄|` (round-off is ~1e-16).
+const PROJECTION_TOL: f64 = 1e-13;
+
 /// Flag marking a boundary-row entry whose particle belongs to the row's own group.
 const IN_GROUP: u32 = 1 << 31;
 /// Most chunks the halo points before (and after) a part's own points are split into.
@@ -525,7 +532,8 @@ impl<'a> Sim<'a> {
         self.dissip.fill(0.0);
         self.pw.fill(0.0);
         self.dv.fill(f64::NAN);
-        // Boundary groups: rows Φ_J(X_I) and the dense LU of the in-group block.
+        // Boundary groups: rows Φ_J(X_I), and the banded LU of the in-group block (boundary
+        // rows) or of C M⁻¹ Cᵀ (projection, below).
         let mut row = 0usize;
         let mut ent = 0usize;
         let mut lu_off = 0usize;
@@ -827,7 +835,9 @@ impl<'a> Sim<'a> {
     }
 
     /// Mutable lumped masses: a distributed host writes its ghosts' from their owners once
-    /// after set-up (their local sums miss the points only the owner has).
+    /// after set-up (their local sums miss the points only the owner has). This drops the
+    /// factored projection systems; the next step factors them again, and fails with
+    /// [`Quantity::Boundary`] if they are not positive definite with the new masses.
     pub fn masses_mut(&mut self) -> &mut [f64] {
         self.bc_factored = false;
         self.mass
@@ -1060,13 +1070,15 @@ impl<'a> Sim<'a> {
         }
     }
 
-    /// Passes the boundary solve makes per step: 1 when no two groups of one velocity
-    /// component are coupled, else 4 Gauss-Seidel sweeps (see `Sim::boundaries_coupled`).
+    /// Passes the boundary solve makes per step, at most: 1 when no two groups of one
+    /// velocity component are coupled (see `Sim::boundaries_coupled`), else 4 Gauss-Seidel
+    /// sweeps of the boundary-rows solve, or up to [`MAX_PROJECTION_SWEEPS`] of the projection
+    /// (it stops when converged).
     pub fn boundary_sweeps(&self) -> u32 {
-        if self.bc_shared {
-            4
-        } else {
-            1
+        match (self.bc_shared, self.scene.spec().kernel.enforcement) {
+            (false, _) => 1,
+            (true, Enforcement::BoundaryRows) => 4,
+            (true, Enforcement::Projection) => MAX_PROJECTION_SWEEPS,
         }
     }
 
@@ -1238,8 +1250,9 @@ impl<'a> Sim<'a> {
     /// Factor every group's projection system `A = C M⁻¹ Cᵀ` ([`Enforcement::Projection`]),
     /// banded in the group's row order: `A_{rs} = Σ_I Φ_I(X_s) (Φ_I(X_r) / m_I)`, over the
     /// particles the two rows share (row `r` is spread over a per-particle array first, so
-    /// each entry costs one multiply-add per row of the band). `Err(group)` if one is not
-    /// positive definite (a rank-deficient `C` or a non-positive mass). Uses `dv` as scratch.
+    /// each entry costs one multiply-add per row of the band). `Err(group)` if two rows that
+    /// share a particle lie further apart than the band, or if the matrix is not positive
+    /// definite (a rank-deficient `C` or a non-positive mass). Uses `dv` as scratch.
     fn factor_projection(&mut self) -> Result<(), u32> {
         let ng = self.scene.spec().boundaries.len();
         self.dv.fill(0.0);
@@ -1255,6 +1268,24 @@ impl<'a> Sim<'a> {
             let off = self.bc_group_lu[g];
             let rows =
                 |r: usize| self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize;
+            // rows sharing a particle must lie within the band (each particle's first row
+            // kept in `dv`, NaN until seen)
+            self.dv.fill(f64::NAN);
+            for r in 0..nb {
+                for e in rows(r) {
+                    let p = self.bc_particle(r0, e);
+                    let first = self.dv[p];
+                    if first.is_nan() {
+                        self.dv[p] = r as f64;
+                    } else if r - first as usize > bw {
+                        bad = Some(g as u32);
+                    }
+                }
+            }
+            self.dv.fill(0.0);
+            if bad.is_some() {
+                break;
+            }
             for r in 0..nb {
                 for e in rows(r) {
                     let p = self.bc_particle(r0, e);
@@ -1274,7 +1305,9 @@ impl<'a> Sim<'a> {
                     self.dv[p] = 0.0;
                 }
             }
-            if !band_factor(&mut self.bc_lu[off..off + nb * wd], nb, bw) {
+            // positive definite: every pivot positive (a non-positive mass shows here)
+            let lu = &mut self.bc_lu[off..off + nb * wd];
+            if !band_factor(lu, nb, bw) || (0..nb).any(|k| !(lu[k * wd + bw] > 0.0)) {
                 bad = Some(g as u32);
                 break;
             }
@@ -1355,7 +1388,12 @@ impl<'a> Sim<'a> {
     fn apply_projection(&mut self, t: f64, dt: f64) {
         let ng = self.scene.spec().boundaries.len();
         let sweeps = self.boundary_sweeps();
-        for _ in 0..sweeps {
+        // Coupled groups (rows sharing particles) are solved by block Gauss-Seidel until a
+        // sweep starts every group already satisfied: two x groups side by side on one face
+        // converge by ~0.45 a sweep, so a fixed 4 sweeps left up to half of v̄ unmet there.
+        let mut scale = 0.0f64;
+        for sweep in 0..sweeps {
+            let mut worst = 0.0f64;
             for g in 0..ng {
                 let b = self.scene.spec().boundaries[g];
                 let Some(vbar) = b.velocity(t) else { continue };
@@ -1373,6 +1411,10 @@ impl<'a> Sim<'a> {
                         s -= self.bc_phi[e] * self.vel[p * self.dim + c];
                     }
                     self.bc_rhs[r] = s;
+                    worst = worst.max(libm::fabs(s));
+                    if sweep == 0 {
+                        scale = scale.max(libm::fabs(s)).max(libm::fabs(vbar));
+                    }
                 }
                 let bw = self.plan.bc_band[g] as usize;
                 let lu = &self.bc_lu[self.bc_group_lu[g]..self.bc_group_lu[g] + nb * (2 * bw + 1)];
@@ -1404,6 +1446,9 @@ impl<'a> Sim<'a> {
                     self.vel[i] = new;
                     self.dv[p] = f64::NAN;
                 }
+            }
+            if sweep > 0 && worst <= PROJECTION_TOL * scale {
+                break;
             }
         }
     }
@@ -2139,17 +2184,24 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
     store(c, l, &s);
     // Nominal stress times weight: Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i], τ with the bulk
     // viscosity's τ_q = ρ₀ b₁ ℓ c_d (tr D) 1 under compression (not stored; its work is
-    // internal work)
+    // internal work, all of it dissipated)
     let mut tm = crate::linalg::sym_to_m3(&s.tau);
     if ctx.bulk > 0.0 {
         let trd = d[0] + d[1] + d[2];
         if trd < 0.0 {
-            let ell = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h[0];
+            // the smallest cell size of the point's block, the length the step reduction of
+            // `Scene::dt` assumes
+            let h = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h;
+            let mut ell = h[0];
+            for &hd in &h[1..dim] {
+                ell = ell.min(hd);
+            }
             let tq = ctx.bulk * ell * trd;
             for a in 0..3 {
                 tm[a][a] += tq;
             }
             c.work[l] += wq * dt * tq * trd;
+            c.dissip[l] += wq * dt * tq * trd;
         }
     }
     let pw = &mut c.pw[l * dim * dim..(l + 1) * dim * dim];

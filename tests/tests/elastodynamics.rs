@@ -323,5 +323,42 @@ fn boundary_solve_sweeps_only_for_coupled_groups() {
     // (two groups may not constrain one component of the same particle)
     spec.boundaries[1].component = 0;
     spec.boundaries[1].range = [2e-3, 1.0];
-    run(spec, |sim| assert_eq!(sim.boundary_sweeps(), 4));
+    run(spec, |sim| {
+        assert_eq!(
+            sim.boundary_sweeps(),
+            shearband_core::sim::MAX_PROJECTION_SWEEPS
+        )
+    });
+}
+
+/// Two groups of one component side by side on one face share most of their rows'
+/// particles, so the projection's block Gauss-Seidel needs many sweeps (~0.45 a sweep); it
+/// must still meet both prescribed velocities, here 10 and 0 m/s on the two halves of the
+/// piston face, to round-off at every step (a fixed 4 sweeps left 4.9 m/s unmet).
+#[test]
+fn adjacent_groups_of_one_component_both_hold() {
+    let mut spec = preset(
+        "plane-wave",
+        PresetOptions {
+            spacing: Some(2e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut lower = spec.boundaries[0];
+    lower.range = [0.0, 10e-3];
+    let mut upper = lower;
+    upper.range = [10.1e-3, 1.0];
+    upper.amplitude = 0.0;
+    spec.boundaries[0] = lower;
+    let _ = spec.boundaries.push(upper);
+    run(spec, |sim| {
+        for _ in 0..60 {
+            sim.step().unwrap();
+            for g in 0..sim.scene().spec().boundaries.len() {
+                let (res, vbar) = sim.boundary_residual(g).unwrap();
+                assert!(res <= 1e-10 * 10.0, "group {g}: residual {res} of {vbar}");
+            }
+        }
+    });
 }
