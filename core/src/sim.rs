@@ -32,6 +32,18 @@ use crate::scene::{Enforcement, Scene, MAX_BOUNDARIES};
 pub const MAX_WIDTH: usize = 512;
 /// Row-sum masses below this fraction of the particle's own cell mass are replaced by it.
 pub const MASS_FLOOR: f64 = 0.25;
+/// Particle of boundary-row entry `e` (`nbr` codes, `list` the constrained particles) of the
+/// group whose rows start at `r0`: an in-group code is a position in the group's list.
+#[inline]
+fn entry_particle(nbr: &[u32], list: &[u32], r0: usize, e: usize) -> usize {
+    let code = nbr[e];
+    if code & IN_GROUP != 0 {
+        list[r0 + (code & !IN_GROUP) as usize] as usize
+    } else {
+        code as usize
+    }
+}
+
 /// Most block Gauss-Seidel sweeps of the projection over coupled boundary groups.
 pub const MAX_PROJECTION_SWEEPS: u32 = 200;
 
@@ -1098,13 +1110,7 @@ impl<'a> Sim<'a> {
         for r in r0..r1 {
             let mut s = 0.0;
             for e in self.bc_row_off[r] as usize..self.bc_row_off[r + 1] as usize {
-                let code = self.bc_nbr[e];
-                let p = if code & IN_GROUP != 0 {
-                    self.bc_list[r0 + (code & !IN_GROUP) as usize]
-                } else {
-                    code
-                };
-                s += self.bc_phi[e] * self.vel[p as usize * self.dim + c];
+                s += self.bc_phi[e] * self.vel[self.bc_particle(r0, e) * self.dim + c];
             }
             worst = worst.max(libm::fabs(s - vbar));
         }
@@ -1192,12 +1198,7 @@ impl<'a> Sim<'a> {
                         self.bc_group_row[g + 1] as usize,
                     );
                     for e in self.bc_row_off[r0] as usize..self.bc_row_off[r1] as usize {
-                        let code = self.bc_nbr[e];
-                        let p = if code & IN_GROUP != 0 {
-                            self.bc_list[r0 + (code & !IN_GROUP) as usize] as usize
-                        } else {
-                            code as usize
-                        };
+                        let p = entry_particle(self.bc_nbr, self.bc_list, r0, e);
                         if mark[p] != 0 && mark[p] != tag {
                             return true;
                         }
@@ -1239,12 +1240,7 @@ impl<'a> Sim<'a> {
     /// Particle of entry `e` of a boundary row of the group whose rows start at `r0`.
     #[inline]
     fn bc_particle(&self, r0: usize, e: usize) -> usize {
-        let code = self.bc_nbr[e];
-        if code & IN_GROUP != 0 {
-            self.bc_list[r0 + (code & !IN_GROUP) as usize] as usize
-        } else {
-            code as usize
-        }
+        entry_particle(self.bc_nbr, self.bc_list, r0, e)
     }
 
     /// Factor every group's projection system `A = C M⁻¹ Cᵀ` ([`Enforcement::Projection`]),

@@ -41,6 +41,21 @@ pub fn profile_xx(sim: &Sim<'_>) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Ringing of a profile over `x0 ≤ X ≤ x1`: the standard deviation of its values there
+/// relative to the magnitude of their mean (the peer's "plateau std", PEERS.md). NaN if the
+/// window holds no column.
+pub fn ringing(profile: &[(f64, f64)], x0: f64, x1: f64) -> f64 {
+    let w: Vec<f64> = profile
+        .iter()
+        .filter(|p| (x0..=x1).contains(&p.0))
+        .map(|p| p.1)
+        .collect();
+    let n = w.len() as f64;
+    let mean = w.iter().sum::<f64>() / n;
+    let var = w.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+    var.sqrt() / mean.abs()
+}
+
 /// The rightmost X where the profile crosses `level` (linear interpolation), scanning from
 /// the right; `None` if it never does.
 pub fn front(profile: &[(f64, f64)], level: f64) -> Option<f64> {

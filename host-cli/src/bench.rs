@@ -100,15 +100,7 @@ fn build_and_run_with(
     let (sx, _) = analysis::plateau(&sim, 0.010, 0.050);
     let prof = analysis::profile_xx(&sim);
     let front = analysis::front(&prof, 0.5 * exact).unwrap_or(f64::NAN);
-    let window: Vec<f64> = prof
-        .iter()
-        .filter(|p| (0.010..=0.050).contains(&p.0))
-        .map(|p| p.1)
-        .collect();
-    let cnt = window.len().max(1) as f64;
-    let mean = window.iter().sum::<f64>() / cnt;
-    let var = window.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / cnt;
-    let ringing = var.sqrt() / mean.abs();
+    let ringing = analysis::ringing(&prof, 0.010, 0.050);
     let want = m.dilatational_speed() * (sim.time() - 0.25e-6);
     let parts = sim.particles();
     (

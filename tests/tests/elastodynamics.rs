@@ -149,16 +149,9 @@ fn roller_faces_hold_uniaxial_strain_to_the_wall() {
 fn ringing(spec: SceneSpec) -> (f64, f64) {
     run(spec, |sim| {
         run_until(sim, 12e-6);
-        let prof: Vec<f64> = analysis::profile_xx(sim)
-            .into_iter()
-            .filter(|p| (0.010..=0.050).contains(&p.0))
-            .map(|p| p.1)
-            .collect();
-        let n = prof.len() as f64;
-        let mean = prof.iter().sum::<f64>() / n;
-        let var = prof.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+        let ringing = analysis::ringing(&analysis::profile_xx(sim), 0.010, 0.050);
         let e = sim.energy();
-        ((var.sqrt() / mean).abs(), e.balance().abs() / e.external)
+        (ringing, e.balance().abs() / e.external)
     })
 }
 
@@ -269,21 +262,25 @@ fn free_vibration_conserves_energy() {
     });
 }
 
-/// With `Collocation::Particles` the transformation method reproduces the prescribed
-/// velocity at the constrained particles themselves (the wording), to round-off.
-#[test]
-fn boundary_velocity_reproduced_at_the_particles() {
-    let mut spec = preset(
+/// The plane wave at spacing `dx`.
+fn plane_wave(dim: u8, dx: f64) -> SceneSpec {
+    preset(
         "plane-wave",
         PresetOptions {
-            spacing: Some(2e-3),
+            dim,
+            spacing: Some(dx),
             ..Default::default()
         },
     )
-    .unwrap();
-    spec.kernel.collocation = shearband_core::Collocation::Particles;
+    .unwrap()
+}
+
+/// Step `spec` `steps` times, checking after each step that every group meets its
+/// prescribed velocity at its collocation points to round-off (1e-10 of `|v̄|`, of the
+/// piston's 10 m/s for a roller).
+fn constraints_hold_every_step(spec: SceneSpec, steps: u32) {
     run(spec, |sim| {
-        for _ in 0..40 {
+        for _ in 0..steps {
             sim.step().unwrap();
             for g in 0..sim.scene().spec().boundaries.len() {
                 let (res, vbar) = sim.boundary_residual(g).unwrap();
@@ -294,6 +291,15 @@ fn boundary_velocity_reproduced_at_the_particles() {
     });
 }
 
+/// With `Collocation::Particles` the constraint reproduces the prescribed velocity at the
+/// constrained particles themselves (the wording), to round-off.
+#[test]
+fn boundary_velocity_reproduced_at_the_particles() {
+    let mut spec = plane_wave(2, 2e-3);
+    spec.kernel.collocation = shearband_core::Collocation::Particles;
+    constraints_hold_every_step(spec, 40);
+}
+
 /// The boundary solve iterates only when two groups of one velocity component are coupled
 /// (one's collocation rows reach the other's particles). The plane wave's opposite roller
 /// faces are 20 mm apart, far beyond a kernel support (about 2.2 spacings), so one pass is
@@ -302,23 +308,12 @@ fn boundary_velocity_reproduced_at_the_particles() {
 /// the corner reach the piston's particles, and then the solve must sweep.
 #[test]
 fn boundary_solve_sweeps_only_for_coupled_groups() {
-    let plane_wave = |dim| {
-        preset(
-            "plane-wave",
-            PresetOptions {
-                dim,
-                spacing: Some(2e-3),
-                ..Default::default()
-            },
-        )
-        .unwrap()
-    };
     for dim in [2u8, 3] {
-        run(plane_wave(dim), |sim| {
+        run(plane_wave(dim, 2e-3), |sim| {
             assert_eq!(sim.boundary_sweeps(), 1, "dim {dim}")
         });
     }
-    let mut spec = plane_wave(2);
+    let mut spec = plane_wave(2, 2e-3);
     // the bottom face (boundaries[1]) held in x, leaving out the corner particle at x = 1 mm
     // (two groups may not constrain one component of the same particle)
     spec.boundaries[1].component = 0;
@@ -334,17 +329,10 @@ fn boundary_solve_sweeps_only_for_coupled_groups() {
 /// Two groups of one component side by side on one face share most of their rows'
 /// particles, so the projection's block Gauss-Seidel needs many sweeps (~0.45 a sweep); it
 /// must still meet both prescribed velocities, here 10 and 0 m/s on the two halves of the
-/// piston face, to round-off at every step (a fixed 4 sweeps left 4.9 m/s unmet).
+/// piston face, to round-off at every step (a fixed 4 sweeps left 0.044 m/s unmet here).
 #[test]
 fn adjacent_groups_of_one_component_both_hold() {
-    let mut spec = preset(
-        "plane-wave",
-        PresetOptions {
-            spacing: Some(2e-3),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut spec = plane_wave(2, 2e-3);
     let mut lower = spec.boundaries[0];
     lower.range = [0.0, 10e-3];
     let mut upper = lower;
@@ -352,13 +340,5 @@ fn adjacent_groups_of_one_component_both_hold() {
     upper.amplitude = 0.0;
     spec.boundaries[0] = lower;
     let _ = spec.boundaries.push(upper);
-    run(spec, |sim| {
-        for _ in 0..60 {
-            sim.step().unwrap();
-            for g in 0..sim.scene().spec().boundaries.len() {
-                let (res, vbar) = sim.boundary_residual(g).unwrap();
-                assert!(res <= 1e-10 * 10.0, "group {g}: residual {res} of {vbar}");
-            }
-        }
-    });
+    constraints_hold_every_step(spec, 60);
 }
