@@ -129,6 +129,42 @@ pub fn plane_wave_shock(m: &Material, v: f64) -> Shock {
     }
 }
 
+/// The exact `τ_xx(X, t)` of the plane wave whose piston speed ramps linearly from 0 to its
+/// final value over `rise` (s): `τ_xx = shock.tau_xx · r((t − X / U) / rise)`, with
+/// `r(s) = min(max(s, 0), 1)` and `U = shock.speed`.
+///
+/// This is the linear solution (each part of the ramp runs at one speed) with the finite-strain
+/// plateau and front speed. The finite-strain ramp steepens as it runs (its tail is faster by
+/// about `(3/4) ε c_d`): at 10 m/s in steel the ramp's width shrinks by 0.09 mm in 12 µs,
+/// against a width of `c_d · rise` = 2.9 mm for the presets' 0.5 µs.
+pub fn ramped_wave(shock: &Shock, rise: f64, t: f64, x: f64) -> f64 {
+    let s = ((t - x / shock.speed) / rise).clamp(0.0, 1.0);
+    shock.tau_xx * s
+}
+
+/// The L1 error of a profile over `x0 ≤ X ≤ x1` against `exact`, relative to `|scale|`: the
+/// mean of `|p(X) − exact(X)|` over the profile's columns in the window, over `|scale|`.
+///
+/// For Gauss-point columns of a 2-point rule (equal weights) and for evenly spaced particle
+/// columns the plain mean is the quadrature of `∫ |p − exact| dX / (x1 − x0)`. One number for
+/// every way a computed wave departs from the exact one: a front that lags by δ adds
+/// `δ / (x1 − x0)`, a rise smeared over w adds about `w / (4 (x1 − x0))`, and ringing and a
+/// biased plateau add their mean magnitude.
+pub fn profile_l1(
+    profile: &[(f64, f64)],
+    exact: impl Fn(f64) -> f64,
+    x0: f64,
+    x1: f64,
+    scale: f64,
+) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for &(x, p) in profile.iter().filter(|p| (x0..=x1).contains(&p.0)) {
+        sum += (p - exact(x)).abs();
+        n += 1;
+    }
+    sum / (n.max(1) as f64 * scale.abs())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,6 +197,26 @@ mod tests {
                 "{v}: {s:?}"
             );
             assert!((s.tau_yy / s.tau_xx - m.lame() / k).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn profile_l1_of_a_lagging_front_is_its_lag_over_the_window() {
+        // ∫ |r(s) − r(s − δ)| ds = δ for a ramp from 0 to 1, so a wave that lags by δ has an
+        // L1 error of δ / (x1 − x0) however wide its ramp
+        let s = plane_wave_shock(&Material::c300(), 10.0);
+        let (t, rise, x1) = (12e-6, 0.5e-6, 0.1);
+        let cols: Vec<f64> = (0..20_000)
+            .map(|i| (i as f64 + 0.5) * x1 / 20_000.0)
+            .collect();
+        let exact = |x: f64| ramped_wave(&s, rise, t, x);
+        let same: Vec<(f64, f64)> = cols.iter().map(|&x| (x, exact(x))).collect();
+        assert_eq!(profile_l1(&same, exact, 0.0, x1, s.tau_xx), 0.0);
+        for lag in [0.2e-3, 1e-3, 5e-3] {
+            let late: Vec<(f64, f64)> = cols.iter().map(|&x| (x, exact(x + lag))).collect();
+            let e = profile_l1(&late, exact, 0.0, x1, s.tau_xx);
+            // the midpoint rule on 5 µm columns across the two kinks: well under 1e-3 of δ
+            assert!((e / (lag / x1) - 1.0).abs() < 1e-3, "{lag}: {e}");
         }
     }
 }

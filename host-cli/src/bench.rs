@@ -31,14 +31,36 @@ pub struct WaveRow {
     /// Ringing: standard deviation along X of the y-averaged τ_xx over 10-50 mm, relative
     /// to its mean (the peer's "plateau std", PEERS.md).
     pub ringing: f64,
+    /// L1 error of the y-averaged τ_xx profile over the whole strip (0-100 mm) against the
+    /// exact ramped wave (`analysis::ramped_wave`, finite strain), relative to the plateau.
+    pub profile_l1: f64,
+    /// The same against the linear ramped wave (`−ρ c_d V`, speed `c_d`; what the peer script
+    /// measures for both codes).
+    pub profile_l1_lin: f64,
     /// Fraction of the particles whose forces are gathered, not fused into the point stage
     /// (those on the borders of the threads' fusion groups, and any without points).
     pub gathered: f64,
 }
 
-/// `(wall s, steps, particles, bytes per particle, (plateau error, the same against the
-/// linear plateau, front error m, ringing), gathered fraction)`.
-type RunStats = (f64, u64, usize, f64, (f64, f64, f64, f64), f64);
+/// `(wall s, steps, particles, bytes per particle, plane-wave errors, gathered fraction)`.
+type RunStats = (f64, u64, usize, f64, WaveErrors, f64);
+
+/// The plane wave's errors at the end of a run (meaningless for other cases).
+#[derive(Clone, Copy, Debug)]
+pub struct WaveErrors {
+    /// Plateau (10-50 mm) against the finite-strain exact value, relative.
+    pub plateau: f64,
+    /// Plateau against the linear `−ρ c_d V`, relative.
+    pub plateau_lin: f64,
+    /// Half-level front against `c_d (t − rise/2)` (m).
+    pub front: f64,
+    /// Standard deviation along X over 10-50 mm over the mean.
+    pub ringing: f64,
+    /// L1 profile error over the strip against the finite-strain ramped wave.
+    pub l1: f64,
+    /// L1 profile error against the linear ramped wave.
+    pub l1_lin: f64,
+}
 
 /// Run `spec` (to its end, or for `steps` steps) `repeat` times: the shortest wall, steps,
 /// particles, bytes per particle, and the plane-wave errors (plateau relative, front in m),
@@ -102,6 +124,30 @@ fn build_and_run_with(
     let front = analysis::front(&prof, 0.5 * exact).unwrap_or(f64::NAN);
     let ringing = analysis::ringing(&prof, 0.010, 0.050);
     let want = m.dilatational_speed() * (sim.time() - 0.25e-6);
+    // the whole strip against the exact ramped wave (the presets' 0.5 µs rise), in the
+    // model's finite strain and in the linear limit
+    let spec = sim.scene().spec();
+    let (t, x0, x1) = (sim.time(), spec.origin[0], spec.origin[0] + spec.size[0]);
+    let shock = analysis::plane_wave_shock(&m, 10.0);
+    let lin = analysis::Shock {
+        tau_xx: linear,
+        speed: m.dilatational_speed(),
+        ..shock
+    };
+    let l1 = analysis::profile_l1(
+        &prof,
+        |x| analysis::ramped_wave(&shock, 0.5e-6, t, x),
+        x0,
+        x1,
+        exact,
+    );
+    let l1_lin = analysis::profile_l1(
+        &prof,
+        |x| analysis::ramped_wave(&lin, 0.5e-6, t, x),
+        x0,
+        x1,
+        linear,
+    );
     let parts = sim.particles();
     (
         (
@@ -109,7 +155,14 @@ fn build_and_run_with(
             n,
             parts,
             bytes / parts as f64,
-            (sx / exact - 1.0, sx / linear - 1.0, front - want, ringing),
+            WaveErrors {
+                plateau: sx / exact - 1.0,
+                plateau_lin: sx / linear - 1.0,
+                front: front - want,
+                ringing,
+                l1,
+                l1_lin,
+            },
             gathered as f64 / parts as f64,
         ),
         skipped as f64 / all.max(1) as f64,
@@ -133,13 +186,67 @@ pub fn skip_saving(name: &str, dx: f64, end: f64) -> (f64, f64, f64) {
     (on, off, frac)
 }
 
+/// Solver settings of a plane-wave run other than the preset's; `None` keeps the preset's
+/// value (bulk viscosity 0, dilation 1.1, time-step fraction 0.5).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WaveVariant {
+    /// `SceneSpec::bulk_viscosity`.
+    pub bulk_viscosity: Option<f64>,
+    /// `KernelParams::dilation`.
+    pub dilation: Option<f64>,
+    /// `SceneSpec::dt_safety`.
+    pub dt_safety: Option<f64>,
+}
+
+impl WaveVariant {
+    /// Apply to a spec.
+    pub fn apply(&self, spec: &mut SceneSpec) {
+        if let Some(b) = self.bulk_viscosity {
+            spec.bulk_viscosity = b;
+        }
+        if let Some(a) = self.dilation {
+            spec.kernel.dilation = a;
+        }
+        if let Some(f) = self.dt_safety {
+            spec.dt_safety = f;
+        }
+    }
+
+    /// The scene check's message if these settings are out of range (on the 2D strip at
+    /// 1 mm), naming the option.
+    pub fn check(&self) -> Result<(), String> {
+        let mut spec = preset(
+            "plane-wave",
+            PresetOptions {
+                spacing: Some(1e-3),
+                ..Default::default()
+            },
+        )
+        .expect("the plane-wave preset");
+        self.apply(&mut spec);
+        Scene::new_checked(spec)
+            .map(|_| ())
+            .map_err(|e| format!("--bulk-viscosity / --dilation / --dt-safety: {e}"))
+    }
+
+    /// `b1 = …, dilation …, dt …` for table headings (the preset's values where `None`).
+    pub fn label(&self) -> String {
+        let mut spec = preset("plane-wave", PresetOptions::default()).expect("preset");
+        self.apply(&mut spec);
+        format!(
+            "b1 = {}, dilation {}, dt {} h/c",
+            spec.bulk_viscosity, spec.kernel.dilation, spec.dt_safety
+        )
+    }
+}
+
 /// The plane-wave table over spacings, dimensions and thread counts (the shortest wall time
 /// of `repeat` runs each).
 pub fn plane_wave(
     dxs: &[(u8, f64)],
     threads: &[usize],
     repeat: usize,
-    bulk_viscosity: f64,
+    variant: WaveVariant,
 ) -> Vec<WaveRow> {
     let mut rows = Vec::new();
     for &(dim, dx) in dxs {
@@ -153,9 +260,8 @@ pub fn plane_wave(
                 },
             )
             .unwrap();
-            spec.bulk_viscosity = bulk_viscosity;
-            let (wall, steps, particles, bpp, (pe, pl, fe, ringing), gathered) =
-                build_and_run(spec, t, None, repeat);
+            variant.apply(&mut spec);
+            let (wall, steps, particles, bpp, e, gathered) = build_and_run(spec, t, None, repeat);
             rows.push(WaveRow {
                 dim,
                 dx,
@@ -164,10 +270,12 @@ pub fn plane_wave(
                 threads: t,
                 wall,
                 bytes_per_particle: bpp,
-                plateau_err: pe,
-                plateau_lin_err: pl,
-                front_err: fe,
-                ringing,
+                plateau_err: e.plateau,
+                plateau_lin_err: e.plateau_lin,
+                front_err: e.front,
+                ringing: e.ringing,
+                profile_l1: e.l1,
+                profile_l1_lin: e.l1_lin,
                 gathered,
             });
         }

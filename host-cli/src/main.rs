@@ -96,6 +96,13 @@ struct CaseArgs {
     /// 0.06 is LS-DYNA's default): damps the ringing behind steep fronts, shortens the step.
     #[arg(long)]
     bulk_viscosity: Option<f64>,
+    /// Kernel dilation a / spacing, 0.8 to 2 (the support radius is 2a; default 1.1, Li's
+    /// inputs used 1.0-1.12).
+    #[arg(long)]
+    dilation: Option<f64>,
+    /// Time step as a fraction of h_min / c_d, above 0 and at most 2 (default 0.5).
+    #[arg(long)]
+    dt_safety: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -178,15 +185,29 @@ enum Cmd {
         /// usual guard against a noisy machine; every run gives the same bits).
         #[arg(long, default_value_t = 1)]
         repeat: usize,
-        /// Write the work-precision charts (plateau and front error against wall time) as SVG
-        /// files into this directory.
+        /// Write the work-precision charts (plateau, front and profile error against wall
+        /// time) as SVG files into this directory.
         #[arg(long)]
         svg_dir: Option<PathBuf>,
         /// Only the 2D plane wave at this spacing, one thread, printed as one line
-        /// `particles steps wall_s plateau_err_% front_err_mm` (for benches/peers/run.sh; the
-        /// plateau error against the linear `−ρ c_d V`, as the script measures the peer's).
+        /// `particles steps wall_s plateau_err_% front_err_mm profile_l1_% plateau_own_%`
+        /// (for benches/peers/run.sh; the first three errors against the linear wave,
+        /// `−ρ c_d V` at `c_d`, as the script measures the peer's; the last against this
+        /// model's finite-strain plateau).
         #[arg(long)]
         peer_case: Option<String>,
+        /// The bulk viscosity b1 of the plane-wave variant table (default 0.12) and of a
+        /// `--peer-case` run (default 0), 0 to 1.
+        #[arg(long)]
+        bulk_viscosity: Option<f64>,
+        /// The kernel dilation of the variant table (default 0.9) and of a `--peer-case` run
+        /// (default the preset's 1.1), 0.8 to 2.
+        #[arg(long)]
+        dilation: Option<f64>,
+        /// The time-step fraction of the variant table (default 0.8) and of a `--peer-case`
+        /// run (default the preset's 0.5), above 0 and at most 2.
+        #[arg(long)]
+        dt_safety: Option<f64>,
     },
     /// Drive one material point along a homogeneous path and print/write its history.
     Point {
@@ -378,6 +399,12 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
     if let Some(b) = c.bulk_viscosity {
         spec.bulk_viscosity = b;
     }
+    if let Some(a) = c.dilation {
+        spec.kernel.dilation = a;
+    }
+    if let Some(f) = c.dt_safety {
+        spec.dt_safety = f;
+    }
     match c.enforcement.as_deref() {
         Some("boundary-rows") => {
             spec.kernel.enforcement = shearband_core::Enforcement::BoundaryRows
@@ -424,21 +451,33 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             repeat,
             svg_dir,
             peer_case,
+            bulk_viscosity,
+            dilation,
+            dt_safety,
         } => {
+            use shearband_host::bench::WaveVariant;
             if repeat == 0 {
                 return Err(Fail(2, "--repeat: must be at least 1".into()));
             }
+            let given = WaveVariant {
+                bulk_viscosity,
+                dilation,
+                dt_safety,
+            };
+            given.check().map_err(|e| Fail(2, e))?;
             if let Some(dx) = peer_case {
                 let dx =
                     parse(&dx, Unit::Length).map_err(|e| Fail(2, format!("--peer-case {e}")))?;
-                let r = &shearband_host::bench::plane_wave(&[(2, dx)], &[1], repeat, 0.0)[0];
+                let r = &shearband_host::bench::plane_wave(&[(2, dx)], &[1], repeat, given)[0];
                 say!(
-                    "{} {} {} {} {}",
+                    "{} {} {} {} {} {} {}",
                     r.particles,
                     r.steps,
                     r.wall,
                     100.0 * r.plateau_lin_err,
-                    r.front_err * 1e3
+                    r.front_err * 1e3,
+                    100.0 * r.profile_l1_lin,
+                    100.0 * r.plateau_err
                 );
                 return Ok(0);
             }
@@ -453,7 +492,18 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     })
                 })
                 .collect::<Result<_, _>>()?;
-            bench_main(&ts, quick, repeat, svg_dir.as_deref()).map_err(|e| Fail(3, e))?;
+            bench_main(
+                &ts,
+                quick,
+                repeat,
+                svg_dir.as_deref(),
+                WaveVariant {
+                    bulk_viscosity: Some(bulk_viscosity.unwrap_or(0.12)),
+                    dilation: Some(dilation.unwrap_or(0.9)),
+                    dt_safety: Some(dt_safety.unwrap_or(0.8)),
+                },
+            )
+            .map_err(|e| Fail(3, e))?;
             Ok(0)
         }
         Cmd::Point {
@@ -911,6 +961,7 @@ fn bench_main(
     quick: bool,
     repeat: usize,
     svg_dir: Option<&std::path::Path>,
+    variant: shearband_host::bench::WaveVariant,
 ) -> Result<(), String> {
     use shearband_host::bench;
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
@@ -930,19 +981,19 @@ fn bench_main(
     if repeat > 1 {
         say!("throughput wall times: the shortest of {repeat} runs of each case");
     }
-    say!("\nplane wave (elastic), t = 12 us: plateau error against the exact finite-strain tau_xx (-rho c_d V (1 - V/4c_d)), front error against c_d t, ringing = std of the y-averaged tau_xx along X over 10-50 mm / its mean");
-    say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | gathered % | plateau err % | ringing % | front err mm |");
-    say!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    say!("\nplane wave (elastic), t = 12 us: plateau error against the exact finite-strain tau_xx (-rho c_d V (1 - V/4c_d)), front error against c_d t, ringing = std of the y-averaged tau_xx along X over 10-50 mm / its mean, profile L1 = mean |tau_xx - exact| over 0-100 mm / plateau (exact: the ramped wave)");
+    say!("| dim | spacing mm | particles | steps | threads | wall s | M particle-steps/s | per core | bytes/particle | gathered % | plateau err % | ringing % | front err mm | profile L1 % |");
+    say!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut dxs = vec![(2u8, 2e-3), (2, 1e-3), (2, 0.5e-3)];
     if !quick {
         dxs.push((2, 0.25e-3));
         dxs.push((3, 1e-3));
     }
-    let rows = bench::plane_wave(&dxs, threads, repeat, 0.0);
+    let rows = bench::plane_wave(&dxs, threads, repeat, bench::WaveVariant::default());
     for r in &rows {
         let ps = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
         say!(
-            "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} | {:.1} | {:+.3} | {:.2} | {:+.3} |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} | {:.1} | {:+.3} | {:.2} | {:+.3} | {:.2} |",
             r.dim,
             r.dx * 1e3,
             r.particles,
@@ -955,25 +1006,28 @@ fn bench_main(
             100.0 * r.gathered,
             100.0 * r.plateau_err,
             100.0 * r.ringing,
-            r.front_err * 1e3
+            r.front_err * 1e3,
+            100.0 * r.profile_l1
         );
     }
-    // the same strip with the bulk viscosity (not the paper's model: an option)
-    let b1 = 0.24;
-    say!("\nplane wave with a bulk viscosity b1 = {b1} (--bulk-viscosity; one thread, 2D)");
-    say!("| spacing mm | particles | steps | wall s | plateau err % | ringing % | front err mm |");
-    say!("|---|---|---|---|---|---|---|");
+    // the same strip with other solver settings (the bulk viscosity is not the paper's model)
+    let label = variant.label();
+    say!("\nplane wave, {label} (--bulk-viscosity, --dilation, --dt-safety; one thread, 2D)");
+    say!("| spacing mm | particles | steps | wall s | plateau err % | ringing % | front err mm | profile L1 % |");
+    say!("|---|---|---|---|---|---|---|---|");
     let damped: Vec<(u8, f64)> = dxs.iter().copied().filter(|d| d.0 == 2).collect();
-    for r in bench::plane_wave(&damped, &[1], repeat, b1) {
+    let damped = bench::plane_wave(&damped, &[1], repeat, variant);
+    for r in &damped {
         say!(
-            "| {} | {} | {} | {:.3} | {:+.3} | {:.2} | {:+.3} |",
+            "| {} | {} | {} | {:.3} | {:+.3} | {:.2} | {:+.3} | {:.2} |",
             r.dx * 1e3,
             r.particles,
             r.steps,
             r.wall,
             100.0 * r.plateau_err,
             100.0 * r.ringing,
-            r.front_err * 1e3
+            r.front_err * 1e3,
+            100.0 * r.profile_l1
         );
     }
     if let Some(dir) = svg_dir {
@@ -981,7 +1035,8 @@ fn bench_main(
         let mut keys: Vec<(u8, usize)> = rows.iter().map(|r| (r.dim, r.threads)).collect();
         keys.dedup();
         let series = |f: &dyn Fn(&bench::WaveRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
-            keys.iter()
+            let mut s: Vec<(String, Vec<(f64, f64)>)> = keys
+                .iter()
                 .map(|&(d, t)| {
                     (
                         format!("{d}D, {t} thread(s)"),
@@ -991,7 +1046,12 @@ fn bench_main(
                             .collect(),
                     )
                 })
-                .collect()
+                .collect();
+            s.push((
+                format!("2D, 1 thread, {label}"),
+                damped.iter().map(|r| (r.wall, f(r))).collect(),
+            ));
+            s
         };
         for (name, title, ylabel, s) in [
             (
@@ -1005,6 +1065,12 @@ fn bench_main(
                 "plane wave: front position error vs run time",
                 "|front position error| (m)",
                 series(&|r| r.front_err.abs()),
+            ),
+            (
+                "work-precision-profile.svg",
+                "plane wave: L1 error of the whole profile vs run time",
+                "L1 profile error (relative to the plateau)",
+                series(&|r| r.profile_l1),
             ),
         ] {
             let p = dir.join(name);

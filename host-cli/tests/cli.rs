@@ -375,6 +375,19 @@ fn bad_input_is_a_clear_error() {
         ),
         (vec!["check", "zrr", "--height", "tall"], "--height"),
         (vec!["bench", "--repeat", "0"], "--repeat"),
+        (
+            vec!["check", "smoke", "--dilation", "0.5"],
+            "kernel.dilation",
+        ),
+        (vec!["check", "smoke", "--dt-safety", "3"], "dt_safety"),
+        (
+            vec!["bench", "--peer-case", "1mm", "--dt-safety", "0"],
+            "dt_safety",
+        ),
+        (
+            vec!["bench", "--peer-case", "1mm", "--bulk-viscosity", "1.5"],
+            "bulk_viscosity",
+        ),
     ] {
         let o = bin().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);

@@ -70,6 +70,45 @@ fn time_step_limit() {
     assert!(e.to_string().contains("step") && e.at.iter().all(|v| v.is_finite()));
 }
 
+/// The plane-wave settings of docs/benchmarks.md ("Whole-profile error": dilation 0.9,
+/// Δt = 0.8 h/c_d, b₁ = 0.12; a smaller support and a longer step than the defaults) keep a
+/// margin to the step limit. At 2 mm they run 800 µs, about fifty transits of the strip with
+/// the wave reflecting off the free end and the piston, and the energy balance does not grow:
+/// its worst over the whole run is within 10 % of its worst over the first 200 µs (measured:
+/// the same, 2.7e-2, reached by 150 µs; it is the balance's own time-discretisation error,
+/// 1.2e-2 at Δt = 0.5 and 6.4e-3 at 0.3 h/c_d with this kernel, not a growing mode). At
+/// Δt = 1.5 h/c_d the same kernel is stopped by the step's checks.
+#[test]
+fn wave_settings_keep_a_margin_to_the_step_limit() {
+    let wave = |c: f64| {
+        let mut s = preset(
+            "plane-wave",
+            PresetOptions {
+                spacing: Some(2e-3),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        s.kernel.dilation = 0.9;
+        s.bulk_viscosity = 0.12;
+        s.dt_safety = c;
+        s
+    };
+    let (r, _, early, _) = run_to(wave(0.8), 200e-6);
+    assert!(r.is_ok(), "{r:?}");
+    let (r, _, bal, n) = run_to(wave(0.8), 800e-6);
+    eprintln!(
+        "wave settings: worst balance {early:.3e} to 200 us, {bal:.3e} to 800 us ({n} steps)"
+    );
+    assert!(r.is_ok(), "{r:?}");
+    assert!(bal < 0.05, "energy balance {bal}");
+    assert!(bal <= 1.1 * early, "the balance grew: {early} to {bal}");
+    let (r, _, _, n) = run_to(wave(1.5), 60e-6);
+    let e = r.expect_err("c = 1.5 must be detected as unstable");
+    eprintln!("c = 1.5: {e}");
+    assert!(n < 200, "detected only after {n} steps");
+}
+
 /// The same sweep on the coarse viscoplastic `zrr` plate (2 mm, 33 m/s, to 30 µs): stable to
 /// c = 1.2 with the kinetic and dissipated energies converging as Δt shrinks; at c = 1.5
 /// the instability grows only at a few points that the cleavage criterion erodes before any
