@@ -36,6 +36,7 @@ pub mod material;
 pub mod part;
 pub mod plan;
 pub mod point;
+pub mod prefetch;
 pub mod presets;
 pub mod rk;
 pub mod scene;

@@ -1913,6 +1913,7 @@ fn gather_f<const D: usize>(ctx: &QpCtx<'_>, q: usize) -> (M3, M3) {
     let g = &ctx.grad[base * D..(base + n) * D];
     let ids = &ctx.nbr[base..base + n];
     for (j, &p) in ids.iter().enumerate() {
+        crate::prefetch::ahead(g, j * D);
         let p = p as usize;
         let gj = &g[j * D..j * D + D];
         let dj = &ctx.disp[p * D..p * D + D];
@@ -2257,6 +2258,7 @@ fn force_particle<const D: usize, const COPY: bool>(ctx: &ForceCtx<'_>, p: usize
     for (k, &q) in ctx.pair_q[c0..c1].iter().enumerate() {
         let q = q as usize;
         let g = if COPY {
+            crate::prefetch::ahead(ctx.grad_p, (c0 + k) * D);
             &ctx.grad_p[(c0 + k) * D..(c0 + k + 1) * D]
         } else {
             let slot = ctx.p2q[c0 + k] as usize;
