@@ -169,9 +169,10 @@ fn build_and_run_with(
     )
 }
 
-/// The quiescent-point skip: wall time of the same run with the skip on and off, and the
-/// fraction of point updates skipped (`plane-wave` to 12 µs at spacing `dx`, one thread).
-pub fn skip_saving(name: &str, dx: f64, end: f64) -> (f64, f64, f64) {
+/// The quiescent-point skip: wall time of the same run with the skip on and off (the
+/// shortest of `repeat` runs each, alternated), and the fraction of point updates skipped
+/// (preset `name` to `end` at spacing `dx`, one thread).
+pub fn skip_saving(name: &str, dx: f64, end: f64, repeat: usize) -> (f64, f64, f64) {
     let spec = preset(
         name,
         PresetOptions {
@@ -181,8 +182,14 @@ pub fn skip_saving(name: &str, dx: f64, end: f64) -> (f64, f64, f64) {
         },
     )
     .unwrap();
-    let ((on, ..), frac) = build_and_run_with(spec.clone(), 1, None, true);
-    let ((off, ..), _) = build_and_run_with(spec, 1, None, false);
+    let (mut on, mut off, mut frac) = (f64::INFINITY, f64::INFINITY, 0.0);
+    for _ in 0..repeat.max(1) {
+        let ((w, ..), f) = build_and_run_with(spec.clone(), 1, None, true);
+        on = on.min(w);
+        frac = f;
+        let ((w, ..), _) = build_and_run_with(spec.clone(), 1, None, false);
+        off = off.min(w);
+    }
     (on, off, frac)
 }
 

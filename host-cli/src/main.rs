@@ -1109,7 +1109,7 @@ fn bench_main(
     say!("| case | spacing mm | to us | skipped updates % | wall skip on s | wall skip off s | saving % |");
     say!("|---|---|---|---|---|---|---|");
     for (name, dx, end) in [("plane-wave", 0.5e-3, 12e-6), ("zrr", 0.5e-3, 12e-6)] {
-        let (on, off, frac) = bench::skip_saving(name, dx, end);
+        let (on, off, frac) = bench::skip_saving(name, dx, end, repeat);
         say!(
             "| {name} | {} | {:.0} | {:.1} | {on:.2} | {off:.2} | {:.1} |",
             dx * 1e3,
