@@ -99,9 +99,10 @@ want = cd * (t - 0.5 * rise)
 # profile_l1): evenly spaced columns, so the plain mean is the midpoint rule
 ramp = exact * np.clip((t - cols / cd) / rise, 0.0, 1.0)
 l1 = np.abs(prof - ramp).mean() / abs(exact)
-# this model's own converged plateau is +0.043 % off the linear value (PEERS.md: the same at
-# every spacing, its hypoelastic finite-strain departure)
-own = pl / (exact * 1.00043) - 1
+# this model's own converged plateau is off the linear value by +eps/4, eps = V/c_d (PEERS.md:
+# +0.043 % at every spacing, its hypoelastic finite-strain departure), to O(eps^2) = 3e-6
+eps = 0.01 / cd
+own = pl / (exact * (1 + eps / 4)) - 1
 txt = open(log).read()
 loop = float(re.search(r"Loop time of ([0-9.eE+-]+)", txt).group(1))
 steps = int(re.search(r"for ([0-9]+) steps with ([0-9]+) atoms", txt).group(1))
@@ -157,8 +158,13 @@ for p in peer:
 # equal error: for each peer run and error measure, the cheapest shearband run (either
 # variant) whose error is no larger; errors in magnitude, the plateau against each model's
 # own converged value
+# (plateau errors below 0.001 % count as 0.001 %: the peer's reference, 1 + eps/4, is known
+# only to O(eps^2) = 0.0003 %, so smaller differences are not resolved)
+FLOOR = {"fe": 0.0, "own": 1e-3, "l1": 0.0}
 for key, name, unit in [("fe", "front error", "mm"), ("own", "plateau error", "%"),
                         ("l1", "profile L1 error", "%")]:
+    for r in rows:
+        r[key] = math.copysign(max(abs(r[key]), FLOOR[key]), r[key])
     for p in peer:
         ok = [r for r in ours if abs(r[key]) <= abs(p[key])]
         if not ok:

@@ -8,8 +8,11 @@
 //! compiles to nothing.
 
 /// How far ahead of the current read the stream is prefetched, in `f64` words (1.5 KiB: about
-/// one 3D point's gradients, four 2D points'). Measured on the 3D plane wave: 256 and 768 bytes
-/// ahead gave 0.23 and 0.25 M particle-steps/s, 1.3 and 2 KiB gave 0.29 and 0.28.
+/// one 3D point's gradients, four 2D points'). Measured on the 3D plane wave, one run each:
+/// 256 B, 512 B, 768 B, 1.3 KiB and 2 KiB ahead gave 0.23, 0.25, 0.25-0.26, 0.29 and 0.28 M
+/// particle-steps/s; this distance 0.23-0.27 in an A/B (the VM varies by ±15 %). The hint is
+/// issued once per neighbour, 3-4 times per cache line (a repeat to a line already requested
+/// costs an instruction); issuing it once per line was not tried.
 pub const AHEAD: usize = 192;
 
 /// Hint that `s[i + AHEAD]` will be read soon. Never faults, whatever the index.

@@ -146,7 +146,8 @@ pub fn ramped_wave(shock: &Shock, rise: f64, t: f64, x: f64) -> f64 {
 /// mean of `|p(X) − exact(X)|` over the profile's columns in the window, over `|scale|`.
 ///
 /// For Gauss-point columns of a 2-point rule (equal weights) and for evenly spaced particle
-/// columns the plain mean is the quadrature of `∫ |p − exact| dX / (x1 − x0)`. One number for
+/// columns the plain mean is the quadrature of `∫ |p − exact| dX / (x1 − x0)` (NaN if no column
+/// falls in the window). One number for
 /// every way a computed wave departs from the exact one: a front that lags by δ adds
 /// `δ / (x1 − x0)`, a rise smeared over w adds about `w / (4 (x1 − x0))`, and ringing and a
 /// biased plateau add their mean magnitude.
@@ -162,7 +163,10 @@ pub fn profile_l1(
         sum += (p - exact(x)).abs();
         n += 1;
     }
-    sum / (n.max(1) as f64 * scale.abs())
+    if n == 0 {
+        return f64::NAN;
+    }
+    sum / (n as f64 * scale.abs())
 }
 
 #[cfg(test)]

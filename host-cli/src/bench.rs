@@ -65,13 +65,18 @@ pub struct WaveErrors {
 /// Run `spec` (to its end, or for `steps` steps) `repeat` times: the shortest wall, steps,
 /// particles, bytes per particle, and the plane-wave errors (plateau relative, front in m),
 /// which every repetition gives with the same bits.
-fn build_and_run(spec: SceneSpec, threads: usize, steps: Option<u64>, repeat: usize) -> RunStats {
-    let mut best = build_and_run_with(spec.clone(), threads, steps, true).0;
+fn build_and_run(
+    spec: SceneSpec,
+    threads: usize,
+    steps: Option<u64>,
+    repeat: usize,
+) -> Result<RunStats, String> {
+    let mut best = build_and_run_with(spec.clone(), threads, steps, true)?.0;
     for _ in 1..repeat {
-        let r = build_and_run_with(spec.clone(), threads, steps, true).0;
+        let r = build_and_run_with(spec.clone(), threads, steps, true)?.0;
         best.0 = best.0.min(r.0);
     }
-    best
+    Ok(best)
 }
 
 /// As `build_and_run`, with the quiescent skip on or off; also returns the fraction of
@@ -81,11 +86,12 @@ fn build_and_run_with(
     threads: usize,
     steps: Option<u64>,
     skip: bool,
-) -> (RunStats, f64) {
-    let scene = Scene::new_checked(spec).expect("bench case");
+) -> Result<(RunStats, f64), String> {
+    let scene = Scene::new_checked(spec).map_err(|e| format!("bench case: {e}"))?;
     let mut b = Buffers::for_scene(&scene);
     let bytes = b.plan.bytes() as f64;
-    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).expect("bench set-up");
+    let mut sim =
+        Sim::new(scene, &mut b.f64s, &mut b.u32s).map_err(|e| format!("bench set-up: {e}"))?;
     sim.set_quiescent_skip(skip);
     let p = pool(threads);
     let ex = Rayon { pool: &p };
@@ -102,9 +108,10 @@ fn build_and_run_with(
             break;
         }
         if threads > 1 {
-            sim.step_with(&ex).expect("bench step");
+            sim.step_with(&ex)
+                .map_err(|e| format!("bench run stopped: {e}"))?;
         } else {
-            sim.step().expect("bench step");
+            sim.step().map_err(|e| format!("bench run stopped: {e}"))?;
         }
         n += 1;
         let pc = sim.path_counts();
@@ -149,7 +156,7 @@ fn build_and_run_with(
         linear,
     );
     let parts = sim.particles();
-    (
+    Ok((
         (
             wall,
             n,
@@ -166,13 +173,18 @@ fn build_and_run_with(
             gathered as f64 / parts as f64,
         ),
         skipped as f64 / all.max(1) as f64,
-    )
+    ))
 }
 
 /// The quiescent-point skip: wall time of the same run with the skip on and off (the
 /// shortest of `repeat` runs each, alternated), and the fraction of point updates skipped
 /// (preset `name` to `end` at spacing `dx`, one thread).
-pub fn skip_saving(name: &str, dx: f64, end: f64, repeat: usize) -> (f64, f64, f64) {
+pub fn skip_saving(
+    name: &str,
+    dx: f64,
+    end: f64,
+    repeat: usize,
+) -> Result<(f64, f64, f64), String> {
     let spec = preset(
         name,
         PresetOptions {
@@ -184,13 +196,13 @@ pub fn skip_saving(name: &str, dx: f64, end: f64, repeat: usize) -> (f64, f64, f
     .unwrap();
     let (mut on, mut off, mut frac) = (f64::INFINITY, f64::INFINITY, 0.0);
     for _ in 0..repeat.max(1) {
-        let ((w, ..), f) = build_and_run_with(spec.clone(), 1, None, true);
+        let ((w, ..), f) = build_and_run_with(spec.clone(), 1, None, true)?;
         on = on.min(w);
         frac = f;
-        let ((w, ..), _) = build_and_run_with(spec.clone(), 1, None, false);
+        let ((w, ..), _) = build_and_run_with(spec.clone(), 1, None, false)?;
         off = off.min(w);
     }
-    (on, off, frac)
+    Ok((on, off, frac))
 }
 
 /// Solver settings of a plane-wave run other than the preset's; `None` keeps the preset's
@@ -240,9 +252,12 @@ impl WaveVariant {
     pub fn label(&self) -> String {
         let mut spec = preset("plane-wave", PresetOptions::default()).expect("preset");
         self.apply(&mut spec);
+        // the step the scene takes: dt_safety, shrunk by the bulk viscosity (`Scene::dt`)
+        let b = spec.bulk_viscosity;
+        let dt = spec.dt_safety * ((1.0 + b * b).sqrt() - b);
         format!(
-            "b1 = {}, dilation {}, dt {} h/c",
-            spec.bulk_viscosity, spec.kernel.dilation, spec.dt_safety
+            "b1 = {b}, dilation {}, dt_safety {} (dt = {dt:.2} h/c_d)",
+            spec.kernel.dilation, spec.dt_safety
         )
     }
 }
@@ -254,7 +269,7 @@ pub fn plane_wave(
     threads: &[usize],
     repeat: usize,
     variant: WaveVariant,
-) -> Vec<WaveRow> {
+) -> Result<Vec<WaveRow>, String> {
     let mut rows = Vec::new();
     for &(dim, dx) in dxs {
         for &t in threads {
@@ -268,7 +283,7 @@ pub fn plane_wave(
             )
             .unwrap();
             variant.apply(&mut spec);
-            let (wall, steps, particles, bpp, e, gathered) = build_and_run(spec, t, None, repeat);
+            let (wall, steps, particles, bpp, e, gathered) = build_and_run(spec, t, None, repeat)?;
             rows.push(WaveRow {
                 dim,
                 dx,
@@ -287,7 +302,7 @@ pub fn plane_wave(
             });
         }
     }
-    rows
+    Ok(rows)
 }
 
 /// Throughput of the full material on the `zrr` plate: `steps` steps from rest at 33 m/s;
@@ -297,7 +312,7 @@ pub fn zrr_throughput(
     steps: u64,
     threads: usize,
     repeat: usize,
-) -> (usize, u64, f64, f64) {
+) -> Result<(usize, u64, f64, f64), String> {
     let spec = preset(
         "zrr",
         PresetOptions {
@@ -306,8 +321,8 @@ pub fn zrr_throughput(
         },
     )
     .unwrap();
-    let (wall, n, parts, _, _, gathered) = build_and_run(spec, threads, Some(steps), repeat);
-    (parts, n, wall, gathered)
+    let (wall, n, parts, _, _, gathered) = build_and_run(spec, threads, Some(steps), repeat)?;
+    Ok((parts, n, wall, gathered))
 }
 
 /// Nanoseconds per quadrature-point update on each path: (elastic, viscoplastic, fluid, eroded).

@@ -468,7 +468,9 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             if let Some(dx) = peer_case {
                 let dx =
                     parse(&dx, Unit::Length).map_err(|e| Fail(2, format!("--peer-case {e}")))?;
-                let r = &shearband_host::bench::plane_wave(&[(2, dx)], &[1], repeat, given)[0];
+                let rows = shearband_host::bench::plane_wave(&[(2, dx)], &[1], repeat, given)
+                    .map_err(|e| Fail(3, e))?;
+                let r = &rows[0];
                 say!(
                     "{} {} {} {} {} {} {}",
                     r.particles,
@@ -989,7 +991,7 @@ fn bench_main(
         dxs.push((2, 0.25e-3));
         dxs.push((3, 1e-3));
     }
-    let rows = bench::plane_wave(&dxs, threads, repeat, bench::WaveVariant::default());
+    let rows = bench::plane_wave(&dxs, threads, repeat, bench::WaveVariant::default())?;
     for r in &rows {
         let ps = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
         say!(
@@ -1016,7 +1018,7 @@ fn bench_main(
     say!("| spacing mm | particles | steps | wall s | plateau err % | ringing % | front err mm | profile L1 % |");
     say!("|---|---|---|---|---|---|---|---|");
     let damped: Vec<(u8, f64)> = dxs.iter().copied().filter(|d| d.0 == 2).collect();
-    let damped = bench::plane_wave(&damped, &[1], repeat, variant);
+    let damped = bench::plane_wave(&damped, &[1], repeat, variant)?;
     for r in &damped {
         say!(
             "| {} | {} | {} | {:.3} | {:+.3} | {:.2} | {:+.3} | {:.2} |",
@@ -1109,7 +1111,7 @@ fn bench_main(
     say!("| case | spacing mm | to us | skipped updates % | wall skip on s | wall skip off s | saving % |");
     say!("|---|---|---|---|---|---|---|");
     for (name, dx, end) in [("plane-wave", 0.5e-3, 12e-6), ("zrr", 0.5e-3, 12e-6)] {
-        let (on, off, frac) = bench::skip_saving(name, dx, end, repeat);
+        let (on, off, frac) = bench::skip_saving(name, dx, end, repeat)?;
         say!(
             "| {name} | {} | {:.0} | {:.1} | {on:.2} | {off:.2} | {:.1} |",
             dx * 1e3,
@@ -1128,7 +1130,7 @@ fn bench_main(
     say!("| threads | particles | steps | wall s | M particle-steps/s | per core | gathered % |");
     say!("|---|---|---|---|---|---|---|");
     for &t in threads {
-        let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t, repeat);
+        let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t, repeat)?;
         let ps = p as f64 * n as f64 / w / 1e6;
         say!(
             "| {t} | {p} | {n} | {w:.2} | {ps:.2} | {:.2} | {:.1} |",

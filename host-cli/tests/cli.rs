@@ -394,6 +394,18 @@ fn bad_input_is_a_clear_error() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(want), "{args:?}: {err}");
     }
+    // an accepted step that turns out unstable: the bench stops with the step's report
+    // (exit 3), not a panic
+    let o = bin()
+        .args(["bench", "--peer-case", "1mm", "--dt-safety", "1.9"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("bench run stopped") && !err.contains("panicked"),
+        "{err}"
+    );
     // `classify` on a directory that is not a run, or with a broken history: exit 2 and a
     // message with every one of `want`
     let run = d.join("not-a-run");

@@ -70,14 +70,15 @@ fn time_step_limit() {
     assert!(e.to_string().contains("step") && e.at.iter().all(|v| v.is_finite()));
 }
 
-/// The plane-wave settings of docs/benchmarks.md ("Whole-profile error": dilation 0.9,
-/// Δt = 0.8 h/c_d, b₁ = 0.12; a smaller support and a longer step than the defaults) keep a
-/// margin to the step limit. At 2 mm they run 800 µs, about fifty transits of the strip with
-/// the wave reflecting off the free end and the piston, and the energy balance does not grow:
-/// its worst over the whole run is within 10 % of its worst over the first 200 µs (measured:
-/// the same, 2.7e-2, reached by 150 µs; it is the balance's own time-discretisation error,
-/// 1.2e-2 at Δt = 0.5 and 6.4e-3 at 0.3 h/c_d with this kernel, not a growing mode). At
-/// Δt = 1.5 h/c_d the same kernel is stopped by the step's checks.
+/// The plane-wave settings of docs/benchmarks.md ("Solver settings for waves": dilation 0.9,
+/// `dt_safety` 0.8, b₁ = 0.12, so Δt = 0.71 h/c_d; a smaller support and a longer step than the
+/// defaults) keep a margin to the step limit. At 2 mm they run 800 µs, about fifty transits of
+/// the strip with the wave reflecting off the free end and the piston, and nothing grows after
+/// the first 200 µs: neither the worst energy balance (relative to the work done, and in J) nor
+/// the largest stored energy (kinetic + internal) exceeds its value at 200 µs by 10 % (measured:
+/// the same to four digits; the balance, 2.7e-2 of the work, is its own time-discretisation
+/// error: 1.2e-2 at `dt_safety` 0.5 and 6.4e-3 at 0.3 with this kernel). A growing mode would
+/// raise all three. At `dt_safety` 1.5 the same kernel is stopped by the step's checks.
 #[test]
 fn wave_settings_keep_a_margin_to_the_step_limit() {
     let wave = |c: f64| {
@@ -94,15 +95,42 @@ fn wave_settings_keep_a_margin_to_the_step_limit() {
         s.dt_safety = c;
         s
     };
-    let (r, _, early, _) = run_to(wave(0.8), 200e-6);
-    assert!(r.is_ok(), "{r:?}");
-    let (r, _, bal, n) = run_to(wave(0.8), 800e-6);
+    // one 800 µs run: the worst balance relative to the work done so far, and the worst
+    // absolute balance and stored energy (kinetic + internal), by 200 µs and overall
+    let scene = Scene::new_checked(wave(0.8)).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let (mut rel, mut abs, mut stored) = (0.0f64, 0.0f64, 0.0f64);
+    let mut early = None;
+    while sim.time() < 800e-6 {
+        sim.step().expect("stable");
+        if sim.steps().is_multiple_of(20) {
+            let e = sim.energy();
+            if e.external > 0.0 {
+                rel = rel.max(e.balance().abs() / e.external);
+            }
+            abs = abs.max(e.balance().abs());
+            stored = stored.max(e.kinetic + e.internal);
+        }
+        if early.is_none() && sim.time() >= 200e-6 {
+            early = Some((rel, abs, stored));
+        }
+    }
+    let (rel0, abs0, stored0) = early.unwrap();
     eprintln!(
-        "wave settings: worst balance {early:.3e} to 200 us, {bal:.3e} to 800 us ({n} steps)"
+        "wave settings, by 200 us / by 800 us ({} steps): balance {rel0:.3e} / {rel:.3e} of the work, {abs0:.3e} / {abs:.3e} J; stored {stored0:.3e} / {stored:.3e} J",
+        sim.steps()
     );
-    assert!(r.is_ok(), "{r:?}");
-    assert!(bal < 0.05, "energy balance {bal}");
-    assert!(bal <= 1.1 * early, "the balance grew: {early} to {bal}");
+    assert!(rel < 0.05, "energy balance {rel}");
+    assert!(
+        rel <= 1.1 * rel0,
+        "the relative balance grew: {rel0} to {rel}"
+    );
+    assert!(abs <= 1.1 * abs0, "the balance grew: {abs0} J to {abs} J");
+    assert!(
+        stored <= 1.1 * stored0,
+        "the stored energy grew: {stored0} J to {stored} J"
+    );
     let (r, _, _, n) = run_to(wave(1.5), 60e-6);
     let e = r.expect_err("c = 1.5 must be detected as unstable");
     eprintln!("c = 1.5: {e}");
