@@ -1129,14 +1129,44 @@ fn bench_main(
     say!("\nzrr plate, full material, 0.5 mm, first 600 steps (25.6 us) at 33 m/s");
     say!("| threads | particles | steps | wall s | M particle-steps/s | per core | gathered % |");
     say!("|---|---|---|---|---|---|---|");
-    for &t in threads {
-        let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t, repeat)?;
+    // `repeat` rounds, each running every thread count once back to back: the table takes
+    // each count's shortest wall, and the speed-ups are also given per round, whose runs
+    // are minutes apart at most (this VM's speed drifts by ±15-25 % over an hour)
+    let mut walls: Vec<Vec<f64>> = vec![Vec::new(); threads.len()];
+    let mut info = vec![(0usize, 0u64, 0.0f64); threads.len()];
+    for _ in 0..repeat {
+        for (k, &t) in threads.iter().enumerate() {
+            let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t, 1)?;
+            walls[k].push(w);
+            info[k] = (p, n, gathered);
+        }
+    }
+    for (k, &t) in threads.iter().enumerate() {
+        let (p, n, gathered) = info[k];
+        let w = walls[k].iter().copied().fold(f64::INFINITY, f64::min);
         let ps = p as f64 * n as f64 / w / 1e6;
         say!(
             "| {t} | {p} | {n} | {w:.2} | {ps:.2} | {:.2} | {:.1} |",
             ps / t as f64,
             100.0 * gathered
         );
+    }
+    if let Some(one) = threads.iter().position(|&t| t == 1) {
+        for (k, &t) in threads.iter().enumerate().filter(|&(_, &t)| t > 1) {
+            let mut r: Vec<f64> = walls[one]
+                .iter()
+                .zip(&walls[k])
+                .map(|(a, b)| a / b)
+                .collect();
+            r.sort_by(f64::total_cmp);
+            let list: Vec<String> = r.iter().map(|x| format!("{x:.2}")).collect();
+            say!(
+                "{t} threads against 1, per round ({} rounds, sorted): {}; median {:.2}",
+                r.len(),
+                list.join(", "),
+                r[r.len() / 2]
+            );
+        }
     }
     Ok(())
 }
