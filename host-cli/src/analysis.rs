@@ -131,14 +131,21 @@ pub fn plane_wave_shock(m: &Material, v: f64) -> Shock {
 
 /// The exact `τ_xx(X, t)` of the plane wave whose piston speed ramps linearly from 0 to its
 /// final value over `rise` (s): `τ_xx = shock.tau_xx · r((t − X / U) / rise)`, with
-/// `r(s) = min(max(s, 0), 1)` and `U = shock.speed`.
+/// `r(s) = min(max(s, 0), 1)` and `U = shock.speed` (a step for `rise = 0`).
 ///
 /// This is the linear solution (each part of the ramp runs at one speed) with the finite-strain
 /// plateau and front speed. The finite-strain ramp steepens as it runs (its tail is faster by
 /// about `(3/4) ε c_d`): at 10 m/s in steel the ramp's width shrinks by 0.09 mm in 12 µs,
 /// against a width of `c_d · rise` = 2.9 mm for the presets' 0.5 µs.
 pub fn ramped_wave(shock: &Shock, rise: f64, t: f64, x: f64) -> f64 {
-    let s = ((t - x / shock.speed) / rise).clamp(0.0, 1.0);
+    let arrived = t - x / shock.speed;
+    let s = if rise > 0.0 {
+        (arrived / rise).clamp(0.0, 1.0)
+    } else if arrived >= 0.0 {
+        1.0
+    } else {
+        0.0
+    };
     shock.tau_xx * s
 }
 
@@ -216,6 +223,10 @@ mod tests {
         let exact = |x: f64| ramped_wave(&s, rise, t, x);
         let same: Vec<(f64, f64)> = cols.iter().map(|&x| (x, exact(x))).collect();
         assert_eq!(profile_l1(&same, exact, 0.0, x1, s.tau_xx), 0.0);
+        // no rise: a step at X = U t
+        let at = s.speed * t;
+        assert_eq!(ramped_wave(&s, 0.0, t, 0.99 * at), s.tau_xx);
+        assert_eq!(ramped_wave(&s, 0.0, t, 1.01 * at), 0.0);
         for lag in [0.2e-3, 1e-3, 5e-3] {
             let late: Vec<(f64, f64)> = cols.iter().map(|&x| (x, exact(x + lag))).collect();
             let e = profile_l1(&late, exact, 0.0, x1, s.tau_xx);

@@ -3,7 +3,7 @@
 use crate::{analysis, pool, Buffers, Rayon};
 use shearband_core::material::{update, Material, Phase, PointState};
 use shearband_core::presets::{preset, PresetOptions};
-use shearband_core::{Scene, SceneSpec, Sim};
+use shearband_core::{Scene, SceneSpec, Shape, Sim};
 use std::time::Instant;
 
 /// One row of the plane-wave table.
@@ -121,40 +121,44 @@ fn build_and_run_with(
     let wall = t0.elapsed().as_secs_f64();
     let (_, gathered) = sim.fusion();
     let m = *sim.material();
+    // the piston's speed and rise (the plane-wave preset: 10 m/s over 0.5 µs)
+    let spec = sim.scene().spec();
+    let (v, rise) = spec
+        .boundaries
+        .iter()
+        .find(|b| b.amplitude != 0.0)
+        .map_or((0.0, 0.0), |b| match b.shape {
+            Shape::RampHold { ramp } => (b.amplitude, ramp),
+            Shape::SinSquared { .. } => (b.amplitude, 0.0),
+        });
     // the plateau against the model's exact finite-strain value (0.043 % below the linear
-    // −ρ c_d V in magnitude at 10 m/s), the front against the linear front c_d t, as the peer
-    // script measures it (the shock runs 0.09 mm ahead of it by 12 µs)
-    let exact = analysis::plane_wave_shock(&m, 10.0).tau_xx;
-    let linear = -m.density * m.dilatational_speed() * 10.0;
+    // −ρ c_d V in magnitude at 10 m/s), the front against the linear front c_d (t − rise/2),
+    // as the peer script measures it (the shock runs 0.09 mm ahead of it by 12 µs)
+    let shock = analysis::plane_wave_shock(&m, v);
+    let lin = analysis::Shock {
+        tau_xx: -m.density * m.dilatational_speed() * v,
+        speed: m.dilatational_speed(),
+        ..shock
+    };
+    let (exact, linear) = (shock.tau_xx, lin.tau_xx);
     let (sx, _) = analysis::plateau(&sim, 0.010, 0.050);
     let prof = analysis::profile_xx(&sim);
     let front = analysis::front(&prof, 0.5 * exact).unwrap_or(f64::NAN);
     let ringing = analysis::ringing(&prof, 0.010, 0.050);
-    let want = m.dilatational_speed() * (sim.time() - 0.25e-6);
-    // the whole strip against the exact ramped wave (the presets' 0.5 µs rise), in the
-    // model's finite strain and in the linear limit
-    let spec = sim.scene().spec();
-    let (t, x0, x1) = (sim.time(), spec.origin[0], spec.origin[0] + spec.size[0]);
-    let shock = analysis::plane_wave_shock(&m, 10.0);
-    let lin = analysis::Shock {
-        tau_xx: linear,
-        speed: m.dilatational_speed(),
-        ..shock
-    };
-    let l1 = analysis::profile_l1(
-        &prof,
-        |x| analysis::ramped_wave(&shock, 0.5e-6, t, x),
-        x0,
-        x1,
-        exact,
-    );
-    let l1_lin = analysis::profile_l1(
-        &prof,
-        |x| analysis::ramped_wave(&lin, 0.5e-6, t, x),
-        x0,
-        x1,
-        linear,
-    );
+    let t = sim.time();
+    let want = m.dilatational_speed() * (t - 0.5 * rise);
+    // the whole strip against the exact ramped wave, in the model's finite strain and in the
+    // linear limit
+    let (x0, x1) = (spec.origin[0], spec.origin[0] + spec.size[0]);
+    let [l1, l1_lin] = [shock, lin].map(|w| {
+        analysis::profile_l1(
+            &prof,
+            |x| analysis::ramped_wave(&w, rise, t, x),
+            x0,
+            x1,
+            w.tau_xx,
+        )
+    });
     let parts = sim.particles();
     Ok((
         (
@@ -205,10 +209,10 @@ pub fn skip_saving(
     Ok((on, off, frac))
 }
 
-/// Solver settings of a plane-wave run other than the preset's; `None` keeps the preset's
-/// value (bulk viscosity 0, dilation 1.1, time-step fraction 0.5).
+/// Solver settings other than a case's own (`run`'s and `bench`'s `--bulk-viscosity`,
+/// `--dilation`, `--dt-safety`); `None` keeps the case's value.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct WaveVariant {
+pub struct SolverOverrides {
     /// `SceneSpec::bulk_viscosity`.
     pub bulk_viscosity: Option<f64>,
     /// `KernelParams::dilation`.
@@ -217,7 +221,7 @@ pub struct WaveVariant {
     pub dt_safety: Option<f64>,
 }
 
-impl WaveVariant {
+impl SolverOverrides {
     /// Apply to a spec.
     pub fn apply(&self, spec: &mut SceneSpec) {
         if let Some(b) = self.bulk_viscosity {
@@ -231,8 +235,8 @@ impl WaveVariant {
         }
     }
 
-    /// The scene check's message if these settings are out of range (on the 2D strip at
-    /// 1 mm), naming the option.
+    /// The scene check's message if these settings are out of range (on the 2D plane-wave
+    /// strip at 1 mm), naming the options.
     pub fn check(&self) -> Result<(), String> {
         let mut spec = preset(
             "plane-wave",
@@ -248,17 +252,23 @@ impl WaveVariant {
             .map_err(|e| format!("--bulk-viscosity / --dilation / --dt-safety: {e}"))
     }
 
-    /// `b1 = …, dilation …, dt …` for table headings (the preset's values where `None`).
+    /// `b1 = …, dilation …, dt_safety …` for table headings (the plane-wave preset's values
+    /// where `None`).
     pub fn label(&self) -> String {
         let mut spec = preset("plane-wave", PresetOptions::default()).expect("preset");
         self.apply(&mut spec);
-        // the step the scene takes: dt_safety, shrunk by the bulk viscosity (`Scene::dt`)
-        let b = spec.bulk_viscosity;
-        let dt = spec.dt_safety * ((1.0 + b * b).sqrt() - b);
-        format!(
-            "b1 = {b}, dilation {}, dt_safety {} (dt = {dt:.2} h/c_d)",
-            spec.kernel.dilation, spec.dt_safety
-        )
+        let head = format!(
+            "b1 = {}, dilation {}, dt_safety {}",
+            spec.bulk_viscosity, spec.kernel.dilation, spec.dt_safety
+        );
+        // the step the scene takes (`Scene::dt`: dt_safety, shrunk by the bulk viscosity)
+        match Scene::new_checked(spec) {
+            Ok(s) => {
+                let c = s.spec().material.dilatational_speed();
+                format!("{head} (dt = {:.2} h/c_d)", s.dt() * c / s.h_min())
+            }
+            Err(_) => head,
+        }
     }
 }
 
@@ -268,7 +278,7 @@ pub fn plane_wave(
     dxs: &[(u8, f64)],
     threads: &[usize],
     repeat: usize,
-    variant: WaveVariant,
+    variant: SolverOverrides,
 ) -> Result<Vec<WaveRow>, String> {
     let mut rows = Vec::new();
     for &(dim, dx) in dxs {

@@ -396,15 +396,12 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
     if let Some(e) = end {
         spec.end_time = e;
     }
-    if let Some(b) = c.bulk_viscosity {
-        spec.bulk_viscosity = b;
+    shearband_host::bench::SolverOverrides {
+        bulk_viscosity: c.bulk_viscosity,
+        dilation: c.dilation,
+        dt_safety: c.dt_safety,
     }
-    if let Some(a) = c.dilation {
-        spec.kernel.dilation = a;
-    }
-    if let Some(f) = c.dt_safety {
-        spec.dt_safety = f;
-    }
+    .apply(&mut spec);
     match c.enforcement.as_deref() {
         Some("boundary-rows") => {
             spec.kernel.enforcement = shearband_core::Enforcement::BoundaryRows
@@ -455,11 +452,11 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             dilation,
             dt_safety,
         } => {
-            use shearband_host::bench::WaveVariant;
+            use shearband_host::bench::SolverOverrides;
             if repeat == 0 {
                 return Err(Fail(2, "--repeat: must be at least 1".into()));
             }
-            let given = WaveVariant {
+            let given = SolverOverrides {
                 bulk_viscosity,
                 dilation,
                 dt_safety,
@@ -499,7 +496,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 quick,
                 repeat,
                 svg_dir.as_deref(),
-                WaveVariant {
+                SolverOverrides {
                     bulk_viscosity: Some(bulk_viscosity.unwrap_or(0.12)),
                     dilation: Some(dilation.unwrap_or(0.9)),
                     dt_safety: Some(dt_safety.unwrap_or(0.8)),
@@ -963,7 +960,7 @@ fn bench_main(
     quick: bool,
     repeat: usize,
     svg_dir: Option<&std::path::Path>,
-    variant: shearband_host::bench::WaveVariant,
+    variant: shearband_host::bench::SolverOverrides,
 ) -> Result<(), String> {
     use shearband_host::bench;
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
@@ -991,7 +988,7 @@ fn bench_main(
         dxs.push((2, 0.25e-3));
         dxs.push((3, 1e-3));
     }
-    let rows = bench::plane_wave(&dxs, threads, repeat, bench::WaveVariant::default())?;
+    let rows = bench::plane_wave(&dxs, threads, repeat, bench::SolverOverrides::default())?;
     for r in &rows {
         let ps = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
         say!(
