@@ -1481,9 +1481,7 @@ impl<'a> Sim<'a> {
         self.paths = PathCounts::default();
         self.fluid_ratio = 0.0;
         // 1. kick and velocity check
-        for i in 0..self.vel.len() {
-            self.vel[i] += dt * self.acc[i];
-        }
+        axpy(exec, self.vel, self.acc, dt);
         let mut bad_v = self.apply_boundaries(self.time + 0.5 * dt, dt).err();
         for i in 0..self.vel.len() {
             if bad_v.is_some() {
@@ -1505,9 +1503,7 @@ impl<'a> Sim<'a> {
             return Err(e);
         }
         // 2. drift
-        for i in 0..self.disp.len() {
-            self.disp[i] += dt * self.vel[i];
-        }
+        axpy(exec, self.disp, self.vel, dt);
         // 3. Gauss points
         self.fuse_for(exec.workers());
         let t_new = self.time + dt;
@@ -2316,4 +2312,41 @@ fn force_stage(ctx: &ForceCtx<'_>, c: &mut ForceChunk<'_>) {
             c.bad = Some((p as u32, s));
         }
     }
+}
+
+/// One block of [`axpy`]: `y += a · x` element by element.
+struct Axpy<'a> {
+    y: &'a mut [f64],
+    x: &'a [f64],
+}
+
+/// `y += a · x` on `exec`: the kick (`v += Δt a`) and the drift (`u += Δt v`). Serially in
+/// one loop; on several workers in blocks of [`PARTICLE_CHUNK`] particles' words (more for a
+/// scene with over [`MAX_CHUNKS`] of them), so that an executor that gives each worker a
+/// contiguous run of blocks (the host's team) updates the particles its points read next,
+/// in its own core's cache. Each word is updated alone: the bits do not depend on the blocks.
+fn axpy<E: Executor>(exec: &E, y: &mut [f64], x: &[f64], a: f64) {
+    let n = y.len().min(x.len());
+    if exec.workers() <= 1 {
+        for i in 0..n {
+            y[i] += a * x[i];
+        }
+        return;
+    }
+    let per = (3 * PARTICLE_CHUNK).max(n.div_ceil(MAX_CHUNKS));
+    let mut blocks: heapless::Vec<Axpy<'_>, MAX_CHUNKS> = heapless::Vec::new();
+    let (mut yr, mut xr) = (&mut y[..n], &x[..n]);
+    while !yr.is_empty() {
+        let m = per.min(yr.len());
+        let (yb, yrest) = core::mem::take(&mut yr).split_at_mut(m);
+        let (xb, xrest) = xr.split_at(m);
+        yr = yrest;
+        xr = xrest;
+        let _ = blocks.push(Axpy { y: yb, x: xb });
+    }
+    exec.for_each(&mut blocks, &|b: &mut Axpy<'_>| {
+        for (y, x) in b.y.iter_mut().zip(b.x.iter()) {
+            *y += a * *x;
+        }
+    });
 }

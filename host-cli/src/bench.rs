@@ -1,6 +1,6 @@
 //! `shearband bench`: throughput and error tables (a benchmark, not a test).
 
-use crate::{analysis, pool, Buffers, Rayon};
+use crate::{analysis, Buffers, Team};
 use shearband_core::material::{update, Material, Phase, PointState};
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Scene, SceneSpec, Shape, Sim};
@@ -93,8 +93,7 @@ fn build_and_run_with(
     let mut sim =
         Sim::new(scene, &mut b.f64s, &mut b.u32s).map_err(|e| format!("bench set-up: {e}"))?;
     sim.set_quiescent_skip(skip);
-    let p = pool(threads);
-    let ex = Rayon { pool: &p };
+    let ex = Team::new(threads);
     let end = sim.scene().spec().end_time;
     let t0 = Instant::now();
     let mut n = 0u64;

@@ -15,7 +15,7 @@
 //! the same answer for any number of ranks.
 
 use crate::run::{RunOptions, Stop, Summary};
-use crate::{pool, Rayon};
+use crate::Team;
 use shearband_core::{
     BandTracker, Energy, Event, EventKind, Part, Plan, Quantity, Scene, SceneSpec, Sim, StepError,
 };
@@ -501,8 +501,7 @@ pub fn run(
     let mut tracker = BandTracker::new(&sim, opts.track);
     let end = sim.scene().spec().end_time;
     let every = sim.scene().spec().output_interval;
-    let p = pool(opts.threads);
-    let ex = Rayon { pool: &p };
+    let ex = Team::new(opts.threads);
     // Every rank-local I/O outcome is made collective (`all_ok`): a rank whose write fails
     // must not leave the others waiting for it.
     let made = match dir {
@@ -808,6 +807,19 @@ pub mod local {
             let mut early = self.early.borrow_mut();
             if let Some(k) = early.iter().position(|(f, _)| *f == from) {
                 return early.remove(k).1;
+            }
+            // spin first, as MPI does in its waits (and the step's team between stages): a
+            // blocked thread's vCPU can take milliseconds to wake on a virtual machine
+            let t0 = std::time::Instant::now();
+            while t0.elapsed() < crate::team::DEFAULT_SPIN {
+                for _ in 0..256 {
+                    match self.from.try_recv() {
+                        Ok((f, v)) if f == from => return v,
+                        Ok(m) => early.push(m),
+                        Err(_) => std::hint::spin_loop(),
+                    }
+                }
+                std::thread::yield_now();
             }
             // `from` may leave right after its last send: look once more after seeing it gone
             let mut gone = false;

@@ -1,6 +1,7 @@
 #![allow(clippy::needless_range_loop)]
 //! Host-side helpers shared by the CLI, the tests and the benchmarks: owned storage for a
-//! scene, the rayon executor, and the analysis of runs.
+//! scene, the executors (a spinning [`Team`] for runs, rayon for comparison), and the analysis
+//! of runs.
 
 pub mod analysis;
 pub mod bench;
@@ -15,7 +16,10 @@ pub mod profile;
 pub mod run;
 pub mod sweep;
 pub mod table;
+pub mod team;
 pub mod units;
+
+pub use team::Team;
 
 use shearband_core::{Executor, Plan, Scene};
 

@@ -117,7 +117,8 @@ enum Cmd {
         /// MCAP log path (default <out-dir>/run.mcap).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads (0: all cores). Results are bit-identical for any count.
+        /// Worker threads (0: all cores; one per rank under mpirun). Results are
+        /// bit-identical for any count.
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Split the run into this many parts, one thread each, in this process: the
@@ -886,6 +887,20 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     if spec.dim == 3 { "-3d" } else { "" }
                 ))
             });
+            let cores = std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1);
+            // (0: every core, but one per rank under mpirun, whose ranks fill the cores)
+            let threads = match threads {
+                0 if under_mpirun() => 1,
+                0 => cores,
+                t => t,
+            };
+            if threads > cores && !quiet {
+                eprintln!(
+                    "note: --threads {threads} on {cores} cores: the step's threads spin between stages, so more threads than cores run slower, not faster (the results are the same bits)"
+                );
+            }
             let opts = RunOptions {
                 threads,
                 progress: !quiet,

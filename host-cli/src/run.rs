@@ -2,7 +2,7 @@
 //! progress line and the end-of-run summary.
 
 use crate::output::{Outputs, Record};
-use crate::{pool, Buffers, Rayon};
+use crate::{Buffers, Team};
 use shearband_core::{BandTracker, BuildError, Scene, SceneSpec, Sim, StepError, TrackParams};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -148,8 +148,7 @@ pub fn run(
     let mut tracker = BandTracker::new(&sim, opts.track);
     let end = sim.scene().spec().end_time;
     let every = sim.scene().spec().output_interval;
-    let p = pool(opts.threads);
-    let ex = Rayon { pool: &p };
+    let ex = Team::new(opts.threads);
     out.begin(case, &sim).map_err(|e| format!("output: {e}"))?;
     let t0 = Instant::now();
     let mut next_out = 0.0;

@@ -9,25 +9,38 @@
 //! still agrees with every other (the cross-target tests below compare against the same
 //! constant, so they all move together), and paste the printed pair into the constant.
 
-use shearband_core::{Scene, SceneSpec, Sim};
-use shearband_host::{pool, Buffers, Rayon};
+use shearband_core::{Executor, Scene, SceneSpec, Sim};
+use shearband_host::{pool, Buffers, Rayon, Team};
 use std::path::PathBuf;
 use std::process::Command;
 
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_tests::cases::*;
 
+/// The digest after `steps` steps: serially for `threads == 0`, else on a [`Team`] of
+/// `threads` threads (the CLI's executor).
 fn digest_after(spec: SceneSpec, steps: u64, threads: usize) -> (u64, u64) {
+    if threads == 0 {
+        return digest_on(spec, steps, None::<&Team>);
+    }
+    digest_on(spec, steps, Some(&Team::new(threads)))
+}
+
+/// As [`digest_after`], on a rayon pool of `threads` threads (work stealing: any item on any
+/// thread, in any order).
+fn digest_after_rayon(spec: SceneSpec, steps: u64, threads: usize) -> (u64, u64) {
+    let p = pool(threads);
+    digest_on(spec, steps, Some(&Rayon { pool: &p }))
+}
+
+fn digest_on<E: Executor>(spec: SceneSpec, steps: u64, ex: Option<&E>) -> (u64, u64) {
     let scene = Scene::new_checked(spec).unwrap();
     let mut b = Buffers::for_scene(&scene);
     let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-    let p = pool(threads);
-    let ex = Rayon { pool: &p };
     for _ in 0..steps {
-        if threads == 0 {
-            sim.step().unwrap();
-        } else {
-            sim.step_with(&ex).unwrap();
+        match ex {
+            None => sim.step().unwrap(),
+            Some(ex) => sim.step_with(ex).unwrap(),
         }
     }
     sim.digest()
@@ -39,8 +52,7 @@ fn fusion_after_one_step(spec: SceneSpec, threads: usize) -> (usize, usize, usiz
     let scene = Scene::new_checked(spec).unwrap();
     let mut b = Buffers::for_scene(&scene);
     let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-    let p = pool(threads);
-    sim.step_with(&Rayon { pool: &p }).unwrap();
+    sim.step_with(&Team::new(threads)).unwrap();
     let (g, gathered) = sim.fusion();
     (g, gathered, sim.particles())
 }
@@ -108,12 +120,22 @@ fn any_thread_count_gives_the_serial_bits() {
     // (3 threads: 3 fusion groups over 4 chunks, of unequal sizes)
     for t in [1, 2, 3, 4] {
         assert_eq!(digest_after(spec.clone(), 60, t), serial, "{t} threads");
+        assert_eq!(
+            digest_after_rayon(spec.clone(), 60, t),
+            serial,
+            "{t} rayon threads"
+        );
     }
     for (spec, steps) in [(zrr33(), 300u64), (cleave(), 35), (block3d(), 10)] {
         let serial = digest_after(spec.clone(), steps, 0);
         for t in [2, 4] {
             assert_eq!(digest_after(spec.clone(), steps, t), serial, "{t} threads");
         }
+        assert_eq!(
+            digest_after_rayon(spec.clone(), steps, 3),
+            serial,
+            "3 rayon threads"
+        );
     }
     // erosion in a multi-chunk case (the cell rule zeroes a cell's stresses before its
     // forces are fused)
