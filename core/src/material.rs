@@ -419,6 +419,28 @@ pub fn max_principal(t: &Sym, dim: usize) -> f64 {
     q + 2.0 * p * libm::cos(phi)
 }
 
+/// Whether [`max_principal`] of `t` is certainly below `limit`, from a bound that needs no
+/// square root or trigonometry: the largest eigenvalue is at most the mean plus the radius,
+/// `σ₁ ≤ c + √(a² + b²)` in 2D (`c = (t_xx + t_yy)/2`, `a = (t_xx − t_yy)/2`, `b = t_xy`:
+/// equality), and `σ₁ ≤ q + √(⅔ s:s)` in 3D (`q` the mean, `s` the deviator: the largest
+/// eigenvalue of a traceless symmetric tensor is at most `√(⅔ s:s)`). The comparison keeps a
+/// slack of 1e-9 of the magnitudes, far above the rounding of either side, so `true` means
+/// the computed `max_principal(t) < limit` too: skipping the exact value changes no decision.
+/// `false` (also for non-finite input) means only "compute it".
+pub fn principal_below(t: &Sym, dim: usize, limit: f64) -> bool {
+    let (c, r2) = if dim == 2 {
+        let a = 0.5 * (t[0] - t[1]);
+        (0.5 * (t[0] + t[1]), a * a + t[3] * t[3])
+    } else {
+        let q = sym_tr(t) / 3.0;
+        let p1 = t[3] * t[3] + t[4] * t[4] + t[5] * t[5];
+        let ss = (t[0] - q) * (t[0] - q) + (t[1] - q) * (t[1] - q) + (t[2] - q) * (t[2] - q);
+        (q, (2.0 / 3.0) * (ss + 2.0 * p1))
+    };
+    let d = limit - c - 1e-9 * (libm::fabs(limit) + libm::fabs(c));
+    d > 0.0 && d * d > r2 * (1.0 + 1e-9)
+}
+
 /// Advance one point over `dt` given the rate of deformation `d`, spin `w` and `J = det F`.
 /// `dim` selects the cleavage measure. Returns the path taken and any phase change.
 pub fn update(
@@ -480,7 +502,8 @@ pub fn update(
         s.phase = Phase::Band;
         return (path, Transition::BandOnset);
     }
-    if max_principal(&s.tau, dim) >= m.sigma_cr {
+    // (most points are far below the cleavage stress: the bound decides them cheaply)
+    if !principal_below(&s.tau, dim, m.sigma_cr) && max_principal(&s.tau, dim) >= m.sigma_cr {
         erode(m, s);
         return (path, Transition::Cleavage);
     }

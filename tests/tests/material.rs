@@ -533,3 +533,66 @@ fn fluid_step_ratio_closed_forms() {
     off.fluid_ratio_cap = 0.0;
     assert_eq!(fluid_viscosity(&off, 1e6), (m.viscosity, false));
 }
+
+/// The cheap bound that skips the exact largest principal stress must never say "below" for
+/// a tensor whose computed largest principal stress reaches the limit (that would skip a
+/// cleavage), and must say it for tensors well below (or it would skip nothing). Checked on
+/// random tensors in 2D and 3D, with limits placed at the exact value and a hair either side
+/// (the bound's slack is 1e-9 of the magnitudes).
+#[test]
+fn principal_bound_never_skips_a_cleavage() {
+    use shearband_core::material::{max_principal, principal_below};
+    // a fixed xorshift stream: uniform in [-1, 1)
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uni = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    let mut said_below = [0u32; 2];
+    for dim in [2usize, 3] {
+        for k in 0..20_000 {
+            let scale = 10f64.powi(k % 13 - 2) * 1e6;
+            let mut t: Sym = [0.0; 6];
+            for v in t.iter_mut() {
+                *v = scale * uni();
+            }
+            if k % 7 == 0 {
+                // pure in-plane or diagonal tensors (the 3D closed form's special case)
+                t[3] = 0.0;
+                t[4] = 0.0;
+                t[5] = 0.0;
+            }
+            let s1 = max_principal(&t, dim);
+            for f in [-1e-6, -1e-12, 0.0, 1e-12, 1e-6, 0.5, 2.0] {
+                let limit = s1 + f * scale;
+                if principal_below(&t, dim, limit) {
+                    assert!(s1 < limit, "dim {dim}: {t:?} limit {limit} s1 {s1}");
+                    if f >= 0.5 {
+                        said_below[dim - 2] += 1;
+                    }
+                }
+            }
+            // far below: the limit is twice the largest magnitude
+            let big = 4.0 * t.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            assert!(
+                principal_below(&t, dim, big) || big == 0.0,
+                "dim {dim}: {t:?}"
+            );
+        }
+    }
+    // a limit 0.5 and 2 of the scale above the value is decided by the bound for most tensors
+    assert!(said_below.iter().all(|&n| n > 20_000), "{said_below:?}");
+    // non-finite input is never skipped
+    assert!(!principal_below(
+        &[f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
+        2,
+        1.0
+    ));
+    assert!(!principal_below(
+        &[1.0, 0.0, 0.0, f64::INFINITY, 0.0, 0.0],
+        3,
+        1.0
+    ));
+}
