@@ -424,9 +424,11 @@ pub fn max_principal(t: &Sym, dim: usize) -> f64 {
 /// `σ₁ ≤ c + √(a² + b²)` in 2D (`c = (t_xx + t_yy)/2`, `a = (t_xx − t_yy)/2`, `b = t_xy`:
 /// equality), and `σ₁ ≤ q + √(⅔ s:s)` in 3D (`q` the mean, `s` the deviator: the largest
 /// eigenvalue of a traceless symmetric tensor is at most `√(⅔ s:s)`). The comparison keeps a
-/// slack of 1e-9 of the magnitudes, far above the rounding of either side, so `true` means
-/// the computed `max_principal(t) < limit` too: skipping the exact value changes no decision.
-/// `false` (also for non-finite input) means only "compute it".
+/// slack of 1e-9 of the magnitudes, far above the rounding of either side, and needs the gap
+/// `limit − c` above 1e-140 (so that no square in it underflows), so `true` means the computed
+/// `max_principal(t) < limit` too: skipping the exact value changes no decision. An infinite
+/// limit (failure off) is below any tensor of magnitude under 1e150. `false` (also for
+/// non-finite input) means only "compute it".
 pub fn principal_below(t: &Sym, dim: usize, limit: f64) -> bool {
     let (c, r2) = if dim == 2 {
         let a = 0.5 * (t[0] - t[1]);
@@ -437,8 +439,12 @@ pub fn principal_below(t: &Sym, dim: usize, limit: f64) -> bool {
         let ss = (t[0] - q) * (t[0] - q) + (t[1] - q) * (t[1] - q) + (t[2] - q) * (t[2] - q);
         (q, (2.0 / 3.0) * (ss + 2.0 * p1))
     };
+    if limit == f64::INFINITY {
+        // then `max_principal` is finite (at most |c| + √r2 < 1e151): below
+        return libm::fabs(c) < 1e150 && r2 < 1e300;
+    }
     let d = limit - c - 1e-9 * (libm::fabs(limit) + libm::fabs(c));
-    d > 0.0 && d * d > r2 * (1.0 + 1e-9)
+    d > 1e-140 && d * d > r2 * (1.0 + 1e-9)
 }
 
 /// Advance one point over `dt` given the rate of deformation `d`, spin `w` and `J = det F`.

@@ -2321,8 +2321,9 @@ struct Axpy<'a> {
 }
 
 /// `y += a · x` on `exec`: the kick (`v += Δt a`) and the drift (`u += Δt v`). Serially in
-/// one loop; on several workers in blocks of [`PARTICLE_CHUNK`] particles' words (more for a
-/// scene with over [`MAX_CHUNKS`] of them), so that an executor that gives each worker a
+/// one loop; on several workers in blocks of `3 ·` [`PARTICLE_CHUNK`] words (that many
+/// particles in 3D, 1.5× as many in 2D; larger blocks for a scene with over [`MAX_CHUNKS`]
+/// of them), so that an executor that gives each worker a
 /// contiguous run of blocks (the host's team) updates the particles its points read next,
 /// in its own core's cache. Each word is updated alone: the bits do not depend on the blocks.
 fn axpy<E: Executor>(exec: &E, y: &mut [f64], x: &[f64], a: f64) {
@@ -2342,7 +2343,11 @@ fn axpy<E: Executor>(exec: &E, y: &mut [f64], x: &[f64], a: f64) {
         let (xb, xrest) = xr.split_at(m);
         yr = yrest;
         xr = xrest;
-        let _ = blocks.push(Axpy { y: yb, x: xb });
+        let pushed = blocks.push(Axpy { y: yb, x: xb });
+        debug_assert!(
+            pushed.is_ok(),
+            "at most MAX_CHUNKS blocks by the choice of `per`"
+        );
     }
     exec.for_each(&mut blocks, &|b: &mut Axpy<'_>| {
         for (y, x) in b.y.iter_mut().zip(b.x.iter()) {

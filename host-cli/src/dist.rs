@@ -772,6 +772,8 @@ pub mod local {
         /// Per rank: set when its end is dropped (its thread returned or panicked), so a rank
         /// waiting for a message it will never get stops instead of waiting for ever.
         left: Arc<Vec<AtomicBool>>,
+        /// The machine's cores (a wait spins only if every rank has one).
+        cores: usize,
     }
 
     impl Drop for LocalComm {
@@ -784,6 +786,7 @@ pub mod local {
     pub fn world(n: usize) -> Vec<LocalComm> {
         let (txs, rxs): (Vec<_>, Vec<_>) = (0..n).map(|_| channel()).unzip();
         let left = Arc::new((0..n).map(|_| AtomicBool::new(false)).collect::<Vec<_>>());
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         rxs.into_iter()
             .enumerate()
             .map(|(rank, from)| LocalComm {
@@ -793,6 +796,7 @@ pub mod local {
                 from,
                 early: RefCell::new(Vec::new()),
                 left: left.clone(),
+                cores,
             })
             .collect()
     }
@@ -810,8 +814,9 @@ pub mod local {
             }
             // spin first, as MPI does in its waits (and the step's team between stages): a
             // blocked thread's vCPU can take milliseconds to wake on a virtual machine
+            // (not with more ranks than cores: the rank awaited may need this core)
             let t0 = std::time::Instant::now();
-            while t0.elapsed() < crate::team::DEFAULT_SPIN {
+            while self.size <= self.cores && t0.elapsed() < crate::team::DEFAULT_SPIN {
                 for _ in 0..256 {
                     match self.from.try_recv() {
                         Ok((f, v)) if f == from => return v,

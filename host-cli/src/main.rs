@@ -896,7 +896,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 0 => cores,
                 t => t,
             };
-            if threads > cores && !quiet {
+            if threads > cores && ranks <= 1 && !quiet {
                 eprintln!(
                     "note: --threads {threads} on {cores} cores: the step's threads spin between stages, so more threads than cores run slower, not faster (the results are the same bits)"
                 );

@@ -14,11 +14,12 @@
 //! [`shearband_core::Serial`] ([`shearband_core::Executor`]).
 
 use shearband_core::Executor;
+use std::any::Any;
 use std::cell::UnsafeCell;
 use std::hint::spin_loop;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
@@ -44,16 +45,19 @@ struct Shared {
     job: UnsafeCell<Job>,
     /// Helpers that have not finished the current stage.
     pending: AtomicUsize,
-    /// A helper's block panicked (the caller panics after the stage).
-    panicked: AtomicBool,
+    /// The first panic of a helper's block in this stage (re-raised in the caller).
+    panicked: Mutex<Option<Box<dyn Any + Send>>>,
+    /// A caller is running a stage: a second call (from inside a block, or from another
+    /// thread sharing the team) runs its items serially instead.
+    busy: AtomicBool,
     stop: AtomicBool,
     /// Per helper: it may be parked (the caller unparks it after publishing).
     sleeping: Vec<AtomicBool>,
 }
 
-// SAFETY: `job` is written by the caller only before it publishes a stage (the `epoch`
-// increment, which the helpers read with acquire ordering before reading `job`) and while
-// `pending` is zero (no helper reads it then); everything else is atomic.
+// SAFETY: `job` is written only by the one caller holding `busy`, before it publishes a
+// stage (the `epoch` increment, which the helpers read with acquire ordering before reading
+// `job`) and while `pending` is zero (no helper reads it then); the rest is atomic or locked.
 unsafe impl Sync for Shared {}
 unsafe impl Send for Shared {}
 
@@ -73,11 +77,20 @@ struct Frame<'a, T> {
 unsafe fn run_block<T>(p: *const (), w: usize) {
     // SAFETY: as the caller promises
     let fr = unsafe { &*(p as *const Frame<'_, T>) };
-    let (a, b) = (w * fr.n / fr.workers, (w + 1) * fr.n / fr.workers);
+    let (a, b) = (
+        block_start(fr.n, fr.workers, w),
+        block_start(fr.n, fr.workers, w + 1),
+    );
     for i in a..b {
         // SAFETY: blocks of different workers are disjoint, `i < n`, and `T: Send`
         (fr.f)(unsafe { &mut *fr.items.add(i) });
     }
+}
+
+/// Where worker `w` of `workers` starts in `n` items: `⌊w·n/W⌋`, without overflow.
+fn block_start(n: usize, workers: usize, w: usize) -> usize {
+    let (q, r) = (n / workers, n % workers);
+    w * q + (w * r) / workers
 }
 
 /// A team of `n` threads (the caller and `n − 1` helpers); see the module docs.
@@ -104,26 +117,50 @@ impl Team {
                 run: run_block::<()>,
             }),
             pending: AtomicUsize::new(0),
-            panicked: AtomicBool::new(false),
+            panicked: Mutex::new(None),
+            busy: AtomicBool::new(false),
             stop: AtomicBool::new(false),
             sleeping: (1..n).map(|_| AtomicBool::new(false)).collect(),
         });
-        let helpers = (1..n)
-            .map(|w| {
-                let s = shared.clone();
-                thread::Builder::new()
-                    .name(format!("shearband-{w}"))
-                    .spawn(move || helper(&s, w))
-                    .expect("spawn a team thread")
-            })
-            .collect();
+        let mut helpers = Vec::with_capacity(n - 1);
+        for w in 1..n {
+            let s = shared.clone();
+            match thread::Builder::new()
+                .name(format!("shearband-{w}"))
+                .spawn(move || helper(&s, w))
+            {
+                Ok(h) => helpers.push(h),
+                Err(_) => {
+                    // the system will not give us the threads: stop those started and run
+                    // on the calling thread alone (same bits; `workers()` says 1)
+                    let mut t = Team { shared, helpers };
+                    t.shutdown();
+                    return Team::with_spin(1, spin);
+                }
+            }
+        }
         Team { shared, helpers }
+    }
+
+    fn shutdown(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        for h in &self.helpers {
+            h.thread().unpark();
+        }
+        for h in self.helpers.drain(..) {
+            let _ = h.join();
+        }
     }
 
     fn run<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync)) {
         let s = &*self.shared;
         let n = items.len();
-        if s.workers == 1 || n <= 1 {
+        if s.workers == 1
+            || n <= 1
+            || s.busy
+                .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+                .is_err()
+        {
             for it in items.iter_mut() {
                 f(it);
             }
@@ -162,12 +199,13 @@ impl Team {
                 thread::yield_now();
             }
         }
-        let theirs = s.panicked.swap(false, Ordering::AcqRel);
+        let theirs = s.panicked.lock().map(|mut p| p.take()).unwrap_or(None);
+        s.busy.store(false, Ordering::Release);
         if let Err(p) = mine {
             resume_unwind(p);
         }
-        if theirs {
-            panic!("a team thread panicked in a stage");
+        if let Some(p) = theirs {
+            resume_unwind(p);
         }
     }
 }
@@ -208,8 +246,17 @@ fn helper(s: &Shared, w: usize) {
         // SAFETY: the caller wrote `job` before the epoch we acquired and keeps its frame
         // alive until `pending` reaches zero; block `w` is ours alone
         let job = unsafe { *s.job.get() };
-        if catch_unwind(AssertUnwindSafe(|| unsafe { (job.run)(job.frame, w) })).is_err() {
-            s.panicked.store(true, Ordering::Release);
+        if let Err(p) = catch_unwind(AssertUnwindSafe(|| unsafe { (job.run)(job.frame, w) })) {
+            // hand the payload to the caller (dropping it here could itself panic and kill
+            // this helper before it reports); the first one wins
+            let later = match s.panicked.lock() {
+                Ok(mut slot) if slot.is_none() => {
+                    *slot = Some(p);
+                    None
+                }
+                _ => Some(p),
+            };
+            let _ = catch_unwind(AssertUnwindSafe(move || drop(later)));
         }
         s.pending.fetch_sub(1, Ordering::Release);
     }
@@ -227,13 +274,7 @@ impl Executor for Team {
 
 impl Drop for Team {
     fn drop(&mut self) {
-        self.shared.stop.store(true, Ordering::SeqCst);
-        for h in &self.helpers {
-            h.thread().unpark();
-        }
-        for h in self.helpers.drain(..) {
-            let _ = h.join();
-        }
+        self.shutdown();
     }
 }
 
@@ -289,8 +330,67 @@ mod tests {
     }
 
     #[test]
+    fn nested_and_concurrent_calls_run_serially_and_correctly() {
+        let team = Team::with_spin(3, Duration::from_micros(200));
+        // a stage started from inside a block (the caller's and a helper's)
+        let mut outer = vec![[0u32; 4]; 6];
+        team.for_each(&mut outer, &|row: &mut [u32; 4]| {
+            team.for_each(&mut row[..], &|c: &mut u32| *c += 1);
+        });
+        assert!(outer.iter().flatten().all(|&c| c == 1));
+        // two threads sharing the team
+        thread::scope(|sc| {
+            for _ in 0..2 {
+                sc.spawn(|| {
+                    for _ in 0..2000 {
+                        let mut items = vec![0u32; 17];
+                        team.for_each(&mut items, &|c: &mut u32| *c += 1);
+                        assert!(items.iter().all(|&c| c == 1));
+                    }
+                });
+            }
+        });
+    }
+
+    #[test]
+    fn block_starts_split_evenly_without_overflow() {
+        for (n, w) in [
+            (10usize, 3usize),
+            (7, 4),
+            (3, 8),
+            (usize::MAX, 2),
+            (usize::MAX, 7),
+        ] {
+            assert_eq!(block_start(n, w, 0), 0);
+            assert_eq!(block_start(n, w, w), n);
+            for k in 0..w {
+                let (a, b) = (block_start(n, w, k), block_start(n, w, k + 1));
+                assert!(
+                    a <= b && b - a >= n / w && b - a <= n / w + 1,
+                    "{n} {w} {k}"
+                );
+                if n < 1 << 32 {
+                    assert_eq!(a, k * n / w);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn a_panicking_block_panics_the_caller_and_the_team_goes_on() {
         let team = Team::new(2);
+        // only the helper's block (items 2 and 3) panics: its own message reaches the caller
+        let mut items = vec![1u32, 1, 0, 0];
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            team.for_each(&mut items, &|c: &mut u32| {
+                if *c == 0 {
+                    panic!("boom");
+                }
+            })
+        }));
+        let msg = r.unwrap_err();
+        assert_eq!(msg.downcast_ref::<&str>(), Some(&"boom"));
+        // both blocks panic: the caller's payload wins, and nothing is left for the next stage
         let mut items = vec![0u32; 4];
         let r = catch_unwind(AssertUnwindSafe(|| {
             team.for_each(&mut items, &|c: &mut u32| {

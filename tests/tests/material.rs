@@ -536,9 +536,12 @@ fn fluid_step_ratio_closed_forms() {
 
 /// The cheap bound that skips the exact largest principal stress must never say "below" for
 /// a tensor whose computed largest principal stress reaches the limit (that would skip a
-/// cleavage), and must say it for tensors well below (or it would skip nothing). Checked on
-/// random tensors in 2D and 3D, with limits placed at the exact value and a hair either side
-/// (the bound's slack is 1e-9 of the magnitudes).
+/// cleavage), and must say it for tensors well below (or it would skip nothing). The cases
+/// that can fail put the limit at the computed value and one representable value under it,
+/// on tensors where the bound is tight: every 2D tensor (the bound is exact there) and 3D
+/// tensors with eigenvalues in the ratio 2 : −1 : −1 plus a mean (`√(⅔ s:s)` is then exact),
+/// rotated at random, over magnitudes from 1e-300 to 1e280, with means up to 1e9 times the
+/// deviator; and a 2D tensor small enough that its squares underflow.
 #[test]
 fn principal_bound_never_skips_a_cleavage() {
     use shearband_core::material::{max_principal, principal_below};
@@ -550,40 +553,100 @@ fn principal_bound_never_skips_a_cleavage() {
         x ^= x << 17;
         (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
     };
-    let mut said_below = [0u32; 2];
+    let prev = |v: f64| {
+        if v > 0.0 {
+            f64::from_bits(v.to_bits() - 1)
+        } else if v < 0.0 {
+            f64::from_bits(v.to_bits() + 1)
+        } else {
+            -f64::from_bits(1)
+        }
+    };
+    let mut decided = [0u32; 2];
     for dim in [2usize, 3] {
-        for k in 0..20_000 {
-            let scale = 10f64.powi(k % 13 - 2) * 1e6;
+        for k in 0..20_000i32 {
+            let scale = 10f64.powi(k % 59 * 10 - 300);
+            let mean = scale * uni() * 10f64.powi(k % 10);
             let mut t: Sym = [0.0; 6];
-            for v in t.iter_mut() {
-                *v = scale * uni();
-            }
-            if k % 7 == 0 {
-                // pure in-plane or diagonal tensors (the 3D closed form's special case)
-                t[3] = 0.0;
-                t[4] = 0.0;
-                t[5] = 0.0;
+            if dim == 2 {
+                for v in t.iter_mut() {
+                    *v = scale * uni();
+                }
+                t[0] += mean;
+                t[1] += mean;
+            } else {
+                // R diag(2, −1, −1) Rᵀ · scale/2 + mean·1, R from a random unit quaternion
+                let (mut q0, mut q1, mut q2, mut q3) = (uni(), uni(), uni(), uni());
+                let n = (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3).sqrt().max(1e-3);
+                (q0, q1, q2, q3) = (q0 / n, q1 / n, q2 / n, q3 / n);
+                let r = [
+                    [
+                        1.0 - 2.0 * (q2 * q2 + q3 * q3),
+                        2.0 * (q1 * q2 - q0 * q3),
+                        2.0 * (q1 * q3 + q0 * q2),
+                    ],
+                    [
+                        2.0 * (q1 * q2 + q0 * q3),
+                        1.0 - 2.0 * (q1 * q1 + q3 * q3),
+                        2.0 * (q2 * q3 - q0 * q1),
+                    ],
+                    [
+                        2.0 * (q1 * q3 - q0 * q2),
+                        2.0 * (q2 * q3 + q0 * q1),
+                        1.0 - 2.0 * (q1 * q1 + q2 * q2),
+                    ],
+                ];
+                let lam = [1.0, -0.5, -0.5];
+                let m = |i: usize, j: usize| {
+                    (0..3).map(|k| r[i][k] * lam[k] * r[j][k]).sum::<f64>() * scale
+                };
+                t = [
+                    m(0, 0) + mean,
+                    m(1, 1) + mean,
+                    m(2, 2) + mean,
+                    m(0, 1),
+                    m(1, 2),
+                    m(2, 0),
+                ];
             }
             let s1 = max_principal(&t, dim);
-            for f in [-1e-6, -1e-12, 0.0, 1e-12, 1e-6, 0.5, 2.0] {
-                let limit = s1 + f * scale;
-                if principal_below(&t, dim, limit) {
-                    assert!(s1 < limit, "dim {dim}: {t:?} limit {limit} s1 {s1}");
-                    if f >= 0.5 {
-                        said_below[dim - 2] += 1;
-                    }
-                }
+            if !s1.is_finite() {
+                continue;
             }
-            // far below: the limit is twice the largest magnitude
-            let big = 4.0 * t.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            assert!(
-                principal_below(&t, dim, big) || big == 0.0,
-                "dim {dim}: {t:?}"
-            );
+            for limit in [s1, prev(s1), prev(prev(s1))] {
+                assert!(
+                    !principal_below(&t, dim, limit),
+                    "dim {dim}: {t:?} limit {limit:e} s1 {s1:e}"
+                );
+            }
+            // decided by the bound when the limit is well above: for the magnitudes from
+            // 1e-130 to 1e150 (29 of the 59 decades sampled: smaller gaps are under the
+            // bound's 1e-140 floor, larger squares overflow), so for about half the tensors
+            if principal_below(&t, dim, s1 + 0.5 * scale + 1e-9 * mean.abs()) {
+                decided[dim - 2] += 1;
+            }
         }
     }
-    // a limit 0.5 and 2 of the scale above the value is decided by the bound for most tensors
-    assert!(said_below.iter().all(|&n| n > 20_000), "{said_below:?}");
+    assert!(decided.iter().all(|&n| n > 9_000), "{decided:?}");
+    // squares that underflow: a² and b² round to 0 while a, b do not
+    let a = 1.57e-162;
+    let t: Sym = [a, -a, 0.0, a, 0.0, 0.0];
+    assert!(
+        !principal_below(&t, 2, 1.58e-162),
+        "{:e}",
+        max_principal(&t, 2)
+    );
+    // failure off: every finite-stress point is below, nothing non-finite is
+    assert!(principal_below(
+        &[1e9, -2e9, 3e8, 4e8, 0.0, 1e7],
+        3,
+        f64::INFINITY
+    ));
+    assert!(!principal_below(
+        &[1e300, 0.0, 0.0, 0.0, 0.0, 0.0],
+        2,
+        f64::INFINITY
+    ));
     // non-finite input is never skipped
     assert!(!principal_below(
         &[f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
