@@ -2320,21 +2320,19 @@ struct Axpy<'a> {
     x: &'a [f64],
 }
 
-/// `y += a · x` on `exec`: the kick (`v += Δt a`) and the drift (`u += Δt v`). Serially in
-/// one loop; on several workers in blocks of `3 ·` [`PARTICLE_CHUNK`] words (that many
-/// particles in 3D, 1.5× as many in 2D; larger blocks for a scene with over [`MAX_CHUNKS`]
-/// of them), so that an executor that gives each worker a
-/// contiguous run of blocks (the host's team) updates the particles its points read next,
-/// in its own core's cache. Each word is updated alone: the bits do not depend on the blocks.
+/// `y += a · x` on `exec`: the kick (`v += Δt a`) and the drift (`u += Δt v`). One block on a
+/// single worker; on several, blocks of `3 ·` [`PARTICLE_CHUNK`] words (that many particles
+/// in 3D, 1.5× as many in 2D; larger blocks for a scene with over [`MAX_CHUNKS`] of them), so
+/// that an executor that gives each worker a contiguous run of blocks (the host's team)
+/// updates the particles its points read next, in its own core's cache. Each word is updated
+/// alone: the bits do not depend on the blocks.
 fn axpy<E: Executor>(exec: &E, y: &mut [f64], x: &[f64], a: f64) {
     let n = y.len().min(x.len());
-    if exec.workers() <= 1 {
-        for i in 0..n {
-            y[i] += a * x[i];
-        }
-        return;
-    }
-    let per = (3 * PARTICLE_CHUNK).max(n.div_ceil(MAX_CHUNKS));
+    let per = if exec.workers() <= 1 {
+        n.max(1)
+    } else {
+        (3 * PARTICLE_CHUNK).max(n.div_ceil(MAX_CHUNKS))
+    };
     let mut blocks: heapless::Vec<Axpy<'_>, MAX_CHUNKS> = heapless::Vec::new();
     let (mut yr, mut xr) = (&mut y[..n], &x[..n]);
     while !yr.is_empty() {

@@ -106,12 +106,8 @@ fn build_and_run_with(
         } else if sim.time() >= end - 0.5 * sim.dt() {
             break;
         }
-        if threads > 1 {
-            sim.step_with(&ex)
-                .map_err(|e| format!("bench run stopped: {e}"))?;
-        } else {
-            sim.step().map_err(|e| format!("bench run stopped: {e}"))?;
-        }
+        sim.step_with(&ex)
+            .map_err(|e| format!("bench run stopped: {e}"))?;
         n += 1;
         let pc = sim.path_counts();
         skipped += pc.quiescent;
@@ -315,12 +311,12 @@ pub fn plane_wave(
 }
 
 /// Throughput of the full material on the `zrr` plate: `steps` steps from rest at 33 m/s;
-/// `(particles, steps, wall s, gathered fraction)`, the shortest wall of `repeat` runs.
+/// `(particles, steps, wall s, gathered fraction)` of one run (the bench repeats it in
+/// rounds).
 pub fn zrr_throughput(
     dx: f64,
     steps: u64,
     threads: usize,
-    repeat: usize,
 ) -> Result<(usize, u64, f64, f64), String> {
     let spec = preset(
         "zrr",
@@ -330,7 +326,7 @@ pub fn zrr_throughput(
         },
     )
     .unwrap();
-    let (wall, n, parts, _, _, gathered) = build_and_run(spec, threads, Some(steps), repeat)?;
+    let (wall, n, parts, _, _, gathered) = build_and_run(spec, threads, Some(steps), 1)?;
     Ok((parts, n, wall, gathered))
 }
 

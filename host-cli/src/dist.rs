@@ -625,11 +625,7 @@ pub fn run(
             }
         }
         let mut ag = |e: Option<StepError>| agree(e, comm);
-        let r = if opts.threads > 1 {
-            sim.step_agreed(&ex, &mut ag)
-        } else {
-            sim.step_agreed(&shearband_core::Serial, &mut ag)
-        };
+        let r = sim.step_agreed(&ex, &mut ag);
         fluid.add(&sim);
         let r = r.and_then(|()| {
             exchange_field(sim.accelerations_mut(), dim, &mut h, comm);

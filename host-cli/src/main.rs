@@ -1148,7 +1148,7 @@ fn bench_main(
     let mut info = vec![(0usize, 0u64, 0.0f64); threads.len()];
     for _ in 0..repeat {
         for (k, &t) in threads.iter().enumerate() {
-            let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t, 1)?;
+            let (p, n, w, gathered) = bench::zrr_throughput(0.5e-3, 600, t)?;
             walls[k].push(w);
             info[k] = (p, n, gathered);
         }

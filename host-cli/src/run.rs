@@ -26,7 +26,7 @@ pub enum Stop {
 /// Options of a run that are not part of the case.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
-    /// Worker threads (1 = serial executor).
+    /// Worker threads of the step's team (1: every stage on the calling thread).
     pub threads: usize,
     /// Print a progress line to stderr.
     pub progress: bool,
@@ -205,11 +205,8 @@ pub fn run(
         if INTERRUPTED.load(Ordering::Relaxed) {
             break Stop::Interrupted;
         }
-        let r = if opts.threads > 1 {
-            sim.step_with(&ex)
-        } else {
-            sim.step()
-        };
+        // (a team of one thread runs every stage on this one, as `Sim::step` does)
+        let r = sim.step_with(&ex);
         // the failing step's ratio too: it is the one a runaway is read from
         fluid.add(&sim);
         if let Err(e) = r {
