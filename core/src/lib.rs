@@ -26,6 +26,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod arena;
+pub mod balance;
 pub mod band;
 pub mod digest;
 pub mod error;

@@ -283,13 +283,24 @@ impl Material {
 
     /// Viscoplastic rate `ε̇₀ (σ̄/g)^m`, capped at [`RATE_CAP`]; 0 when `g ≤ 0` and `σ̄ = 0`.
     pub fn plastic_rate(&self, sbar: f64, g: f64) -> f64 {
+        self.plastic_rate_below(sbar, g, self.ln_rate_cap())
+    }
+
+    /// `ln(σ̄/g)` at which [`Material::plastic_rate`] reaches [`RATE_CAP`]:
+    /// `ln(RATE_CAP/ε̇₀)/m`.
+    pub fn ln_rate_cap(&self) -> f64 {
+        libm::log(RATE_CAP / self.rate_ref) / self.rate_exponent
+    }
+
+    /// [`Material::plastic_rate`] with its cap's `ln_cap` ([`Material::ln_rate_cap`])
+    /// computed once by the caller (the same bits).
+    fn plastic_rate_below(&self, sbar: f64, g: f64, ln_cap: f64) -> f64 {
         if sbar <= 0.0 {
             return 0.0;
         }
         if g <= 0.0 {
             return RATE_CAP;
         }
-        let ln_cap = libm::log(RATE_CAP / self.rate_ref) / self.rate_exponent;
         let lr = libm::log(sbar / g);
         if lr >= ln_cap {
             RATE_CAP
@@ -458,11 +469,37 @@ pub fn update(
     dt: f64,
     dim: usize,
 ) -> (Path, Transition) {
+    let (p, t, _) = update_counted(m, s, d, w, jac, dt, dim);
+    (p, t)
+}
+
+/// How much work an intact point's update took: the rate-tangent sub-steps of a
+/// viscoplastic update (0 on the elastic path) and the flow-stress evaluations (a `pow` and
+/// an `exp` each). Deterministic, so a host may place work by it (`Sim`'s fusion borders).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Effort {
+    /// Sub-steps of a viscoplastic update.
+    pub substeps: u32,
+    /// Flow-stress evaluations.
+    pub flows: u32,
+}
+
+/// [`update`], also returning its [`Effort`] (the same bits).
+pub fn update_counted(
+    m: &Material,
+    s: &mut PointState,
+    d: &Sym,
+    w: &M3,
+    jac: f64,
+    dt: f64,
+    dim: usize,
+) -> (Path, Transition, Effort) {
+    let mut effort = Effort::default();
     match s.phase {
-        Phase::Cleaved => return (Path::Eroded, Transition::None),
+        Phase::Cleaved => return (Path::Eroded, Transition::None, effort),
         Phase::Band => {
             update_fluid(m, m.viscosity, s, d, jac, dt);
-            return (Path::Fluid, Transition::None);
+            return (Path::Fluid, Transition::None, effort);
         }
         Phase::Intact => {}
     }
@@ -480,47 +517,77 @@ pub fn update(
         let deq = libm::sqrt(2.0 / 3.0 * sym_dot(&dev, &dev));
         let inc = 3.0 * m.shear_modulus() * deq * dt;
         let sbar = crate::linalg::von_mises(&s.tau);
-        let g = if s.ebar == 0.0 && s.temp == m.t0 {
-            m.sigma0
+        // (the flow stress at the start state, handed to the first sub-step and to every
+        // one after an elastic sub-step, which leaves ε̄ and T as they were)
+        let mut known = if s.ebar == 0.0 && s.temp == m.t0 {
+            None
         } else {
-            m.flow_stress(s.ebar, s.temp).0
+            effort.flows += 1;
+            Some(m.flow_stress(s.ebar, s.temp))
         };
+        let g = known.map_or(m.sigma0, |k| k.0);
         let n = if g > 0.0 && sbar + inc >= m.elastic_ratio * g {
             libm::ceil(inc / (m.substep_tol * g)).clamp(1.0, MAX_SUBSTEPS as f64) as u32
         } else {
             1
         };
         let h = dt / n as f64;
+        // (worth computing ahead only for several sub-steps; an elastic one needs none)
+        let ln_cap = if n > 1 { Some(m.ln_rate_cap()) } else { None };
         let mut p = Path::Elastic;
         for _ in 0..n {
-            if solid_step(m, s, d, w, h) == Path::Viscoplastic {
+            let (sp, flows) = solid_step(m, s, d, w, h, known, ln_cap);
+            effort.flows += flows;
+            if sp == Path::Viscoplastic {
                 p = Path::Viscoplastic;
+                known = None;
             }
+        }
+        if p == Path::Viscoplastic {
+            effort.substeps = n;
         }
         p
     } else {
-        solid_step(m, s, d, w, dt)
+        let (sp, flows) = solid_step(m, s, d, w, dt, None, None);
+        effort.flows += flows;
+        if sp == Path::Viscoplastic {
+            effort.substeps = 1;
+        }
+        sp
     };
     if m.model == Model::Elastic {
-        return (path, Transition::None);
+        return (path, Transition::None, effort);
     }
     if m.band_damage && s.ebar >= m.critical_strain(s.rate) {
         s.phase = Phase::Band;
-        return (path, Transition::BandOnset);
+        return (path, Transition::BandOnset, effort);
     }
     // (most points are far below the cleavage stress: the bound decides them cheaply)
     if !principal_below(&s.tau, dim, m.sigma_cr) && max_principal(&s.tau, dim) >= m.sigma_cr {
         erode(m, s);
-        return (path, Transition::Cleavage);
+        return (path, Transition::Cleavage, effort);
     }
-    (path, Transition::None)
+    (path, Transition::None, effort)
 }
 
 /// Most sub-steps of one solid update.
 pub const MAX_SUBSTEPS: u32 = 64;
 
-/// One rate-tangent (or elastic) step of an intact point over `dt`.
-fn solid_step(m: &Material, s: &mut PointState, d: &Sym, w: &M3, dt: f64) -> Path {
+/// One rate-tangent (or elastic) step of an intact point over `dt`. `known` is
+/// `m.flow_stress(s.ebar, s.temp)` if the caller has it (a pure function of the state, so
+/// passing it changes no bit; it saves a `pow` and an `exp` on every yielded point), and
+/// `ln_cap` is [`Material::ln_rate_cap`] if the caller has it. Returns the path and the
+/// number of flow-stress evaluations it made.
+fn solid_step(
+    m: &Material,
+    s: &mut PointState,
+    d: &Sym,
+    w: &M3,
+    dt: f64,
+    known: Option<(f64, f64, f64)>,
+    ln_cap: Option<f64>,
+) -> (Path, u32) {
+    let mut flows = 0;
     let g2 = m.shear_modulus() * 2.0;
     let lam = m.lame();
     let trd = d[0] + d[1] + d[2];
@@ -548,21 +615,26 @@ fn solid_step(m: &Material, s: &mut PointState, d: &Sym, w: &M3, dt: f64) -> Pat
         let sbar2 = 1.5 * sym_dot(&sd, &sd);
         // Cheap bound first: an untouched point has g = σ₀ exactly.
         let fresh = s.ebar == 0.0 && s.temp == m.t0;
-        let gk = if fresh {
-            (m.sigma0, 0.0, 0.0)
-        } else {
-            m.flow_stress(s.ebar, s.temp)
+        let gk = match known {
+            Some(k) => k,
+            None if fresh => (m.sigma0, 0.0, 0.0),
+            None => {
+                flows += 1;
+                m.flow_stress(s.ebar, s.temp)
+            }
         };
         let lim = m.elastic_ratio * gk.0;
         if sbar2 > 0.0 && (gk.0 <= 0.0 || sbar2 >= lim * lim) {
             path = Path::Viscoplastic;
             let (g, dg_de, dg_dt) = if fresh {
+                flows += 1;
                 m.flow_stress(s.ebar, s.temp)
             } else {
                 gk
             };
             let sbar = libm::sqrt(sbar2);
-            let rate_n = m.plastic_rate(sbar, g);
+            let ln_cap = ln_cap.unwrap_or_else(|| m.ln_rate_cap());
+            let rate_n = m.plastic_rate_below(sbar, g, ln_cap);
             let heat = m.taylor_quinney / (m.density * m.specific_heat);
             let ratio = if g > 0.0 { sbar / g } else { 0.0 };
             let h = 1.5 * g2 + 1.5 * b + ratio * dg_de + ratio * dg_dt * heat * sbar;
@@ -614,7 +686,7 @@ fn solid_step(m: &Material, s: &mut PointState, d: &Sym, w: &M3, dt: f64) -> Pat
     for c in 0..6 {
         s.tau[c] = tr[c] + dt * rate[c];
     }
-    path
+    (path, flows)
 }
 
 /// `κ` of [`fluid_step_ratio`] in 2D: the mean of `h² Σ_I |∇N_I|²` over the Gauss points

@@ -18,6 +18,9 @@
 //! list, with the same bits.
 
 use crate::arena::Carver;
+use crate::balance::{
+    cost_borders, largest_share, COST_FLOW, COST_POINT, COST_SUBSTEP, COST_UPDATE, REBALANCE_EVERY,
+};
 use crate::error::{BuildError, Quantity, StepError, Storage};
 use crate::event::{Event, EventKind, CHUNK_EVENTS, EVENT_LOG};
 use crate::exec::{Executor, GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
@@ -78,6 +81,27 @@ pub struct PathCounts {
     /// Of the band-fluid points, those whose viscosity was capped at the stable step ratio
     /// (`Material::fluid_ratio_cap`).
     pub fluid_capped: u64,
+    /// Rate-tangent sub-steps of the viscoplastic updates (at least `viscoplastic`).
+    pub substeps: u64,
+    /// Flow-stress evaluations (a `pow` and an `exp` each) of the solid updates.
+    pub flows: u64,
+}
+
+impl PathCounts {
+    /// The work these updates took, in units of about a nanosecond of one core of the CI
+    /// machine (the material bench's per-path costs, docs/benchmarks.md, and the 125 ns of
+    /// a fresh elastic point in the zrr step): [`COST_POINT`] for every point (its force
+    /// scatter), [`COST_UPDATE`] more for every one updated (its gather, kinematics and a
+    /// fresh elastic update), [`COST_SUBSTEP`] per viscoplastic sub-step, [`COST_FLOW`] per
+    /// flow stress. Deterministic: [`Sim`] places its fusion borders by it.
+    pub fn cost(&self) -> u64 {
+        let points = self.elastic + self.viscoplastic + self.fluid + self.eroded + self.quiescent;
+        let updated = self.elastic + self.viscoplastic + self.fluid;
+        COST_POINT * points
+            + COST_UPDATE * updated
+            + COST_SUBSTEP * self.substeps
+            + COST_FLOW * self.flows
+    }
 }
 
 /// Energy terms (J; per unit thickness in 2D).
@@ -188,6 +212,8 @@ pub struct Sim<'a> {
     /// `[fuse_chunk[k], fuse_chunk[k + 1])` and owns the slots `[fuse_base[k], fuse_base[k + 1])`.
     pub(crate) fuse_chunk: heapless::Vec<u32, { MAX_GROUPS + 1 }>,
     pub(crate) fuse_base: heapless::Vec<u32, { MAX_GROUPS + 1 }>,
+    /// [`PathCounts::cost`] of each point chunk in the last step (empty before the first).
+    pub(crate) chunk_cost: heapless::Vec<u32, QP_CHUNKS>,
     pub(crate) bc_list: &'a mut [u32],
     pub(crate) bc_nbr: &'a mut [u32],
     pub(crate) bc_row_off: &'a mut [u32],
@@ -320,6 +346,7 @@ impl<'a> Sim<'a> {
             p2q: cu.take(if plan.gather_copy() { 0 } else { pairs }),
             f_slot: cu.take(if plan.has_maps() { 0 } else { n }),
             fuse_chunk: heapless::Vec::new(),
+            chunk_cost: heapless::Vec::new(),
             fuse_base: heapless::Vec::new(),
             bc_list: cu.take(bt),
             bc_nbr: cu.take(plan.bc_entries as usize),
@@ -682,11 +709,14 @@ impl<'a> Sim<'a> {
     }
 
     /// Group the point chunks for `workers` workers (one group for one worker, else
-    /// [`GROUPS_PER_WORKER`] per worker, at most [`MAX_GROUPS`] and one per chunk, of equal
-    /// chunk counts) and give every particle whose points all lie in one group a slot of
-    /// that group's sums (`f_slot`); a no-op when the groups are already these. The results
-    /// do not depend on the grouping, only the work does: a particle gets the same sum, in
-    /// the same order, from its group as from the gather.
+    /// [`GROUPS_PER_WORKER`] per worker, at most [`MAX_GROUPS`] and one per chunk) and give
+    /// every particle whose points all lie in one group a slot of that group's sums
+    /// (`f_slot`). The borders start at equal chunk counts; every [`REBALANCE_EVERY`] steps
+    /// they move to equal shares of the last step's [`PathCounts::cost`] (a band's
+    /// sub-stepped points cost up to 40× a fresh elastic one), when that cuts the largest
+    /// share by more than 1 %. The results do not depend on the grouping, only the work
+    /// does: a particle gets the same sum, in the same order, from its group as from the
+    /// gather.
     fn fuse_for(&mut self, workers: usize) {
         if self.f_slot.is_empty() {
             return;
@@ -698,14 +728,31 @@ impl<'a> Sim<'a> {
             workers.saturating_mul(GROUPS_PER_WORKER)
         };
         let g = want.min(MAX_GROUPS).min(nc).max(1);
-        if self.fuse_chunk.len() == g + 1 {
+        let mut borders: heapless::Vec<u32, { MAX_GROUPS + 1 }> = heapless::Vec::new();
+        if self.fuse_chunk.len() != g + 1 {
+            // at equal point-chunk counts
+            for k in 0..=g {
+                let _ = borders.push((k * nc / g) as u32);
+            }
+        } else if g > 1 && self.step.is_multiple_of(REBALANCE_EVERY) && self.chunk_cost.len() == nc
+        {
+            borders = cost_borders(&self.chunk_cost, g);
+            let now = largest_share(&self.chunk_cost, &self.fuse_chunk);
+            let then = largest_share(&self.chunk_cost, &borders);
+            if borders == self.fuse_chunk || then as f64 >= 0.99 * now as f64 {
+                return;
+            }
+        } else {
             return;
         }
-        // borders at equal point-chunk counts
+        self.set_fusion(&borders);
+    }
+
+    /// Build `f_slot` for the fusion groups of chunk `borders` (see [`Sim::fuse_for`]).
+    fn set_fusion(&mut self, borders: &[u32]) {
+        let g = borders.len() - 1;
         self.fuse_chunk.clear();
-        for k in 0..=g {
-            let _ = self.fuse_chunk.push((k * nc / g) as u32);
-        }
+        let _ = self.fuse_chunk.extend_from_slice(borders);
         self.fuse_base.clear();
         if g == 1 {
             // every particle in its own index (one with no points keeps a zero sum, which is
@@ -756,6 +803,12 @@ impl<'a> Sim<'a> {
                 next[k] += 1;
             }
         }
+    }
+
+    /// The point-chunk borders of the fusion groups of the last step (group `k` runs the
+    /// chunks `[b[k], b[k + 1])`; empty before the first step and in a part of a split run).
+    pub fn fusion_borders(&self) -> &[u32] {
+        &self.fuse_chunk
     }
 
     /// The number of fusion groups of the last step and how many particles their borders
@@ -1622,7 +1675,11 @@ impl<'a> Sim<'a> {
         let mut new_events: heapless::Vec<Event, { CHUNK_EVENTS * 4 }> = heapless::Vec::new();
         let mut dropped = 0u64;
         let (own0, own1) = (self.qp_own_chunks.0 as usize, self.qp_own_chunks.1 as usize);
+        self.chunk_cost.clear();
         for (k, c) in chunks.iter().enumerate() {
+            let _ = self
+                .chunk_cost
+                .push(u32::try_from(c.paths.cost()).unwrap_or(u32::MAX));
             // the error at the lowest point (the first in chunk order; halo chunks too, whose
             // errors their owners see as well)
             if let Some(e) = c.error {
@@ -1639,6 +1696,8 @@ impl<'a> Sim<'a> {
             paths.eroded += c.paths.eroded;
             paths.quiescent += c.paths.quiescent;
             paths.fluid_capped += c.paths.fluid_capped;
+            paths.substeps += c.paths.substeps;
+            paths.flows += c.paths.flows;
             if c.fluid_ratio > fluid_ratio {
                 fluid_ratio = c.fluid_ratio;
             }
@@ -2147,7 +2206,10 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
         material::update_fluid(ctx.mat, mu, &mut s, &d, jac, dt);
         (Path::Fluid, Transition::None)
     } else {
-        material::update(ctx.mat, &mut s, &d, &w, jac, dt, dim)
+        let (p, t, effort) = material::update_counted(ctx.mat, &mut s, &d, &w, jac, dt, dim);
+        c.paths.substeps += effort.substeps as u64;
+        c.paths.flows += effort.flows as u64;
+        (p, t)
     };
     match path {
         Path::Elastic => c.paths.elastic += 1,

@@ -112,6 +112,46 @@ fn canonical_cases_reach_their_states() {
     assert!(run(cleave(), 35).1, "cleave: no cleavage");
 }
 
+/// The fusion borders move to equal shares of the measured work (`balance.rs`) and change
+/// no bit. On the zrr plate at 1 mm (20 point chunks) the quiescent points ahead of the
+/// first wave cost about a fifth of an updated one, so within 100 steps the borders leave
+/// equal chunk counts.
+#[test]
+fn borders_placed_by_work_give_the_serial_bits() {
+    let steps = 100;
+    let spec = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(1e-3),
+            velocity: Some(33.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let serial = digest_after(spec.clone(), steps, 0);
+    for t in [2, 3] {
+        let scene = Scene::new_checked(spec.clone()).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        let team = Team::new(t);
+        let mut moved = 0;
+        for _ in 0..steps {
+            sim.step_with(&team).unwrap();
+            let b = sim.fusion_borders();
+            let (g, n) = (b.len() - 1, *b.last().unwrap() as usize);
+            assert_eq!(g, t, "one group per thread");
+            if (0..=g).any(|k| b[k] as usize != k * n / g) {
+                moved += 1;
+            }
+        }
+        assert!(
+            moved > 0,
+            "{t} threads: the borders never left equal counts"
+        );
+        assert_eq!(sim.digest(), serial, "{t} threads, borders placed by work");
+    }
+}
+
 #[test]
 fn any_thread_count_gives_the_serial_bits() {
     // 1 mm plane wave: 8000 Gauss points in 4 chunks, 2000 particles in 2 chunks.
