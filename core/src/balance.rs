@@ -1,31 +1,43 @@
 //! Where the fusion groups' borders go: equal shares of a deterministic work estimate.
 //!
-//! The points of a band cost up to 40× a fresh elastic point (the sub-stepped rate-tangent
-//! update), so two groups of equal point counts can carry unequal work once a plate yields
-//! near its notch. [`crate::PathCounts::cost`] prices each point chunk's last step with the
-//! weights below, and [`cost_borders`] splits the chunks into consecutive groups of about
-//! equal cost. The borders change only the work, never a bit (see `Sim::fuse_for`).
+//! A point next to a shear band costs many times a fresh elastic point: its rate-tangent
+//! update is sub-stepped (14 sub-steps took 2157 ns in the material bench, against 48 ns
+//! for a fresh elastic update and about 77 ns of gather and scatter around either), and
+//! every point that has yielded evaluates its flow stress (a `pow`, an `exp`). So two
+//! groups of equal point counts carry unequal work once a plate yields near its notch: on
+//! the zrr plate at 33 m/s the helper thread waited 12 % of its time before this.
+//! [`crate::PathCounts::cost`] prices each point chunk's last step with the weights below,
+//! and [`cost_borders`] splits the chunks into consecutive groups of about equal cost. The
+//! borders change only the work, never a bit (see `Sim::fuse_for`).
 
 use crate::exec::MAX_GROUPS;
 
-/// [`crate::PathCounts::cost`] of any point: its force scatter and the loop around it (eroded and
-/// quiescent points cost about this: 11.6 ns for the skipped update, the rest the scatter).
+/// [`crate::PathCounts::cost`] of any point: its force scatter and the loop around it (an
+/// eroded point costs about this: 11.6 ns for the skipped update, the rest the scatter).
 pub const COST_POINT: u64 = 25;
-/// [`crate::PathCounts::cost`] of an update: the gather of `F` and `Ḟ`, the inverses, the nominal
-/// stress and a fresh elastic material update (48 ns measured).
+/// [`crate::PathCounts::cost`] of the quiescent test of a skipped point, beyond
+/// [`COST_POINT`]. The test reads every neighbour's displacement and velocity, about the
+/// memory traffic of the update it saves, so a skipped point costs about as much as an
+/// updated one: timing the two fusion groups one after the other on one core (zrr 0.5 mm,
+/// the first 12.8 µs, with the wave's front between them) gave group times in the ratio
+/// 0.92 with 30 here, 0.95 with 60 and 0.99 with 95 (docs/benchmarks.md).
+pub const COST_QUIESCENT: u64 = 95;
+/// [`crate::PathCounts::cost`] of an update: the gather of `F` and `Ḟ`, the inverses, the
+/// nominal stress and a fresh elastic material update (48 ns measured).
 pub const COST_UPDATE: u64 = 100;
-/// [`crate::PathCounts::cost`] of a viscoplastic sub-step beyond an elastic one (130-154 ns each
-/// measured, one to [`crate::material::MAX_SUBSTEPS`] of them).
+/// [`crate::PathCounts::cost`] of a viscoplastic sub-step beyond an elastic one (130-154 ns
+/// each measured, one to [`crate::material::MAX_SUBSTEPS`] of them).
 pub const COST_SUBSTEP: u64 = 100;
 /// [`crate::PathCounts::cost`] of a flow-stress evaluation (a `pow`, an `exp`).
 pub const COST_FLOW: u64 = 50;
-/// Steps between two placements of the fusion borders by the measured [`crate::PathCounts::cost`].
+/// Steps between two placements of the fusion borders by the measured
+/// [`crate::PathCounts::cost`].
 pub const REBALANCE_EVERY: u64 = 32;
 
 /// Chunk borders `0 = b_0 < b_1 < … < b_g = n` of `g` groups of consecutive chunks with
-/// about equal shares of `cost` (`n = cost.len() ≥ g`): `b_k` is the first chunk border whose
-/// prefix sum reaches `k/g` of the total, or the one before it if that is closer, kept
-/// at least one chunk from its neighbours (equal chunk counts if the total is 0).
+/// about equal shares of `cost` (`n = cost.len() ≥ g`): `b_k` is the first chunk border
+/// whose prefix sum reaches `k/g` of the total, or the one before it if that is closer,
+/// kept at least one chunk from its neighbours (equal chunk counts if the total is 0).
 pub fn cost_borders(cost: &[u32], g: usize) -> heapless::Vec<u32, { MAX_GROUPS + 1 }> {
     let n = cost.len();
     let total: u64 = cost.iter().map(|&c| c as u64).sum();

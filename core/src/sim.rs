@@ -19,7 +19,8 @@
 
 use crate::arena::Carver;
 use crate::balance::{
-    cost_borders, largest_share, COST_FLOW, COST_POINT, COST_SUBSTEP, COST_UPDATE, REBALANCE_EVERY,
+    cost_borders, largest_share, COST_FLOW, COST_POINT, COST_QUIESCENT, COST_SUBSTEP, COST_UPDATE,
+    REBALANCE_EVERY,
 };
 use crate::error::{BuildError, Quantity, StepError, Storage};
 use crate::event::{Event, EventKind, CHUNK_EVENTS, EVENT_LOG};
@@ -91,13 +92,15 @@ impl PathCounts {
     /// The work these updates took, in units of about a nanosecond of one core of the CI
     /// machine (the material bench's per-path costs, docs/benchmarks.md, and the 125 ns of
     /// a fresh elastic point in the zrr step): [`COST_POINT`] for every point (its force
-    /// scatter), [`COST_UPDATE`] more for every one updated (its gather, kinematics and a
-    /// fresh elastic update), [`COST_SUBSTEP`] per viscoplastic sub-step, [`COST_FLOW`] per
-    /// flow stress. Deterministic: [`Sim`] places its fusion borders by it.
+    /// scatter), [`COST_QUIESCENT`] more for a quiescent one, [`COST_UPDATE`] more for every
+    /// one updated (its gather, kinematics and a fresh elastic update), [`COST_SUBSTEP`] per
+    /// viscoplastic sub-step, [`COST_FLOW`] per flow stress (the constants are in
+    /// [`crate::balance`]). Deterministic: [`Sim`] places its fusion borders by it.
     pub fn cost(&self) -> u64 {
         let points = self.elastic + self.viscoplastic + self.fluid + self.eroded + self.quiescent;
         let updated = self.elastic + self.viscoplastic + self.fluid;
         COST_POINT * points
+            + COST_QUIESCENT * self.quiescent
             + COST_UPDATE * updated
             + COST_SUBSTEP * self.substeps
             + COST_FLOW * self.flows
@@ -712,9 +715,8 @@ impl<'a> Sim<'a> {
     /// [`GROUPS_PER_WORKER`] per worker, at most [`MAX_GROUPS`] and one per chunk) and give
     /// every particle whose points all lie in one group a slot of that group's sums
     /// (`f_slot`). The borders start at equal chunk counts; every [`REBALANCE_EVERY`] steps
-    /// they move to equal shares of the last step's [`PathCounts::cost`] (a band's
-    /// sub-stepped points cost up to 40× a fresh elastic one), when that cuts the largest
-    /// share by more than 1 %. The results do not depend on the grouping, only the work
+    /// they move to equal shares of the last step's [`PathCounts::cost`] (see
+    /// [`crate::balance`]), when that cuts the largest share by more than 1 %. The results do not depend on the grouping, only the work
     /// does: a particle gets the same sum, in the same order, from its group as from the
     /// gather.
     fn fuse_for(&mut self, workers: usize) {
@@ -809,6 +811,12 @@ impl<'a> Sim<'a> {
     /// chunks `[b[k], b[k + 1])`; empty before the first step and in a part of a split run).
     pub fn fusion_borders(&self) -> &[u32] {
         &self.fuse_chunk
+    }
+
+    /// [`PathCounts::cost`] of each point chunk in the last step (what the fusion borders
+    /// are placed by; empty before the first step).
+    pub fn chunk_costs(&self) -> &[u32] {
+        &self.chunk_cost
     }
 
     /// The number of fusion groups of the last step and how many particles their borders

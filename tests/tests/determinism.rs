@@ -113,9 +113,9 @@ fn canonical_cases_reach_their_states() {
 }
 
 /// The fusion borders move to equal shares of the measured work (`balance.rs`) and change
-/// no bit. On the zrr plate at 1 mm (20 point chunks) the quiescent points ahead of the
-/// first wave cost about a fifth of an updated one, so within 100 steps the borders leave
-/// equal chunk counts.
+/// no bit. A zrr plate at 1 mm (20 point chunks) hit at 100 m/s yields under the impact
+/// face within a few steps, where sub-stepped updates cost several times an elastic one, so
+/// the borders leave equal chunk counts.
 #[test]
 fn borders_placed_by_work_give_the_serial_bits() {
     let steps = 100;
@@ -123,7 +123,7 @@ fn borders_placed_by_work_give_the_serial_bits() {
         "zrr",
         PresetOptions {
             spacing: Some(1e-3),
-            velocity: Some(33.0),
+            velocity: Some(100.0),
             ..Default::default()
         },
     )
@@ -144,6 +144,10 @@ fn borders_placed_by_work_give_the_serial_bits() {
                 moved += 1;
             }
         }
+        eprintln!(
+            "{t} threads: borders moved in {moved} of {steps} steps: {:?}",
+            sim.fusion_borders()
+        );
         assert!(
             moved > 0,
             "{t} threads: the borders never left equal counts"
