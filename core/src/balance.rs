@@ -12,19 +12,20 @@
 
 use crate::exec::MAX_GROUPS;
 
-/// [`crate::PathCounts::cost`] of any point: its force scatter and the loop around it (an
-/// eroded point costs about this: 11.6 ns for the skipped update, the rest the scatter).
-pub const COST_POINT: u64 = 25;
-/// [`crate::PathCounts::cost`] of the quiescent test of a skipped point, beyond
-/// [`COST_POINT`]. The test reads every neighbour's displacement and velocity, about the
-/// memory traffic of the update it saves, so a skipped point costs about as much as an
-/// updated one: timing the two fusion groups one after the other on one core (zrr 0.5 mm,
-/// the first 12.8 µs, with the wave's front between them) gave group times in the ratio
-/// 0.92 with 30 here, 0.95 with 60 and 0.99 with 95 (docs/benchmarks.md).
-pub const COST_QUIESCENT: u64 = 95;
-/// [`crate::PathCounts::cost`] of an update: the gather of `F` and `Ḟ`, the inverses, the
-/// nominal stress and a fresh elastic material update (48 ns measured).
-pub const COST_UPDATE: u64 = 100;
+/// [`crate::PathCounts::cost`] of any point: the loop and the phase test (an eroded point
+/// costs this: 11.6 ns in the material bench; its force scatter adds nothing and is
+/// skipped).
+pub const COST_POINT: u64 = 12;
+/// [`crate::PathCounts::cost`] of the quiescent test of a skipped point beyond
+/// [`COST_POINT`]: its state, and one word a neighbour (`Sim::still`). Calibrated by timing
+/// the two fusion groups one after the other on one core (zrr 0.5 mm, the first 12.8 µs,
+/// the wave's front between them): with a quiescent point priced at 25 in all the group
+/// times were in the ratio 0.96, at 55 (this) 1.00 (docs/benchmarks.md).
+pub const COST_QUIESCENT: u64 = 43;
+/// [`crate::PathCounts::cost`] of an update beyond [`COST_POINT`]: the gather of `F` and
+/// `Ḟ`, the inverses, a fresh elastic material update (48 ns measured), the nominal stress
+/// and the force scatter; about 125 ns in all for a fresh elastic point on the zrr plate.
+pub const COST_UPDATE: u64 = 113;
 /// [`crate::PathCounts::cost`] of a viscoplastic sub-step beyond an elastic one (130-154 ns
 /// each measured, one to [`crate::material::MAX_SUBSTEPS`] of them).
 pub const COST_SUBSTEP: u64 = 100;

@@ -201,6 +201,7 @@ impl Plan {
             + self.bc_entries as usize
             + (bt + 1)
             + if self.has_maps() { n + q } else { 0 }
+            + n // still
     }
 
     /// Total bytes of the two arenas.

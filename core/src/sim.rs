@@ -91,11 +91,12 @@ pub struct PathCounts {
 impl PathCounts {
     /// The work these updates took, in units of about a nanosecond of one core of the CI
     /// machine (the material bench's per-path costs, docs/benchmarks.md, and the 125 ns of
-    /// a fresh elastic point in the zrr step): [`COST_POINT`] for every point (its force
-    /// scatter), [`COST_QUIESCENT`] more for a quiescent one, [`COST_UPDATE`] more for every
-    /// one updated (its gather, kinematics and a fresh elastic update), [`COST_SUBSTEP`] per
-    /// viscoplastic sub-step, [`COST_FLOW`] per flow stress (the constants are in
-    /// [`crate::balance`]). Deterministic: [`Sim`] places its fusion borders by it.
+    /// a fresh elastic point in the zrr step): [`COST_POINT`] for every point,
+    /// [`COST_QUIESCENT`] more for a quiescent one, [`COST_UPDATE`] more for every one
+    /// updated (its gather, kinematics, a fresh elastic update and its force scatter),
+    /// [`COST_SUBSTEP`] per viscoplastic sub-step, [`COST_FLOW`] per flow stress (the
+    /// constants are in [`crate::balance`]). Deterministic: [`Sim`] places its fusion
+    /// borders by it.
     pub fn cost(&self) -> u64 {
         let points = self.elastic + self.viscoplastic + self.fluid + self.eroded + self.quiescent;
         let updated = self.elastic + self.viscoplastic + self.fluid;
@@ -217,6 +218,10 @@ pub struct Sim<'a> {
     pub(crate) fuse_base: heapless::Vec<u32, { MAX_GROUPS + 1 }>,
     /// [`PathCounts::cost`] of each point chunk in the last step (empty before the first).
     pub(crate) chunk_cost: heapless::Vec<u32, QP_CHUNKS>,
+    /// 1 for a particle at rest after this step's drift (every displacement and velocity
+    /// component `±0`), else 0: what the quiescent test reads (see [`drift`]). Derived each
+    /// step, not state.
+    pub(crate) still: &'a mut [u32],
     pub(crate) bc_list: &'a mut [u32],
     pub(crate) bc_nbr: &'a mut [u32],
     pub(crate) bc_row_off: &'a mut [u32],
@@ -356,6 +361,7 @@ impl<'a> Sim<'a> {
             bc_row_off: cu.take(bt + 1),
             p_global: cu.take(if plan.has_maps() { n } else { 0 }),
             q_global: cu.take(if plan.has_maps() { q } else { 0 }),
+            still: cu.take(n),
             own_p: (0, n as u32),
             own_q: (0, q as u32),
             qp_own_chunks: (0, 0),
@@ -488,7 +494,12 @@ impl<'a> Sim<'a> {
                     &mut phi,
                     &mut self.grad[base * dim..(base + m) * dim],
                 );
-                if r.is_err() {
+                // (finite gradients: the force scatter relies on `g · 0 = ±0`)
+                if r.is_err()
+                    || !self.grad[base * dim..(base + m) * dim]
+                        .iter()
+                        .all(|g| g.is_finite())
+                {
                     err = Some(BuildError::SingularMoment { at: x });
                     return;
                 }
@@ -1563,8 +1574,8 @@ impl<'a> Sim<'a> {
         if let Some(e) = agree(bad_v) {
             return Err(e);
         }
-        // 2. drift
-        axpy(exec, self.disp, self.vel, dt);
+        // 2. drift, marking the particles at rest
+        drift(exec, dim, self.disp, self.vel, self.still, dt);
         // 3. Gauss points
         self.fuse_for(exec.workers());
         let t_new = self.time + dt;
@@ -1584,6 +1595,7 @@ impl<'a> Sim<'a> {
             scene: &self.scene,
             disp: self.disp,
             vel: self.vel,
+            still: self.still,
             bulk: self.mat.density
                 * self.scene.spec().bulk_viscosity
                 * self.mat.dilatational_speed(),
@@ -1942,6 +1954,8 @@ struct QpCtx<'s> {
     scene: &'s Scene,
     disp: &'s [f64],
     vel: &'s [f64],
+    /// Particles at rest (see `Sim::still`).
+    still: &'s [u32],
     /// `ρ₀ b₁ c_d` of the bulk viscosity (0: off; see [`crate::SceneSpec::bulk_viscosity`]).
     bulk: f64,
 }
@@ -2083,8 +2097,16 @@ fn scatter_point<const D: usize, const ALL: bool>(
     let q = c.start + l;
     let base = ctx.qoff[q] as usize;
     let n = ctx.qoff[q + 1] as usize - base;
-    let g = &ctx.grad[base * D..(base + n) * D];
     let pw = &c.pw[l * D * D..(l + 1) * D * D];
+    // A point with no stress (quiescent, eroded) adds `+0` to each sum: `s` below starts at
+    // `+0` and adds products `g · (±0)` of finite gradients, which are `±0`, and
+    // `+0 + ±0 = +0`. A sum is never `−0` (it starts at `+0`, and `x + y` is `−0` only for
+    // two `−0`), so adding `+0` leaves its bits. Skipping the point saves the gradient
+    // stream, which is what such a point cost.
+    if pw.iter().all(|&v| v == 0.0) {
+        return;
+    }
+    let g = &ctx.grad[base * D..(base + n) * D];
     let held = to.fs.len() / D;
     for (j, &p) in ctx.nbr[base..base + n].iter().enumerate() {
         // (a slot below `base`, and `GATHERED`, wrap to beyond `held`)
@@ -2153,14 +2175,11 @@ fn quiescent(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize) -> bool {
         return false;
     }
     let q = c.start + l;
-    let d = ctx.dim;
+    // (one word a neighbour: reading their displacements and velocities cost about as much
+    // as the update the test saves)
     ctx.nbr[ctx.qoff[q] as usize..ctx.qoff[q + 1] as usize]
         .iter()
-        .all(|&p| {
-            let p = p as usize;
-            ctx.disp[p * d..p * d + d].iter().all(|v| *v == 0.0)
-                && ctx.vel[p * d..p * d + d].iter().all(|v| *v == 0.0)
-        })
+        .all(|&p| ctx.still[p as usize] != 0)
 }
 
 /// Update one Gauss point (local index `l` in the chunk).
@@ -2396,6 +2415,56 @@ struct Axpy<'a> {
 /// that an executor that gives each worker a contiguous run of blocks (the host's team)
 /// updates the particles its points read next, in its own core's cache. Each word is updated
 /// alone: the bits do not depend on the blocks.
+/// The drift `u += Δt v` over the particles, in blocks on `exec` as [`axpy`], also setting
+/// `still[p]` to 1 where every component of particle `p`'s new displacement and velocity is
+/// `±0` and to 0 elsewhere. The displacements get the bits of [`axpy`].
+fn drift<E: Executor>(exec: &E, dim: usize, u: &mut [f64], v: &[f64], still: &mut [u32], dt: f64) {
+    let n = still.len().min(u.len() / dim).min(v.len() / dim);
+    // whole particles a block, about 3·PARTICLE_CHUNK words as in `axpy`
+    let per = if exec.workers() <= 1 {
+        n.max(1)
+    } else {
+        (3 * PARTICLE_CHUNK / dim).max(n.div_ceil(MAX_CHUNKS))
+    };
+    let mut blocks: heapless::Vec<Drift<'_>, MAX_CHUNKS> = heapless::Vec::new();
+    let (mut ur, mut vr, mut sr) = (&mut u[..dim * n], &v[..dim * n], &mut still[..n]);
+    while !sr.is_empty() {
+        let m = per.min(sr.len());
+        let (ub, urest) = core::mem::take(&mut ur).split_at_mut(dim * m);
+        let (vb, vrest) = vr.split_at(dim * m);
+        let (sb, srest) = core::mem::take(&mut sr).split_at_mut(m);
+        ur = urest;
+        vr = vrest;
+        sr = srest;
+        let pushed = blocks.push(Drift {
+            u: ub,
+            v: vb,
+            still: sb,
+        });
+        debug_assert!(
+            pushed.is_ok(),
+            "at most MAX_CHUNKS blocks by the choice of `per`"
+        );
+    }
+    exec.for_each(&mut blocks, &|b: &mut Drift<'_>| {
+        for (p, s) in b.still.iter_mut().enumerate() {
+            let mut rest = true;
+            for i in dim * p..dim * p + dim {
+                b.u[i] += dt * b.v[i];
+                rest &= b.u[i] == 0.0 && b.v[i] == 0.0;
+            }
+            *s = rest as u32;
+        }
+    });
+}
+
+/// One block of [`drift`].
+struct Drift<'a> {
+    u: &'a mut [f64],
+    v: &'a [f64],
+    still: &'a mut [u32],
+}
+
 fn axpy<E: Executor>(exec: &E, y: &mut [f64], x: &[f64], a: f64) {
     let n = y.len().min(x.len());
     let per = if exec.workers() <= 1 {
