@@ -20,7 +20,8 @@ pub const COST_POINT: u64 = 12;
 /// [`COST_POINT`]: its state, and one word a neighbour (`Sim::still`). Calibrated by timing
 /// the two fusion groups one after the other on one core (zrr 0.5 mm, the first 12.8 µs,
 /// the wave's front between them): with a quiescent point priced at 25 in all the group
-/// times were in the ratio 0.96, at 55 (this) 1.00 (docs/benchmarks.md).
+/// times were in the ratio 0.96, at 55 (this plus [`COST_POINT`]) 1.00
+/// (docs/benchmarks.md).
 pub const COST_QUIESCENT: u64 = 43;
 /// [`crate::PathCounts::cost`] of an update beyond [`COST_POINT`]: the gather of `F` and
 /// `Ḟ`, the inverses, a fresh elastic material update (48 ns measured), the nominal stress
@@ -36,11 +37,13 @@ pub const COST_FLOW: u64 = 50;
 pub const REBALANCE_EVERY: u64 = 32;
 
 /// Chunk borders `0 = b_0 < b_1 < … < b_g = n` of `g` groups of consecutive chunks with
-/// about equal shares of `cost` (`n = cost.len() ≥ g`): `b_k` is the first chunk border
-/// whose prefix sum reaches `k/g` of the total, or the one before it if that is closer,
-/// kept at least one chunk from its neighbours (equal chunk counts if the total is 0).
+/// about equal shares of `cost` (`n = cost.len()`): `b_k` is the last chunk border whose
+/// prefix sum is below `k/g` of the total, or the next one if that is strictly closer, kept
+/// at least one chunk from its neighbours (equal chunk counts if the total is 0). `g` is
+/// taken as at least 1 and at most `n` and [`MAX_GROUPS`]; no chunks give `[0, 0]`.
 pub fn cost_borders(cost: &[u32], g: usize) -> heapless::Vec<u32, { MAX_GROUPS + 1 }> {
     let n = cost.len();
+    let g = g.min(n).clamp(1, MAX_GROUPS);
     let total: u64 = cost.iter().map(|&c| c as u64).sum();
     let mut b: heapless::Vec<u32, { MAX_GROUPS + 1 }> = heapless::Vec::new();
     if total == 0 {
@@ -138,6 +141,18 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn out_of_range_group_counts_are_clamped() {
+        assert_eq!(cost_borders(&[], 2).as_slice(), &[0, 0]);
+        assert_eq!(cost_borders(&[5, 5, 5], 0).as_slice(), &[0, 3]);
+        assert_eq!(cost_borders(&[5, 5, 5], 7).as_slice(), &[0, 1, 2, 3]);
+        let c = [1u32; 70];
+        let b = cost_borders(&c, 66);
+        assert_eq!((b.len(), b[MAX_GROUPS]), (MAX_GROUPS + 1, 70));
+        // a tie keeps the lower border
+        assert_eq!(cost_borders(&[1, 2, 1], 2).as_slice(), &[0, 1, 3]);
     }
 
     #[test]

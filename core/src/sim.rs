@@ -825,7 +825,8 @@ impl<'a> Sim<'a> {
     }
 
     /// [`PathCounts::cost`] of each point chunk in the last step (what the fusion borders
-    /// are placed by; empty before the first step).
+    /// are placed by; empty before the first step). A part of a split run, which does not
+    /// fuse, lists its halo chunks too.
     pub fn chunk_costs(&self) -> &[u32] {
         &self.chunk_cost
     }
@@ -2409,12 +2410,6 @@ struct Axpy<'a> {
     x: &'a [f64],
 }
 
-/// `y += a · x` on `exec`: the kick (`v += Δt a`) and the drift (`u += Δt v`). One block on a
-/// single worker; on several, blocks of `3 ·` [`PARTICLE_CHUNK`] words (that many particles
-/// in 3D, 1.5× as many in 2D; larger blocks for a scene with over [`MAX_CHUNKS`] of them), so
-/// that an executor that gives each worker a contiguous run of blocks (the host's team)
-/// updates the particles its points read next, in its own core's cache. Each word is updated
-/// alone: the bits do not depend on the blocks.
 /// The drift `u += Δt v` over the particles, in blocks on `exec` as [`axpy`], also setting
 /// `still[p]` to 1 where every component of particle `p`'s new displacement and velocity is
 /// `±0` and to 0 elsewhere. The displacements get the bits of [`axpy`].
@@ -2465,6 +2460,12 @@ struct Drift<'a> {
     still: &'a mut [u32],
 }
 
+/// `y += a · x` on `exec`: the kick (`v += Δt a`). One block on a
+/// single worker; on several, blocks of `3 ·` [`PARTICLE_CHUNK`] words (that many particles
+/// in 3D, 1.5× as many in 2D; larger blocks for a scene with over [`MAX_CHUNKS`] of them), so
+/// that an executor that gives each worker a contiguous run of blocks (the host's team)
+/// updates the particles its points read next, in its own core's cache. Each word is updated
+/// alone: the bits do not depend on the blocks.
 fn axpy<E: Executor>(exec: &E, y: &mut [f64], x: &[f64], a: f64) {
     let n = y.len().min(x.len());
     let per = if exec.workers() <= 1 {

@@ -115,10 +115,10 @@ fn canonical_cases_reach_their_states() {
 /// The fusion borders move to equal shares of the measured work (`balance.rs`) and change
 /// no bit. A zrr plate at 1 mm (20 point chunks) hit at 100 m/s yields under the impact
 /// face within a few steps, where sub-stepped updates cost several times an elastic one, so
-/// the borders leave equal chunk counts.
+/// the borders leave equal chunk counts. With a low cleavage stress the same plate also
+/// erodes points (whose force scatter is skipped) while the borders move.
 #[test]
 fn borders_placed_by_work_give_the_serial_bits() {
-    let steps = 100;
     let spec = preset(
         "zrr",
         PresetOptions {
@@ -128,31 +128,46 @@ fn borders_placed_by_work_give_the_serial_bits() {
         },
     )
     .unwrap();
-    let serial = digest_after(spec.clone(), steps, 0);
-    for t in [2, 3] {
-        let scene = Scene::new_checked(spec.clone()).unwrap();
-        let mut b = Buffers::for_scene(&scene);
-        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-        let team = Team::new(t);
-        let mut moved = 0;
-        for _ in 0..steps {
-            sim.step_with(&team).unwrap();
-            let b = sim.fusion_borders();
-            let (g, n) = (b.len() - 1, *b.last().unwrap() as usize);
-            assert_eq!(g, t, "one group per thread");
-            if (0..=g).any(|k| b[k] as usize != k * n / g) {
-                moved += 1;
+    let mut eroding = spec.clone();
+    eroding.material.sigma_cr = 1.2e9;
+    for (name, spec, steps, threads) in [
+        ("yielding", spec, 100u64, &[2usize, 3][..]),
+        ("eroding", eroding, 200, &[2][..]),
+    ] {
+        let serial = digest_after(spec.clone(), steps, 0);
+        for &t in threads {
+            let scene = Scene::new_checked(spec.clone()).unwrap();
+            let mut b = Buffers::for_scene(&scene);
+            let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+            let team = Team::new(t);
+            let mut moved = 0;
+            for _ in 0..steps {
+                sim.step_with(&team).unwrap();
+                let b = sim.fusion_borders();
+                let (g, n) = (b.len() - 1, *b.last().unwrap() as usize);
+                assert_eq!(g, t, "one group per thread");
+                if (0..=g).any(|k| b[k] as usize != k * n / g) {
+                    moved += 1;
+                }
             }
+            let eroded = sim.path_counts().eroded;
+            eprintln!(
+                "{name}, {t} threads: borders moved in {moved} of {steps} steps: {:?}; {eroded} points eroded",
+                sim.fusion_borders()
+            );
+            assert!(
+                moved > 0,
+                "{name}, {t} threads: the borders never left equal counts"
+            );
+            if name == "eroding" {
+                assert!(eroded > 0, "eroding: no point eroded");
+            }
+            assert_eq!(
+                sim.digest(),
+                serial,
+                "{name}, {t} threads, borders placed by work"
+            );
         }
-        eprintln!(
-            "{t} threads: borders moved in {moved} of {steps} steps: {:?}",
-            sim.fusion_borders()
-        );
-        assert!(
-            moved > 0,
-            "{t} threads: the borders never left equal counts"
-        );
-        assert_eq!(sim.digest(), serial, "{t} threads, borders placed by work");
     }
 }
 

@@ -116,3 +116,58 @@ fn browser_demo_matches_native() {
         "browser test failed:\n{text}"
     );
 }
+
+/// The options of a `<select id="…">` of the page, in order.
+fn page_options(html: &str, id: &str) -> Vec<String> {
+    let start = html
+        .find(&format!("<select id=\"{id}\">"))
+        .unwrap_or_else(|| panic!("web/index.html has no select `{id}`"));
+    let body = &html[start..start + html[start..].find("</select>").unwrap()];
+    body.split("<option value=\"")
+        .skip(1)
+        .map(|s| s[..s.find('"').unwrap()].to_string())
+        .collect()
+}
+
+/// Every preset and spacing the page offers fits the browser build's static arenas (the
+/// page would otherwise show "case too large" for it).
+#[test]
+fn every_case_the_page_offers_fits_the_browser_arenas() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let html = std::fs::read_to_string(root.join("web/index.html")).unwrap();
+    let presets = page_options(&html, "preset");
+    let spacings = page_options(&html, "spacing");
+    assert!(
+        presets.len() >= 3 && spacings.len() >= 3,
+        "{presets:?} {spacings:?}"
+    );
+    for p in &presets {
+        for s in &spacings {
+            let dx: f64 = s.parse().unwrap();
+            let spec = shearband_core::presets::preset(
+                p,
+                shearband_core::presets::PresetOptions {
+                    velocity: Some(45.0),
+                    spacing: Some(dx * 1e-3),
+                    ..Default::default()
+                },
+            )
+            .unwrap_or_else(|| panic!("the page's preset `{p}` is not a preset"));
+            // (a case the scene check rejects gets the check's message on the page)
+            let Ok(scene) = shearband_core::Scene::new_checked(spec) else {
+                eprintln!("{p} at {s} mm: rejected by the scene check");
+                continue;
+            };
+            let plan = shearband_core::Plan::new(&scene);
+            assert!(
+                plan.f64_words() <= shearband_wasm::F64_WORDS
+                    && plan.u32_words() <= shearband_wasm::U32_WORDS,
+                "{p} at {s} mm needs {} + {} words, the arenas hold {} + {}",
+                plan.f64_words(),
+                plan.u32_words(),
+                shearband_wasm::F64_WORDS,
+                shearband_wasm::U32_WORDS
+            );
+        }
+    }
+}

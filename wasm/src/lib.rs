@@ -10,10 +10,12 @@ use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{BandTracker, Scene, Sim, TrackParams};
 use wasm_bindgen::prelude::*;
 
-/// `f64` words of the static arena: `zrr` at 0.75 mm needs 3.6 M.
+/// `f64` words of the static arena: `zrr` at 0.75 mm, the page's finest case, needs 3.79 M
+/// (`every_case_the_page_offers_fits_the_browser_arenas` checks every case of the page).
 pub const F64_WORDS: usize = 4_000_000;
-/// `u32` words of the static arena: `zrr` at 0.75 mm needs 2.7 M.
-pub const U32_WORDS: usize = 3_000_000;
+/// `u32` words of the static arena: `zrr` at 0.75 mm needs 3.66 M (this was 3 M, too small
+/// for it since the CSR tables and the projection's lists).
+pub const U32_WORDS: usize = 4_000_000;
 
 mod arena {
     //! The two static arenas. A [`super::Simulation`] borrows them for its lifetime; only
