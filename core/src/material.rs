@@ -494,6 +494,27 @@ pub fn update_counted(
     dt: f64,
     dim: usize,
 ) -> (Path, Transition, Effort) {
+    let mut unknown = f64::NAN;
+    update_cached(m, s, d, w, jac, dt, dim, &mut unknown)
+}
+
+/// [`update_counted`] with the point's flow-stress cache `g`: `g(ε̄, T)` of the point's
+/// current state, or NaN when not known. The update reads it instead of evaluating the flow
+/// stress (a `pow`, an `exp`) when it is known, writes it when it evaluates it at the start
+/// state, and sets NaN when the update changes `ε̄` or `T`. So a point that yielded once and
+/// is elastic now evaluates it once, not every step. The flow stress is a pure function of
+/// `(ε̄, T)`: the same bits with or without the cache.
+#[allow(clippy::too_many_arguments)]
+pub fn update_cached(
+    m: &Material,
+    s: &mut PointState,
+    d: &Sym,
+    w: &M3,
+    jac: f64,
+    dt: f64,
+    dim: usize,
+    g_cache: &mut f64,
+) -> (Path, Transition, Effort) {
     let mut effort = Effort::default();
     match s.phase {
         Phase::Cleaved => return (Path::Eroded, Transition::None, effort),
@@ -519,13 +540,24 @@ pub fn update_counted(
         let sbar = crate::linalg::von_mises(&s.tau);
         // (the flow stress at the start state, handed to the first sub-step and to every
         // one after an elastic sub-step, which leaves ε̄ and T as they were)
+        let (ebar0, temp0) = (s.ebar, s.temp);
         let mut known = if s.ebar == 0.0 && s.temp == m.t0 {
             None
+        } else if !g_cache.is_nan() {
+            Some(Flow {
+                g: *g_cache,
+                slopes: None,
+            })
         } else {
             effort.flows += 1;
-            Some(m.flow_stress(s.ebar, s.temp))
+            let (g, de, dt_) = m.flow_stress(s.ebar, s.temp);
+            *g_cache = g;
+            Some(Flow {
+                g,
+                slopes: Some((de, dt_)),
+            })
         };
-        let g = known.map_or(m.sigma0, |k| k.0);
+        let g = known.map_or(m.sigma0, |k| k.g);
         let n = if g > 0.0 && sbar + inc >= m.elastic_ratio * g {
             libm::ceil(inc / (m.substep_tol * g)).clamp(1.0, MAX_SUBSTEPS as f64) as u32
         } else {
@@ -546,8 +578,12 @@ pub fn update_counted(
         if p == Path::Viscoplastic {
             effort.substeps = n;
         }
+        if s.ebar.to_bits() != ebar0.to_bits() || s.temp.to_bits() != temp0.to_bits() {
+            *g_cache = f64::NAN;
+        }
         p
     } else {
+        *g_cache = f64::NAN;
         let (sp, flows) = solid_step(m, s, d, w, dt, None, None);
         effort.flows += flows;
         if sp == Path::Viscoplastic {
@@ -565,6 +601,7 @@ pub fn update_counted(
     // (most points are far below the cleavage stress: the bound decides them cheaply)
     if !principal_below(&s.tau, dim, m.sigma_cr) && max_principal(&s.tau, dim) >= m.sigma_cr {
         erode(m, s);
+        *g_cache = f64::NAN;
         return (path, Transition::Cleavage, effort);
     }
     (path, Transition::None, effort)
@@ -573,8 +610,16 @@ pub fn update_counted(
 /// Most sub-steps of one solid update.
 pub const MAX_SUBSTEPS: u32 = 64;
 
-/// One rate-tangent (or elastic) step of an intact point over `dt`. `known` is
-/// `m.flow_stress(s.ebar, s.temp)` if the caller has it (a pure function of the state, so
+/// The flow stress `g` at a state, and its slopes `(∂g/∂ε̄, ∂g/∂T)` if they were evaluated
+/// with it (see [`Material::flow_stress`]).
+#[derive(Clone, Copy)]
+struct Flow {
+    g: f64,
+    slopes: Option<(f64, f64)>,
+}
+
+/// One rate-tangent (or elastic) step of an intact point over `dt`. `known` is the flow
+/// stress at `(s.ebar, s.temp)` if the caller has it (a pure function of the state, so
 /// passing it changes no bit; it saves a `pow` and an `exp` on every yielded point), and
 /// `ln_cap` is [`Material::ln_rate_cap`] if the caller has it. Returns the path and the
 /// number of flow-stress evaluations it made.
@@ -584,7 +629,7 @@ fn solid_step(
     d: &Sym,
     w: &M3,
     dt: f64,
-    known: Option<(f64, f64, f64)>,
+    known: Option<Flow>,
     ln_cap: Option<f64>,
 ) -> (Path, u32) {
     let mut flows = 0;
@@ -617,20 +662,29 @@ fn solid_step(
         let fresh = s.ebar == 0.0 && s.temp == m.t0;
         let gk = match known {
             Some(k) => k,
-            None if fresh => (m.sigma0, 0.0, 0.0),
+            // (σ₀ exactly; its slopes at ε̄ = 0 are not zero, so they are evaluated below)
+            None if fresh => Flow {
+                g: m.sigma0,
+                slopes: None,
+            },
             None => {
                 flows += 1;
-                m.flow_stress(s.ebar, s.temp)
+                let (g, de, dt_) = m.flow_stress(s.ebar, s.temp);
+                Flow {
+                    g,
+                    slopes: Some((de, dt_)),
+                }
             }
         };
-        let lim = m.elastic_ratio * gk.0;
-        if sbar2 > 0.0 && (gk.0 <= 0.0 || sbar2 >= lim * lim) {
+        let lim = m.elastic_ratio * gk.g;
+        if sbar2 > 0.0 && (gk.g <= 0.0 || sbar2 >= lim * lim) {
             path = Path::Viscoplastic;
-            let (g, dg_de, dg_dt) = if fresh {
-                flows += 1;
-                m.flow_stress(s.ebar, s.temp)
-            } else {
-                gk
+            let (g, dg_de, dg_dt) = match gk.slopes {
+                Some((de, dt_)) => (gk.g, de, dt_),
+                None => {
+                    flows += 1;
+                    m.flow_stress(s.ebar, s.temp)
+                }
             };
             let sbar = libm::sqrt(sbar2);
             let ln_cap = ln_cap.unwrap_or_else(|| m.ln_rate_cap());

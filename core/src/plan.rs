@@ -174,7 +174,7 @@ impl Plan {
         let q = self.qpoints as usize;
         let d = self.dim as usize;
         let per_particle = 3 + 2 + 4 * d; // x0, mass, constraint scratch, d, v, a, summed forces
-        let per_qp = 3 + 1 + 6 + 4 + 1 + d * d + if self.backstress { 6 } else { 0 };
+        let per_qp = 3 + 1 + 6 + 4 + 1 + d * d + 1 + if self.backstress { 6 } else { 0 };
         n * per_particle
             + q * per_qp
             + d * self.pairs as usize // gradients

@@ -188,6 +188,9 @@ pub struct Sim<'a> {
     pub(crate) work: &'a mut [f64],
     pub(crate) dissip: &'a mut [f64],
     pub(crate) pw: &'a mut [f64],
+    /// Each point's flow stress `g(ε̄, T)` at its current state, or NaN when not known
+    /// (`material::update_cached`): derived, not state, so the digest leaves it out.
+    pub(crate) gflow: &'a mut [f64],
     // boundary blocks
     pub(crate) bc_phi: &'a mut [f64],
     pub(crate) bc_lu: &'a mut [f64],
@@ -339,6 +342,7 @@ impl<'a> Sim<'a> {
             work: cf.take(q),
             dissip: cf.take(q),
             pw: cf.take(dim * dim * q),
+            gflow: cf.take(q),
             bc_phi: cf.take(plan.bc_entries as usize),
             bc_lu: cf.take(plan.bc_dense as usize),
             bc_rhs: cf.take(plan.bc_max() as usize),
@@ -584,6 +588,7 @@ impl<'a> Sim<'a> {
         self.work.fill(0.0);
         self.dissip.fill(0.0);
         self.pw.fill(0.0);
+        self.gflow.fill(f64::NAN);
         self.dv.fill(f64::NAN);
         // Boundary groups: rows Φ_J(X_I), and the banded LU of the in-group block (boundary
         // rows) or of C M⁻¹ Cᵀ (projection, below).
@@ -1612,6 +1617,7 @@ impl<'a> Sim<'a> {
             let mut dissip = &mut *self.dissip;
             let mut pw = &mut *self.pw;
             let mut phase = &mut *self.phase;
+            let mut gflow = &mut *self.gflow;
             let has_alpha = !alpha.is_empty();
             for w in self.qp_chunks.windows(2) {
                 let (s, e) = (w[0] as usize, w[1] as usize);
@@ -1635,6 +1641,8 @@ impl<'a> Sim<'a> {
                 pw = pr;
                 let (ph, phr) = core::mem::take(&mut phase).split_at_mut(m);
                 phase = phr;
+                let (gf, gfr) = core::mem::take(&mut gflow).split_at_mut(m);
+                gflow = gfr;
                 let _ = chunks.push(QpChunk {
                     start: s,
                     tau: a,
@@ -1646,6 +1654,7 @@ impl<'a> Sim<'a> {
                     dissip: ds,
                     pw: p,
                     phase: ph,
+                    gflow: gf,
                     events: heapless::Vec::new(),
                     dropped: 0,
                     error: None,
@@ -1973,6 +1982,8 @@ struct QpChunk<'s> {
     dissip: &'s mut [f64],
     pw: &'s mut [f64],
     phase: &'s mut [u32],
+    /// The points' flow-stress caches (see `Sim::gflow`).
+    gflow: &'s mut [f64],
     events: heapless::Vec<Event, CHUNK_EVENTS>,
     dropped: u32,
     error: Option<(Quantity, u32, f64)>,
@@ -2234,7 +2245,8 @@ fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transitio
         material::update_fluid(ctx.mat, mu, &mut s, &d, jac, dt);
         (Path::Fluid, Transition::None)
     } else {
-        let (p, t, effort) = material::update_counted(ctx.mat, &mut s, &d, &w, jac, dt, dim);
+        let (p, t, effort) =
+            material::update_cached(ctx.mat, &mut s, &d, &w, jac, dt, dim, &mut c.gflow[l]);
         c.paths.substeps += effort.substeps as u64;
         c.paths.flows += effort.flows as u64;
         (p, t)

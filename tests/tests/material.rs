@@ -659,3 +659,69 @@ fn principal_bound_never_skips_a_cleavage() {
         1.0
     ));
 }
+
+/// The flow-stress cache changes no bit and saves the evaluations it claims: a point sheared
+/// into plasticity, unloaded (elastic once below 0.9 g, with ε̄ > 0) and sheared again takes
+/// the same states with the cache as without it, and over its elastic unloading steps the
+/// cached update evaluates the flow stress once instead of every step.
+#[test]
+fn flow_stress_cache_changes_no_bit() {
+    use shearband_core::material::{update_cached, update_counted};
+    let m = Material::c300();
+    let (d, w) = dw(PathKind::SimpleShear, 1e4);
+    let neg = |v: &Sym| v.map(|x| -x);
+    let (mut a, mut b) = (PointState::initial(&m), PointState::initial(&m));
+    let mut cache = f64::NAN;
+    let (mut flows_plain, mut flows_cached) = (0u32, 0u32);
+    let (mut elastic_unload, mut unload_plain, mut unload_cached) = (0u32, 0u32, 0u32);
+    let mut yielded = false;
+    // load 3000 steps, unload 300, load again 1000 (Δt = 10 ns at 1e4 /s shear)
+    for step in 0..4300 {
+        let (dd, ww) = if (3000..3300).contains(&step) {
+            (neg(&d), w.map(|r| r.map(|x| -x)))
+        } else {
+            (d, w)
+        };
+        let (pa, _, ea) = update_counted(&m, &mut a, &dd, &ww, 1.0, 1e-8, 2);
+        let (pb, _, eb) = update_cached(&m, &mut b, &dd, &ww, 1.0, 1e-8, 2, &mut cache);
+        assert_eq!(pa, pb, "step {step}: path");
+        assert_eq!(
+            (
+                a.tau.map(f64::to_bits),
+                a.ebar.to_bits(),
+                a.temp.to_bits(),
+                a.rate.to_bits()
+            ),
+            (
+                b.tau.map(f64::to_bits),
+                b.ebar.to_bits(),
+                b.temp.to_bits(),
+                b.rate.to_bits()
+            ),
+            "step {step}: state"
+        );
+        yielded |= a.ebar > 0.0;
+        flows_plain += ea.flows;
+        flows_cached += eb.flows;
+        // (the first unloading steps still start at the flow stress: viscoplastic)
+        if (3000..3300).contains(&step) && pa == shearband_core::material::Path::Elastic {
+            elastic_unload += 1;
+            unload_plain += ea.flows;
+            unload_cached += eb.flows;
+        }
+    }
+    assert!(yielded, "the load must yield the point");
+    assert!(
+        elastic_unload > 200,
+        "{elastic_unload} elastic unloading steps"
+    );
+    assert_eq!(unload_plain, elastic_unload, "plain: one evaluation a step");
+    assert_eq!(
+        unload_cached, 1,
+        "cached: one evaluation over the elastic unloading steps"
+    );
+    assert!(
+        flows_cached + 250 < flows_plain,
+        "cached {flows_cached} against plain {flows_plain} evaluations"
+    );
+}
