@@ -159,6 +159,11 @@ fn every_case_the_page_offers_fits_the_browser_arenas() {
                 continue;
             };
             let plan = shearband_core::Plan::new(&scene);
+            eprintln!(
+                "{p} at {s} mm: {} + {} words",
+                plan.f64_words(),
+                plan.u32_words()
+            );
             assert!(
                 plan.f64_words() <= shearband_wasm::F64_WORDS
                     && plan.u32_words() <= shearband_wasm::U32_WORDS,

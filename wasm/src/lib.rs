@@ -10,11 +10,12 @@ use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{BandTracker, Scene, Sim, TrackParams};
 use wasm_bindgen::prelude::*;
 
-/// `f64` words of the static arena: `zrr` at 0.75 mm, the page's finest case, needs 3.79 M
-/// (`every_case_the_page_offers_fits_the_browser_arenas` checks every case of the page).
+/// `f64` words of the static arena: `kalthoff` at 0.75 mm, the page's largest case, needs
+/// 3.87 M (`every_case_the_page_offers_fits_the_browser_arenas` checks every case of the
+/// page).
 pub const F64_WORDS: usize = 4_000_000;
-/// `u32` words of the static arena: `zrr` at 0.75 mm needs 3.66 M (this was 3 M, too small
-/// for it since the CSR tables and the projection's lists).
+/// `u32` words of the static arena: `kalthoff` at 0.75 mm needs 3.67 M (this was 3 M, too
+/// small for the 0.75 mm cases since the CSR tables and the projection's lists).
 pub const U32_WORDS: usize = 4_000_000;
 
 mod arena {
