@@ -469,7 +469,8 @@ pub fn update(
     dt: f64,
     dim: usize,
 ) -> (Path, Transition) {
-    let (p, t, _) = update_counted(m, s, d, w, jac, dt, dim);
+    let mut unknown = f64::NAN;
+    let (p, t, _) = update_cached(m, s, d, w, jac, dt, dim, &mut unknown);
     (p, t)
 }
 
@@ -484,21 +485,7 @@ pub struct Effort {
     pub flows: u32,
 }
 
-/// [`update`], also returning its [`Effort`] (the same bits).
-pub fn update_counted(
-    m: &Material,
-    s: &mut PointState,
-    d: &Sym,
-    w: &M3,
-    jac: f64,
-    dt: f64,
-    dim: usize,
-) -> (Path, Transition, Effort) {
-    let mut unknown = f64::NAN;
-    update_cached(m, s, d, w, jac, dt, dim, &mut unknown)
-}
-
-/// [`update_counted`] with the point's flow-stress cache `g`: `g(ε̄, T)` of the point's
+/// [`update`] with the point's flow-stress cache `g`, also returning its [`Effort`]: `g(ε̄, T)` of the point's
 /// current state, or NaN when not known. The update reads it instead of evaluating the flow
 /// stress (a `pow`, an `exp`) when it is known, writes it when it evaluates it at the start
 /// state, and sets NaN when the update changes `ε̄` or `T`. So a point that yielded once and

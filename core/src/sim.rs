@@ -222,7 +222,7 @@ pub struct Sim<'a> {
     /// [`PathCounts::cost`] of each point chunk in the last step (empty before the first).
     pub(crate) chunk_cost: heapless::Vec<u32, QP_CHUNKS>,
     /// 1 for a particle at rest after this step's drift (every displacement and velocity
-    /// component `±0`), else 0: what the quiescent test reads (see [`drift`]). Derived each
+    /// component `±0`), else 0: what the quiescent test reads (see [`advance`]). Derived each
     /// step, not state.
     pub(crate) still: &'a mut [u32],
     pub(crate) bc_list: &'a mut [u32],
@@ -827,13 +827,6 @@ impl<'a> Sim<'a> {
     /// chunks `[b[k], b[k + 1])`; empty before the first step and in a part of a split run).
     pub fn fusion_borders(&self) -> &[u32] {
         &self.fuse_chunk
-    }
-
-    /// [`PathCounts::cost`] of each point chunk in the last step (what the fusion borders
-    /// are placed by; empty before the first step). A part of a split run, which does not
-    /// fuse, lists its halo chunks too.
-    pub fn chunk_costs(&self) -> &[u32] {
-        &self.chunk_cost
     }
 
     /// The number of fusion groups of the last step and how many particles their borders
@@ -1559,7 +1552,7 @@ impl<'a> Sim<'a> {
         self.paths = PathCounts::default();
         self.fluid_ratio = 0.0;
         // 1. kick and velocity check
-        axpy(exec, self.vel, self.acc, dt);
+        advance(exec, dim, self.vel, self.acc, dt, &mut []);
         let mut bad_v = self.apply_boundaries(self.time + 0.5 * dt, dt).err();
         for i in 0..self.vel.len() {
             if bad_v.is_some() {
@@ -1581,7 +1574,7 @@ impl<'a> Sim<'a> {
             return Err(e);
         }
         // 2. drift, marking the particles at rest
-        drift(exec, dim, self.disp, self.vel, self.still, dt);
+        advance(exec, dim, self.disp, self.vel, dt, self.still);
         // 3. Gauss points
         self.fuse_for(exec.workers());
         let t_new = self.time + dt;
@@ -2416,36 +2409,46 @@ fn force_stage(ctx: &ForceCtx<'_>, c: &mut ForceChunk<'_>) {
     }
 }
 
-/// One block of [`axpy`]: `y += a · x` element by element.
-struct Axpy<'a> {
+/// One block of [`advance`] (`still` empty for the kick).
+struct Advance<'a> {
     y: &'a mut [f64],
     x: &'a [f64],
+    still: &'a mut [u32],
 }
 
-/// The drift `u += Δt v` over the particles, in blocks on `exec` as [`axpy`], also setting
-/// `still[p]` to 1 where every component of particle `p`'s new displacement and velocity is
-/// `±0` and to 0 elsewhere. The displacements get the bits of [`axpy`].
-fn drift<E: Executor>(exec: &E, dim: usize, u: &mut [f64], v: &[f64], still: &mut [u32], dt: f64) {
-    let n = still.len().min(u.len() / dim).min(v.len() / dim);
-    // whole particles a block, about 3·PARTICLE_CHUNK words as in `axpy`
+/// `y += a · x` over the particles on `exec`: the kick (`v += Δt a`) and the drift
+/// (`u += Δt v`). A non-empty `still` (the drift) is set to 1 for a particle whose every
+/// component of `y` and `x` is `±0` after the update, else 0. One block on a single worker;
+/// on several, blocks of whole particles, about `3 ·` [`PARTICLE_CHUNK`] words (larger
+/// blocks for a scene with over [`MAX_CHUNKS`] of them), so that an executor that gives each
+/// worker a contiguous run of blocks (the host's team) updates the particles its points read
+/// next, in its own core's cache. Each word is updated alone: the bits do not depend on the
+/// blocks.
+fn advance<E: Executor>(exec: &E, dim: usize, y: &mut [f64], x: &[f64], a: f64, still: &mut [u32]) {
+    let flags = !still.is_empty();
+    let mut n = y.len().min(x.len()) / dim;
+    if flags {
+        n = n.min(still.len());
+    }
     let per = if exec.workers() <= 1 {
         n.max(1)
     } else {
         (3 * PARTICLE_CHUNK / dim).max(n.div_ceil(MAX_CHUNKS))
     };
-    let mut blocks: heapless::Vec<Drift<'_>, MAX_CHUNKS> = heapless::Vec::new();
-    let (mut ur, mut vr, mut sr) = (&mut u[..dim * n], &v[..dim * n], &mut still[..n]);
-    while !sr.is_empty() {
-        let m = per.min(sr.len());
-        let (ub, urest) = core::mem::take(&mut ur).split_at_mut(dim * m);
-        let (vb, vrest) = vr.split_at(dim * m);
-        let (sb, srest) = core::mem::take(&mut sr).split_at_mut(m);
-        ur = urest;
-        vr = vrest;
+    let mut blocks: heapless::Vec<Advance<'_>, MAX_CHUNKS> = heapless::Vec::new();
+    let (mut yr, mut xr) = (&mut y[..dim * n], &x[..dim * n]);
+    let mut sr = if flags { &mut still[..n] } else { still };
+    while !yr.is_empty() {
+        let m = per.min(yr.len() / dim);
+        let (yb, yrest) = core::mem::take(&mut yr).split_at_mut(dim * m);
+        let (xb, xrest) = xr.split_at(dim * m);
+        let (sb, srest) = core::mem::take(&mut sr).split_at_mut(if flags { m } else { 0 });
+        yr = yrest;
+        xr = xrest;
         sr = srest;
-        let pushed = blocks.push(Drift {
-            u: ub,
-            v: vb,
+        let pushed = blocks.push(Advance {
+            y: yb,
+            x: xb,
             still: sb,
         });
         debug_assert!(
@@ -2453,55 +2456,20 @@ fn drift<E: Executor>(exec: &E, dim: usize, u: &mut [f64], v: &[f64], still: &mu
             "at most MAX_CHUNKS blocks by the choice of `per`"
         );
     }
-    exec.for_each(&mut blocks, &|b: &mut Drift<'_>| {
+    exec.for_each(&mut blocks, &|b: &mut Advance<'_>| {
+        if b.still.is_empty() {
+            for (y, x) in b.y.iter_mut().zip(b.x.iter()) {
+                *y += a * *x;
+            }
+            return;
+        }
         for (p, s) in b.still.iter_mut().enumerate() {
             let mut rest = true;
             for i in dim * p..dim * p + dim {
-                b.u[i] += dt * b.v[i];
-                rest &= b.u[i] == 0.0 && b.v[i] == 0.0;
+                b.y[i] += a * b.x[i];
+                rest &= b.y[i] == 0.0 && b.x[i] == 0.0;
             }
             *s = rest as u32;
-        }
-    });
-}
-
-/// One block of [`drift`].
-struct Drift<'a> {
-    u: &'a mut [f64],
-    v: &'a [f64],
-    still: &'a mut [u32],
-}
-
-/// `y += a · x` on `exec`: the kick (`v += Δt a`). One block on a
-/// single worker; on several, blocks of `3 ·` [`PARTICLE_CHUNK`] words (that many particles
-/// in 3D, 1.5× as many in 2D; larger blocks for a scene with over [`MAX_CHUNKS`] of them), so
-/// that an executor that gives each worker a contiguous run of blocks (the host's team)
-/// updates the particles its points read next, in its own core's cache. Each word is updated
-/// alone: the bits do not depend on the blocks.
-fn axpy<E: Executor>(exec: &E, y: &mut [f64], x: &[f64], a: f64) {
-    let n = y.len().min(x.len());
-    let per = if exec.workers() <= 1 {
-        n.max(1)
-    } else {
-        (3 * PARTICLE_CHUNK).max(n.div_ceil(MAX_CHUNKS))
-    };
-    let mut blocks: heapless::Vec<Axpy<'_>, MAX_CHUNKS> = heapless::Vec::new();
-    let (mut yr, mut xr) = (&mut y[..n], &x[..n]);
-    while !yr.is_empty() {
-        let m = per.min(yr.len());
-        let (yb, yrest) = core::mem::take(&mut yr).split_at_mut(m);
-        let (xb, xrest) = xr.split_at(m);
-        yr = yrest;
-        xr = xrest;
-        let pushed = blocks.push(Axpy { y: yb, x: xb });
-        debug_assert!(
-            pushed.is_ok(),
-            "at most MAX_CHUNKS blocks by the choice of `per`"
-        );
-    }
-    exec.for_each(&mut blocks, &|b: &mut Axpy<'_>| {
-        for (y, x) in b.y.iter_mut().zip(b.x.iter()) {
-            *y += a * *x;
         }
     });
 }

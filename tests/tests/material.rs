@@ -666,7 +666,7 @@ fn principal_bound_never_skips_a_cleavage() {
 /// cached update evaluates the flow stress once instead of every step.
 #[test]
 fn flow_stress_cache_changes_no_bit() {
-    use shearband_core::material::{update_cached, update_counted};
+    use shearband_core::material::update_cached;
     let m = Material::c300();
     let (d, w) = dw(PathKind::SimpleShear, 1e4);
     let neg = |v: &Sym| v.map(|x| -x);
@@ -682,7 +682,8 @@ fn flow_stress_cache_changes_no_bit() {
         } else {
             (d, w)
         };
-        let (pa, _, ea) = update_counted(&m, &mut a, &dd, &ww, 1.0, 1e-8, 2);
+        // (a fresh NaN each step: no cache)
+        let (pa, _, ea) = update_cached(&m, &mut a, &dd, &ww, 1.0, 1e-8, 2, &mut f64::NAN.clone());
         let (pb, _, eb) = update_cached(&m, &mut b, &dd, &ww, 1.0, 1e-8, 2, &mut cache);
         assert_eq!(pa, pb, "step {step}: path");
         assert_eq!(
