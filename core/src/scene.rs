@@ -763,6 +763,12 @@ impl Scene {
     #[inline]
     pub fn cell_centre(&self, s: u32) -> [f64; 3] {
         let (bi, ijk) = self.locate(s);
+        self.centre_at(bi, ijk)
+    }
+
+    /// Centre of cell `ijk` of block `bi`.
+    #[inline]
+    fn centre_at(&self, bi: usize, ijk: [u32; 3]) -> [f64; 3] {
         let b = &self.blocks[bi];
         let mut x = [0.0; 3];
         for d in 0..3 {
@@ -781,9 +787,8 @@ impl Scene {
     }
 
     /// Whether the cell of site `s` touches the plate's outer boundary.
-    fn on_outer_layer(&self, s: u32) -> bool {
-        let c = self.cell_centre(s);
-        let h = self.cell_size(s);
+    fn on_outer_layer(&self, bi: usize, c: &[f64; 3]) -> bool {
+        let h = self.blocks[bi].h;
         (0..self.dim()).any(|d| {
             let lo = self.spec.origin[d];
             let hi = lo + self.spec.size[d];
@@ -795,22 +800,25 @@ impl Scene {
     /// Interior particles are displaced by the deterministic jitter.
     pub fn particle_at(&self, s: u32) -> Option<[f64; 3]> {
         let (bi, ijk) = self.locate(s);
+        self.lattice_point(bi, ijk).filter(|x| !self.in_slot(x))
+    }
+
+    /// Jittered position of the particle of cell `ijk` of block `bi` before the slots are
+    /// cut out ([`Scene::particle_at`] is this and `!in_slot`), or `None` in a block's hole.
+    #[inline]
+    fn lattice_point(&self, bi: usize, ijk: [u32; 3]) -> Option<[f64; 3]> {
         if self.in_hole(bi, ijk) {
             return None;
         }
-        let mut x = self.cell_centre(s);
-        if self.spec.jitter > 0.0 && !self.on_outer_layer(s) {
-            let h = self.cell_size(s);
+        let mut x = self.centre_at(bi, ijk);
+        if self.spec.jitter > 0.0 && !self.on_outer_layer(bi, &x) {
+            let h = self.blocks[bi].h;
             for d in 0..self.dim() {
                 let r = hash_unit(self.spec.seed, self.blocks[bi].row_major(ijk), d as u32);
                 x[d] += (2.0 * r - 1.0) * self.spec.jitter * h[d];
             }
         }
-        if self.in_slot(&x) {
-            None
-        } else {
-            Some(x)
-        }
+        Some(x)
     }
 
     /// Whether a point is inside the removed material of a slot.
@@ -818,7 +826,7 @@ impl Scene {
         self.spec
             .slots
             .iter()
-            .any(|s| s.width > 0.0 && dist_to_segment(x, s) < 0.5 * s.width)
+            .any(|s| s.width > 0.0 && near_box(x, s) && dist_to_segment(x, s) < 0.5 * s.width)
     }
 
     /// Whether the segment from `x` to `y` crosses a cut (visibility criterion).
@@ -987,12 +995,14 @@ impl Scene {
             for k in lo[2]..=hi[2] {
                 for j in lo[1]..=hi[1] {
                     for i in lo[0]..=hi[0] {
-                        let s = b.first + b.offset(i, j, k);
-                        if let Some(p) = self.particle_at(s) {
-                            let inside = (0..dim).all(|d| libm::fabs(x[d] - p[d]) < r[d]);
-                            if inside && !self.blocked(x, &p) {
-                                f(s, p);
-                            }
+                        // `particle_at`, with the support test before the slot test
+                        // (the same predicates, cheapest first)
+                        let Some(p) = self.lattice_point(bi, [i, j, k]) else {
+                            continue;
+                        };
+                        let inside = (0..dim).all(|d| libm::fabs(x[d] - p[d]) < r[d]);
+                        if inside && !self.in_slot(&p) && !self.blocked(x, &p) {
+                            f(b.first + b.offset(i, j, k), p);
                         }
                     }
                 }
@@ -1069,6 +1079,24 @@ pub fn hash_unit(seed: u32, s: u32, d: u32) -> f64 {
     (h >> 11) as f64 / (1u64 << 53) as f64
 }
 
+/// Whether `x` lies within the slot's width (plus a rounding slack) of the box around its
+/// centre line: a cheap test that is false only where `dist_to_segment(x, s) < width / 2`
+/// cannot hold. The distance to a segment is at least the distance to its bounding box, and
+/// the slack, `1e-9` of the coordinates' magnitudes, exceeds by far the few ulps by which
+/// the computed distance can fall below the exact one, so [`Scene::in_slot`] keeps every
+/// bit of its answer (NaN coordinates give `false`, as the distance test does).
+#[inline]
+fn near_box(x: &[f64; 3], s: &Slot) -> bool {
+    let scale = libm::fabs(x[0])
+        + libm::fabs(x[1])
+        + libm::fabs(s.a[0])
+        + libm::fabs(s.a[1])
+        + libm::fabs(s.b[0])
+        + libm::fabs(s.b[1]);
+    let slack = s.width + 1e-9 * scale;
+    (0..2).all(|d| x[d] >= s.a[d].min(s.b[d]) - slack && x[d] <= s.a[d].max(s.b[d]) + slack)
+}
+
 fn dist_to_segment(x: &[f64; 3], s: &Slot) -> f64 {
     let (dx, dy) = (s.b[0] - s.a[0], s.b[1] - s.a[1]);
     let l2 = dx * dx + dy * dy;
@@ -1093,4 +1121,76 @@ fn segments_cross(p: &[f64; 3], q: &[f64; 3], s: &Slot) -> bool {
     // inclusive at the cut ends so a point exactly level with the tip is blocked.
     ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
         && ((d3 >= 0.0 && d4 <= 0.0) || (d3 <= 0.0 && d4 >= 0.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The box prefilter of `in_slot` never changes its answer: over slots of every width
+    /// (down to 1e-15 m) and tilt, and points scattered near and far (some on the capsule's
+    /// edge to the last bits), the filtered test equals the bare distance test.
+    #[test]
+    fn slot_box_prefilter_keeps_every_answer() {
+        let slots = [
+            Slot {
+                a: [0.0, 0.05],
+                b: [0.05, 0.05],
+                width: 3e-4,
+            },
+            Slot {
+                a: [0.01, -0.02],
+                b: [0.03, 0.04],
+                width: 1e-3,
+            },
+            Slot {
+                a: [0.02, 0.02],
+                b: [0.02, 0.02],
+                width: 2e-4,
+            },
+            Slot {
+                a: [-0.1, 0.3],
+                b: [0.2, -0.1],
+                width: 1e-15,
+            },
+            Slot {
+                a: [0.0, 0.0],
+                b: [1e-3, 0.0],
+                width: 0.0,
+            },
+        ];
+        let (mut checked, mut inside, mut edge) = (0u32, 0u32, 0u32);
+        for s in &slots {
+            for k in 0..20_000u32 {
+                let (u, v) = (hash_unit(7, k, 0), hash_unit(7, k, 1));
+                // a point along the slot (t outside [0, 1] past the ends) at an offset of a
+                // few widths, or exactly at half a width (the edge)
+                let t = 1.4 * u - 0.2;
+                let (dx, dy) = (s.b[0] - s.a[0], s.b[1] - s.a[1]);
+                let l = libm::hypot(dx, dy).max(1e-300);
+                let (nx, ny) = (-dy / l, dx / l);
+                let off = if k % 4 == 0 {
+                    0.5 * s.width
+                } else {
+                    (4.0 * v - 2.0) * s.width.max(1e-6)
+                };
+                let x = [s.a[0] + t * dx + off * nx, s.a[1] + t * dy + off * ny, 0.0];
+                let bare = s.width > 0.0 && dist_to_segment(&x, s) < 0.5 * s.width;
+                let filtered =
+                    s.width > 0.0 && near_box(&x, s) && dist_to_segment(&x, s) < 0.5 * s.width;
+                assert_eq!(bare, filtered, "slot {s:?}, point {x:?}");
+                checked += 1;
+                inside += bare as u32;
+                edge += (k % 4 == 0) as u32;
+            }
+        }
+        // the cases are not all on one side
+        assert!(
+            inside > 1000 && checked - inside > 1000 && edge > 0,
+            "{inside} of {checked}"
+        );
+        // far points are rejected by the box
+        assert!(!near_box(&[0.5, 0.5, 0.0], &slots[0]));
+        assert!(!near_box(&[f64::NAN, 0.05, 0.0], &slots[0]));
+    }
 }

@@ -36,7 +36,11 @@ pub struct Buffers {
 impl Buffers {
     /// Allocate what `scene` needs.
     pub fn for_scene(scene: &Scene) -> Buffers {
-        let plan = Plan::new(scene);
+        Self::for_plan(Plan::new(scene))
+    }
+
+    /// Allocate what `plan` (already counted for the scene) says.
+    pub fn for_plan(plan: Plan) -> Buffers {
         Buffers {
             f64s: vec![0.0; plan.f64_words()],
             u32s: vec![0; plan.u32_words()],

@@ -124,12 +124,14 @@ pub fn run(
     let t_setup = Instant::now();
     // A quick estimate from the lattice size first (the exact plan of a huge case would take
     // long to count): ~2.4 kB per particle in 2D and ~20 kB in 3D (docs/benchmarks.md).
+    // The exact plan, counted once, also sizes the buffers.
     let per_site = if scene.dim() == 3 { 20_000u64 } else { 2_400 };
+    let mut plan = None;
     let need = match available_memory() {
         Some(avail) if scene.sites() as u64 * per_site > avail / 10 * 9 => {
             scene.sites() as u64 * per_site
         }
-        _ => shearband_core::Plan::new(&scene).bytes() as u64,
+        _ => plan.insert(shearband_core::Plan::new(&scene)).bytes() as u64,
     };
     if let Some(avail) = available_memory() {
         if need > avail / 10 * 9 {
@@ -140,7 +142,10 @@ pub fn run(
             ));
         }
     }
-    let mut buf = Buffers::for_scene(&scene);
+    let mut buf = match plan {
+        Some(p) => Buffers::for_plan(p),
+        None => Buffers::for_scene(&scene),
+    };
     let bytes = buf.plan.bytes();
     let mut sim = Sim::new(scene, &mut buf.f64s, &mut buf.u32s)
         .map_err(|e: BuildError| format!("set-up failed: {e}"))?;
