@@ -6,7 +6,7 @@
 #   bash benches/peers/run.sh [SPACINGS_MM...]      (default: 1 0.5, the peer's spacings)
 #
 #   SB_SPACINGS="2 1.25 1 0.8 0.625 0.5 0.4 0.25"
-#                                shearband's spacings (default: steps of about 1.25x, each
+#                                shearband's spacings (default: steps of 1.25-1.6x, each
 #                                dividing the 100 x 20 mm strip), each run with the preset's
 #                                settings, with a bulk viscosity b1 = 0.24, and with the
 #                                wave settings (b1 = 0.12, dilation 0.9, dt 0.8 h/c_d;
