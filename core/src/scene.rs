@@ -313,6 +313,9 @@ pub enum SpecError {
     TooCoarse(usize),
     /// The lattice would have more sites than `u32` can index.
     TooMany,
+    /// The time step is not positive and finite, or `end_time` needs more than
+    /// [`MAX_STEPS`] of them (`steps` needed, `dt`).
+    Steps(f64, f64),
     /// Material constant invalid (`field`).
     Material(&'static str),
     /// Refinement level `i` is invalid: outside the previous level's block, empty, or a
@@ -347,7 +350,15 @@ impl core::fmt::Display for SpecError {
                 f,
                 "spacing: too coarse to resolve slots[{i}] (need spacing below the slot length / 2)"
             ),
-            SpecError::TooMany => write!(f, "spacing: more than 4e9 lattice sites"),
+            SpecError::TooMany => write!(
+                f,
+                "spacing: more than {} lattice sites (coarsen the spacing or refine only a strip)",
+                u32::MAX / 8
+            ),
+            SpecError::Steps(n, dt) => write!(
+                f,
+                "end_time: {n:.3e} time steps of {dt:.3e} s; allowed are at most {MAX_STEPS:.0e} steps of a positive, finite step (check end_time, dt_safety, spacing and the material's density and moduli)"
+            ),
             SpecError::Material(n) => write!(f, "material.{n}: invalid value"),
             SpecError::Refine(0) => write!(
                 f,
@@ -519,11 +530,12 @@ impl Scene {
             } else {
                 libm::round(spec.size[d] / spec.spacing)
             };
+            if d < 2 && n < 4.0 {
+                // (also a plate smaller than one cell, or a spacing of 1e300)
+                return Err(SpecError::TooCoarse(usize::MAX));
+            }
             if !(1.0..=4.0e9).contains(&n) {
                 return Err(SpecError::TooMany);
-            }
-            if d < 2 && n < 4.0 {
-                return Err(SpecError::TooCoarse(usize::MAX));
             }
             cells[d] = n as u32;
             h[d] = spec.size[d] / n;
@@ -694,11 +706,10 @@ impl Scene {
                 return Err(SpecError::BoundaryEmpty(i));
             }
             for (j, c) in scene.spec.boundaries.iter().enumerate().take(i) {
-                if c.component == b.component
-                    && c.face == b.face
-                    && c.range[0] < b.range[1]
-                    && b.range[0] < c.range[1]
-                {
+                // (ranges in either order, as `for_boundary_sites` reads them)
+                let (c0, c1) = (c.range[0].min(c.range[1]), c.range[0].max(c.range[1]));
+                let (b0, b1) = (b.range[0].min(b.range[1]), b.range[0].max(b.range[1]));
+                if c.component == b.component && c.face == b.face && c0 < b1 && b0 < c1 {
                     let mut clash = false;
                     scene.for_boundary_sites(b, |s| {
                         scene.for_boundary_sites(c, |t| clash |= s == t);
@@ -708,6 +719,11 @@ impl Scene {
                     }
                 }
             }
+        }
+        let dt = scene.dt();
+        let steps = scene.spec.end_time / dt;
+        if !(dt > 0.0 && dt.is_finite() && steps <= MAX_STEPS) {
+            return Err(SpecError::Steps(steps, dt));
         }
         Ok(scene)
     }
@@ -1067,6 +1083,12 @@ impl Scene {
         }
     }
 }
+
+/// Most time steps a scene may need to reach its end time (`end_time / dt`): far beyond any
+/// run of this solver (the longest validation runs take ~4·10⁴ steps), so only a mistyped end
+/// time, step or material (a density of 1e-300 gives `dt = 0`) meets it, and gets an error
+/// instead of a run that never ends.
+pub const MAX_STEPS: f64 = 1e8;
 
 /// Deterministic hash of `(seed, site, axis)` to a number in `[0, 1)`.
 pub fn hash_unit(seed: u32, s: u32, d: u32) -> f64 {

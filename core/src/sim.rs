@@ -1777,11 +1777,7 @@ impl<'a> Sim<'a> {
         self.step += 1;
         // (a part cannot judge the global balance alone: its host checks the reduced
         // energies with `check_energy_with`)
-        if self.energy_tol > 0.0
-            && !self.plan.has_maps()
-            && self.step >= ENERGY_GRACE
-            && self.step.is_multiple_of(ENERGY_EVERY)
-        {
+        if !self.plan.has_maps() && self.energy_check_due() {
             self.check_energy()?;
         }
         Ok(())
@@ -1885,10 +1881,17 @@ impl<'a> Sim<'a> {
         (!(rel <= self.energy_tol)).then_some(rel)
     }
 
-    /// Whether the energy check is due after the current step (every [`ENERGY_EVERY`] steps
-    /// from [`ENERGY_GRACE`], when enabled).
+    /// Whether the energy check is due after the current step, when enabled: every
+    /// [`ENERGY_EVERY`] steps from [`ENERGY_GRACE`], and once at the end time for a run too
+    /// short to reach the grace's end, if it has at least [`ENERGY_EVERY`] steps (a 2 mm plate
+    /// at `dt_safety` 1.9 blows up within its 31 steps to 20 µs, the balance off by 700 %).
     pub fn energy_check_due(&self) -> bool {
-        self.energy_tol > 0.0 && self.step >= ENERGY_GRACE && self.step.is_multiple_of(ENERGY_EVERY)
+        if self.energy_tol <= 0.0 {
+            return false;
+        }
+        let periodic = self.step >= ENERGY_GRACE && self.step.is_multiple_of(ENERGY_EVERY);
+        let last = self.time >= self.scene.spec().end_time - 0.5 * self.dt;
+        periodic || (last && (ENERGY_EVERY..ENERGY_GRACE).contains(&self.step))
     }
 
     /// The own particle with the largest speed: local index and `|v|²` (the first of equals).

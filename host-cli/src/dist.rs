@@ -682,7 +682,9 @@ pub fn run(
     if opts.progress && me == 0 {
         eprintln!();
     }
-    if matches!(stop, Stop::Failed(_) | Stop::Interrupted) {
+    // (not after a failed step: its state holds the non-finite values it failed on, and the
+    // outputs end at the last output step before it; every part agrees on the stop)
+    if matches!(stop, Stop::Interrupted) {
         worst = worst.max(output(&mut sim, &mut tracker)?);
     }
     tracker.finish();

@@ -236,9 +236,10 @@ pub fn run(
     if opts.progress {
         eprintln!();
     }
-    // final record for interrupted/failed runs too (not when the disk is full: that one was
-    // just written)
-    if !matches!(stop, Stop::Finished | Stop::DiskFull | Stop::Decided) {
+    // final record for interrupted runs too (not when the disk is full: that one was just
+    // written; not for a failed step, whose state holds the non-finite values it failed on:
+    // the outputs end at the last output step before it, as the report says)
+    if matches!(stop, Stop::Interrupted) {
         output_step(&mut sim, &mut tracker, out, &mut events)?;
     }
     tracker.finish();

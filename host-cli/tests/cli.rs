@@ -180,7 +180,13 @@ fn mcap_log_decodes_and_matches_foxglove_schemas() {
 
 /// Wait until the run writing into `d` is stepping (its history has data rows), send it
 /// SIGINT and check it exits with 130.
-fn interrupt_when_stepping(mut child: std::process::Child, d: &Path) {
+fn interrupt_when_stepping(child: std::process::Child, d: &Path) {
+    signal_when_stepping(child, d, "-INT")
+}
+
+/// Send `signal` (`-INT`, `-TERM`) once the run has written a few history rows; the run
+/// must stop as interrupted (exit 130).
+fn signal_when_stepping(mut child: std::process::Child, d: &Path, signal: &str) {
     let t0 = std::time::Instant::now();
     loop {
         let rows = std::fs::read_to_string(d.join("history.csv"))
@@ -192,12 +198,79 @@ fn interrupt_when_stepping(mut child: std::process::Child, d: &Path) {
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
     let st = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(st.success());
     let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130), "exit status after SIGINT");
+    assert_eq!(status.code(), Some(130), "exit status after {signal}");
+}
+
+/// SIGTERM (what `timeout`, batch schedulers and `kill` send) ends a run as Ctrl-C does: a
+/// readable MCAP log and a summary, not a log cut off mid-chunk.
+#[test]
+fn sigterm_finishes_the_outputs() {
+    let d = tmp("sigterm");
+    let child = bin()
+        .args([
+            "run",
+            "zrr",
+            "--spacing",
+            "1mm",
+            "-q",
+            "--vtu-every",
+            "0",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .spawn()
+        .unwrap();
+    signal_when_stepping(child, &d, "-TERM");
+    let s = json(&d.join("summary.json"));
+    assert_eq!(s["stop"], "interrupted");
+    check_mcap(&d);
+}
+
+/// A run that fails (here at its first step: an impact at 1e300 m/s) exits non-zero, and
+/// what it wrote stays valid: the history ends at the last output step before the failure,
+/// with no NaN or infinite value, and the summary is valid JSON (its non-finite energies
+/// are `null`).
+#[test]
+fn a_failed_run_writes_no_non_finite_value() {
+    let d = tmp("failed");
+    let o = bin()
+        .args([
+            "run",
+            "zrr",
+            "--spacing",
+            "2mm",
+            "--end",
+            "1us",
+            "--velocity",
+            "1e300",
+        ])
+        .args(["-q", "--no-mcap", "--vtu-every", "0", "--out-dir"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("runaway velocity"));
+    let h = std::fs::read_to_string(d.join("history.csv")).unwrap();
+    assert!(h.lines().count() >= 2, "the t = 0 row is kept");
+    for l in h.lines().skip(1) {
+        for v in l.split(',') {
+            let x: f64 = v.parse().unwrap_or_else(|_| panic!("{v} in {l}"));
+            assert!(x.is_finite(), "{l}");
+        }
+    }
+    let s = json(&d.join("summary.json"));
+    assert!(s["stop"].as_str().unwrap().starts_with("failed"));
+    assert!(s["energy_J"]["kinetic"].is_null() || s["energy_J"]["kinetic"].is_f64());
 }
 
 #[test]

@@ -236,6 +236,34 @@ fn every_field_is_checked() {
         }),
         SpecError::OutOfRange("layers", ..)
     ));
+    // an end time, step or material that would need more than MAX_STEPS steps, or a zero
+    // step, is an error (it would be a run that never ends)
+    assert!(matches!(err(|s| s.end_time = 1e300), SpecError::Steps(..)));
+    assert!(matches!(
+        err(|s| s.material.density = 1e-300),
+        SpecError::Steps(..) | SpecError::Material(_)
+    ));
+    assert!(matches!(
+        err(|s| s.dt_safety = 1e-300),
+        SpecError::Steps(..)
+    ));
+    // and a long but plausible run is not: 2 mm to 1 s is 2.3·10⁶ steps
+    let mut long = base();
+    long.end_time = 1.0;
+    assert!(Scene::new_checked(long).is_ok());
+    // a plate smaller than four cells is too coarse, not "too many sites"
+    assert_eq!(err(|s| s.spacing = 1e300), SpecError::TooCoarse(usize::MAX));
+    // two constraints of one component on one face overlap whichever way a range is written
+    let mut two = base();
+    let mut b = two.boundaries[0];
+    b.range = [0.06, 0.02];
+    b.amplitude = -10.0;
+    two.boundaries[0].range = [0.0, 0.05];
+    let _ = two.boundaries.push(b);
+    assert_eq!(
+        Scene::new_checked(two).expect_err("overlapping constraints"),
+        SpecError::BoundaryOverlap(0, 1)
+    );
     // every error has a message that names something
     for e in [
         SpecError::Dim(4),

@@ -189,6 +189,51 @@ fn time_step_limit_viscoplastic_plate() {
     assert!(e.step <= 64, "detected only at step {}", e.step);
 }
 
+/// A run too short for the energy check's grace period (32 steps) is still checked once, at
+/// its end: the 2 mm zrr plate at `dt_safety` 1.9 (beyond the c = 1.5 that the test above
+/// shows unstable) reaches 20 µs in 31 steps with its balance off by several times the
+/// external work, and used to finish as if sound. And a sound short run still finishes: the
+/// same plate at the default step to 4 µs (23 steps).
+#[test]
+fn a_short_unstable_run_is_stopped_at_its_end() {
+    let zrr = |c: f64, end: f64| {
+        let mut s = preset(
+            "zrr",
+            PresetOptions {
+                spacing: Some(2e-3),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        s.dt_safety = c;
+        s.end_time = end;
+        s
+    };
+    let run = |s: SceneSpec| -> Result<u64, StepError> {
+        let scene = Scene::new_checked(s).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        let end = sim.scene().spec().end_time;
+        while sim.time() < end - 0.5 * sim.dt() {
+            sim.step()?;
+        }
+        Ok(sim.steps())
+    };
+    let e = run(zrr(1.9, 20e-6)).expect_err("c = 1.9 must be detected as unstable");
+    eprintln!("c = 1.9: {e}");
+    assert!(
+        e.step < 32,
+        "the case must end inside the grace period: step {}",
+        e.step
+    );
+    assert!(matches!(
+        e.quantity,
+        Quantity::Energy | Quantity::Velocity | Quantity::Acceleration | Quantity::Stress
+    ));
+    let n = run(zrr(0.5, 4e-6)).expect("the default step is stable");
+    assert!((16..32).contains(&n), "{n} steps: not a short run");
+}
+
 /// Jittered particles (up to 30 % of the spacing) stay stable; the plane-wave error grows
 /// smoothly with the jitter.
 #[test]
