@@ -61,9 +61,9 @@ struct CaseArgs {
     /// End time, e.g. 100us (a bare number is µs).
     #[arg(long)]
     end: Option<String>,
-    /// 2 (plane strain) or 3.
-    #[arg(long, default_value_t = 2)]
-    dim: u8,
+    /// 2 (plane strain) or 3 [default: 2; a case file sets its own]
+    #[arg(long)]
+    dim: Option<u8>,
     /// Refine the band-path strip of the notched presets by this total factor; a power of
     /// two is graded (nested levels of 2), any other factor is one jump.
     #[arg(long)]
@@ -311,6 +311,14 @@ enum Cmd {
 /// A user-facing error with its exit code.
 struct Fail(u8, String);
 
+/// Most steps of the `point` driver (its history is kept in memory; the default is ~1200).
+const POINT_MAX_STEPS: f64 = 1e6;
+/// Largest strain increment of one `point` step (the default is 4.3e-4).
+const POINT_MAX_INCREMENT: f64 = 1e-2;
+
+/// Largest case file read (bytes): the presets' files are ~3 kB.
+const CASE_FILE_MAX: u64 = 16 << 20;
+
 fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
     let bad = |m: String| Fail(2, m);
     // an optional quantity option: parsed in its unit, the error naming the option
@@ -338,15 +346,38 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
             c.case
         )));
     }
-    if c.dim != 2 && c.dim != 3 {
-        return Err(bad(format!("--dim {}: allowed values are 2 and 3", c.dim)));
+    if let Some(d) = c.dim.filter(|d| *d != 2 && *d != 3) {
+        return Err(bad(format!("--dim {d}: allowed values are 2 and 3")));
     }
     let (name, mut spec) = if c.case.ends_with(".toml") || std::path::Path::new(&c.case).is_file() {
+        // a regular file of sane size (not a FIFO that blocks, not /dev/zero behind a link)
+        let meta = std::fs::metadata(&c.case).map_err(|e| bad(format!("{}: {e}", c.case)))?;
+        if !meta.is_file() {
+            return Err(bad(format!(
+                "{}: not a regular file (a case file is a .toml text file)",
+                c.case
+            )));
+        }
+        if meta.len() > CASE_FILE_MAX {
+            return Err(bad(format!(
+                "{}: {} bytes; a case file is at most {} MiB",
+                c.case,
+                meta.len(),
+                CASE_FILE_MAX >> 20
+            )));
+        }
         let text = std::fs::read_to_string(&c.case).map_err(|e| bad(format!("{}: {e}", c.case)))?;
         let file = CaseFile::parse(&text).map_err(|e| bad(format!("{}: {e}", c.case)))?;
         let spec = file
             .to_spec()
             .map_err(|e| bad(format!("{}: {e}", c.case)))?;
+        // the preset-building options would be silently ignored here
+        if c.dim.is_some_and(|d| d != spec.dim) || c.refine.is_some() || c.layers.is_some() {
+            return Err(bad(format!(
+                "{}: --dim, --refine and --layers are options of the presets; a case file sets dim, refine and layers itself (this one has dim = {})",
+                c.case, spec.dim
+            )));
+        }
         let stem = std::path::Path::new(&c.case)
             .file_stem()
             .map(|s| s.to_string_lossy().to_string())
@@ -358,7 +389,7 @@ fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
             PresetOptions {
                 velocity,
                 spacing,
-                dim: c.dim,
+                dim: c.dim.unwrap_or(2),
                 end_time: end,
                 refine: c.refine,
                 layers: c.layers,
@@ -526,6 +557,14 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             if !(r > 0.0 && h > 0.0 && until > 0.0 && until.is_finite()) {
                 return Err(Fail(2, "--rate, --dt and --until must be positive".into()));
             }
+            // (the history is kept in memory, and one explicit step must stay a small strain)
+            let inc = r * h;
+            if inc > POINT_MAX_INCREMENT {
+                return Err(Fail(2, format!("--rate × --dt = {inc:.3e} strain a step: allowed is at most {POINT_MAX_INCREMENT} (use a smaller --dt)")));
+            }
+            if until / inc > POINT_MAX_STEPS {
+                return Err(Fail(2, format!("--until / (--rate × --dt) = {:.3e} steps: allowed are at most {POINT_MAX_STEPS:.0e} (use a larger --dt or a smaller --until)", until / inc)));
+            }
             let mut m = shearband_core::Material::c300();
             if no_failure {
                 m.band_damage = false;
@@ -533,6 +572,12 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             }
             let mut rows = Vec::new();
             drive(&m, kind, r, h, until, 2, |s| rows.push(*s));
+            if let Some(s) = rows
+                .iter()
+                .find(|s| !(s.tau.iter().all(|v| v.is_finite()) && s.temp.is_finite()))
+            {
+                return Err(Fail(1, format!("non-finite stress or temperature at t = {:.3e} s (strain {:.3e}): the update failed; use a smaller --dt", s.time, s.strain)));
+            }
             let header = "time_s,strain,tau_xx_Pa,tau_yy_Pa,tau_zz_Pa,tau_xy_Pa,sbar_Pa,ebar,ebar_rate_per_s,temperature_K,state";
             let line = |s: &shearband_core::point::Sample| {
                 format!(
@@ -853,7 +898,9 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             let (name, spec) = load(&case)?;
             let scene =
                 shearband_core::Scene::new_checked(spec).map_err(|e| Fail(2, e.to_string()))?;
-            let plan = shearband_core::Plan::new(&scene);
+            // (the run's memory check: a case too big for this machine is refused here too)
+            let plan = shearband_host::run::plan_within_memory(&scene)
+                .map_err(|e| Fail(2, format!("{name}: {e}")))?;
             say!(
                 "{name}: valid. {} particles, {} Gauss points, neighbour width {}, dt = {:.3e} s, {} steps, storage {:.1} MiB",
                 plan.particles,

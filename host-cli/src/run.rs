@@ -122,30 +122,7 @@ pub fn run(
     let velocity = crate::run::impact_velocity(&spec);
     let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
     let t_setup = Instant::now();
-    // A quick estimate from the lattice size first (the exact plan of a huge case would take
-    // long to count): ~2.4 kB per particle in 2D and ~20 kB in 3D (docs/benchmarks.md).
-    // The exact plan, counted once, also sizes the buffers.
-    let per_site = if scene.dim() == 3 { 20_000u64 } else { 2_400 };
-    let mut plan = None;
-    let need = match available_memory() {
-        Some(avail) if scene.sites() as u64 * per_site > avail / 10 * 9 => {
-            scene.sites() as u64 * per_site
-        }
-        _ => plan.insert(shearband_core::Plan::new(&scene)).bytes() as u64,
-    };
-    if let Some(avail) = available_memory() {
-        if need > avail / 10 * 9 {
-            return Err(format!(
-                "invalid case: the spacing is too fine for this machine: the solver needs {:.2} GiB, {:.2} GiB are available (coarsen the spacing or use --refine for a local strip)",
-                need as f64 / (1u64 << 30) as f64,
-                avail as f64 / (1u64 << 30) as f64
-            ));
-        }
-    }
-    let mut buf = match plan {
-        Some(p) => Buffers::for_plan(p),
-        None => Buffers::for_scene(&scene),
-    };
+    let mut buf = Buffers::for_plan(plan_within_memory(&scene)?);
     let bytes = buf.plan.bytes();
     let mut sim = Sim::new(scene, &mut buf.f64s, &mut buf.u32s)
         .map_err(|e: BuildError| format!("set-up failed: {e}"))?;
@@ -276,6 +253,35 @@ pub fn impact_velocity(spec: &SceneSpec) -> f64 {
         .map(|b| b.amplitude)
         .find(|a| *a != 0.0)
         .unwrap_or(0.0)
+}
+
+/// The storage plan of `scene`, or an error if the solver would need more than 90 % of the
+/// memory available here. A quick estimate from the lattice size comes first, so a huge case
+/// is refused without counting its exact plan (which would take long): ~2.4 kB per particle
+/// in 2D and ~20 kB in 3D (docs/benchmarks.md).
+pub fn plan_within_memory(scene: &Scene) -> Result<shearband_core::Plan, String> {
+    let too_much = |need: u64, avail: u64| {
+        format!(
+            "invalid case: the spacing is too fine for this machine: the solver needs {:.2} GiB, {:.2} GiB are available (coarsen the spacing or use --refine for a local strip)",
+            need as f64 / (1u64 << 30) as f64,
+            avail as f64 / (1u64 << 30) as f64
+        )
+    };
+    let per_site = if scene.dim() == 3 { 20_000u64 } else { 2_400 };
+    let avail = available_memory();
+    if let Some(avail) = avail {
+        let estimate = scene.sites() as u64 * per_site;
+        if estimate > avail / 10 * 9 {
+            return Err(too_much(estimate, avail));
+        }
+    }
+    let plan = shearband_core::Plan::new(scene);
+    match avail {
+        Some(avail) if plan.bytes() as u64 > avail / 10 * 9 => {
+            Err(too_much(plan.bytes() as u64, avail))
+        }
+        _ => Ok(plan),
+    }
 }
 
 /// `MemAvailable` from `/proc/meminfo` (bytes), where the system reports it.

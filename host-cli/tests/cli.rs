@@ -410,6 +410,11 @@ fn bad_input_is_a_clear_error() {
             good.replace("enforcement = \"projection\"", "enforcement = \"rows\""),
             "kernel.enforcement",
         ),
+        (
+            "endless",
+            good.replace("end_time_us = 3.0", "end_time_us = 1e300"),
+            "end_time",
+        ),
     ];
     for (name, text, want) in cases {
         assert_ne!(text, good, "{name}: the edit did not apply");
@@ -453,6 +458,13 @@ fn bad_input_is_a_clear_error() {
             "kernel.dilation",
         ),
         (vec!["check", "smoke", "--dt-safety", "3"], "dt_safety"),
+        // 4e8 sites, ~1 TB: refused from the estimate, without counting the plan
+        (
+            vec!["check", "zrr", "--spacing", "0.005mm"],
+            "too fine for this machine",
+        ),
+        (vec!["point", "--rate", "1e300/s"], "--rate × --dt"),
+        (vec!["point", "--until", "1e9"], "steps"),
         (
             vec!["bench", "--peer-case", "1mm", "--dt-safety", "0"],
             "dt_safety",
@@ -466,6 +478,27 @@ fn bad_input_is_a_clear_error() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(want), "{args:?}: {err}");
+    }
+    // a case path that is not a regular file (here a link to /dev/zero, which would be read
+    // until memory ran out) is refused before it is read
+    let zero = d.join("zero.toml");
+    let _ = std::fs::remove_file(&zero);
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    let o = bin().arg("check").arg(&zero).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("not a regular file") && err.contains("zero.toml"),
+        "{err}"
+    );
+    // preset options with a case file would be ignored: an error instead
+    let p = d.join("opts.toml");
+    std::fs::write(&p, &good).unwrap();
+    for opt in [["--dim", "3"], ["--refine", "4"], ["--layers", "2"]] {
+        let o = bin().arg("check").arg(&p).args(opt).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{opt:?}: {err}");
+        assert!(err.contains("options of the presets"), "{opt:?}: {err}");
     }
     // an accepted step that turns out unstable: the bench stops with the step's report
     // (exit 3), not a panic
