@@ -163,7 +163,22 @@ impl Material {
         m
     }
 
-    /// Check every constant; the error names the field.
+    /// What [`Material::validate`] allows for `field` (for messages).
+    pub fn rule(field: &str) -> &'static str {
+        match field {
+            "poisson" => "must be finite, above -1 and below 0.5",
+            "young" | "density" | "specific_heat" | "sigma0" | "eps0" | "rate_exponent"
+            | "rate_ref" | "softening_temp" | "t0" | "rate_r" => "must be positive and finite",
+            "taylor_quinney" => "must be finite, 0 to 1",
+            "theta" => "must be 0 to 1",
+            "elastic_ratio" => "must be at least 0 and below 1",
+            "sigma_cr" => "must be positive (inf: no cleavage)",
+            _ => "must be finite and at least 0",
+        }
+    }
+
+    /// Check every constant; the error names the field ([`Material::rule`] says what is
+    /// allowed).
     pub fn validate(&self) -> Result<(), &'static str> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         if !pos(self.young) {

@@ -331,6 +331,9 @@ impl core::fmt::Display for SpecError {
             SpecError::Dim(d) => write!(f, "dim = {d}: allowed values are 2 and 3"),
             SpecError::NotPositive(n, v) => write!(f, "{n} = {v}: must be positive and finite"),
             SpecError::NotFinite(n) => write!(f, "{n}: must be a finite number"),
+            SpecError::OutOfRange("dt_safety", v, _, hi) => {
+                write!(f, "dt_safety = {v}: allowed is above 0 and at most {hi}")
+            }
             SpecError::OutOfRange(n, v, lo, hi) => write!(f, "{n} = {v}: allowed range is {lo} .. {hi}"),
             SpecError::SlotOutside(i) => write!(f, "slots[{i}]: the slot must lie inside the plate"),
             SpecError::BoundaryEmpty(i) => {
@@ -359,7 +362,9 @@ impl core::fmt::Display for SpecError {
                 f,
                 "end_time: {n:.3e} time steps of {dt:.3e} s; allowed are at most {MAX_STEPS:.0e} steps of a positive, finite step (check end_time, dt_safety, spacing and the material's density and moduli)"
             ),
-            SpecError::Material(n) => write!(f, "material.{n}: invalid value"),
+            SpecError::Material(n) => {
+                write!(f, "material.{n}: invalid value ({})", crate::material::Material::rule(n))
+            }
             SpecError::Refine(0) => write!(
                 f,
                 "refine[0]: the rectangle must lie inside the plate with lo < hi, factor 2..=8, factor_z 1..=8"

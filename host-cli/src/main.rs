@@ -956,6 +956,20 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             };
             let vtu =
                 parse(&vtu_every, Unit::Time).map_err(|e| Fail(2, format!("--vtu-every {e}")))?;
+            if vtu < 0.0 {
+                return Err(Fail(
+                    2,
+                    format!(
+                        "--vtu-every {vtu_every}: must be 0 (no snapshots) or a positive interval"
+                    ),
+                ));
+            }
+            if ranks == 0 {
+                return Err(Fail(
+                    2,
+                    "--ranks 0: allowed is 1 (one process part) or more".into(),
+                ));
+            }
             let vtu_opt = if vtu > 0.0 { Some(vtu) } else { None };
             if let Some(code) = split_run(
                 &name,

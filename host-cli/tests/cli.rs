@@ -465,6 +465,9 @@ fn bad_input_is_a_clear_error() {
         ),
         (vec!["point", "--rate", "1e300/s"], "--rate × --dt"),
         (vec!["point", "--until", "1e9"], "steps"),
+        (vec!["run", "smoke", "--ranks", "0"], "--ranks 0"),
+        (vec!["run", "smoke", "--vtu-every=-1us"], "--vtu-every"),
+        (vec!["check", "smoke", "--dt-safety", "0"], "above 0"),
         (
             vec!["bench", "--peer-case", "1mm", "--dt-safety", "0"],
             "dt_safety",
