@@ -16,8 +16,10 @@ pub struct CaseFile {
     pub dim: u8,
     /// Lower corner of the plate (mm).
     #[serde(default)]
+    #[serde(deserialize_with = "exact")]
     pub origin_mm: [f64; 3],
     /// Length, height, thickness (mm).
+    #[serde(deserialize_with = "exact")]
     pub size_mm: [f64; 3],
     /// Particle spacing (mm).
     pub spacing_mm: f64,
@@ -121,14 +123,25 @@ impl From<&KernelParams> for KernelFile {
 #[serde(deny_unknown_fields)]
 pub struct RefineFile {
     /// Lower corner (mm).
+    #[serde(deserialize_with = "exact")]
     pub lo_mm: [f64; 2],
     /// Upper corner (mm).
+    #[serde(deserialize_with = "exact")]
     pub hi_mm: [f64; 2],
     /// Previous level's spacing / this level's, in-plane.
     pub factor: u32,
     /// Previous / this level's spacing through the thickness (3D); defaults to `factor`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub factor_z: Option<u32>,
+}
+
+/// A fixed-length array that must have exactly `N` numbers (TOML's arrays would otherwise
+/// drop extra elements silently: `size_mm = [100, 100, 6, 7]`).
+fn exact<'de, D: serde::Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+    let v: Vec<f64> = Deserialize::deserialize(d)?;
+    let n = v.len();
+    v.try_into()
+        .map_err(|_| serde::de::Error::custom(format!("{n} numbers where {N} are expected")))
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -140,8 +153,10 @@ fn is_zero(v: &u32) -> bool {
 #[serde(deny_unknown_fields)]
 pub struct SlotFile {
     /// Start (mm).
+    #[serde(deserialize_with = "exact")]
     pub a_mm: [f64; 2],
     /// Tip (mm).
+    #[serde(deserialize_with = "exact")]
     pub b_mm: [f64; 2],
     /// Width (mm).
     pub width_mm: f64,
@@ -154,6 +169,7 @@ pub struct BoundaryFile {
     /// `xmin`, `xmax`, `ymin`, `ymax`, `zmin`, `zmax`.
     pub face: String,
     /// Range along the face (mm).
+    #[serde(deserialize_with = "exact")]
     pub range_mm: [f64; 2],
     /// `x`, `y` or `z`.
     pub component: String,

@@ -411,6 +411,11 @@ fn bad_input_is_a_clear_error() {
             "kernel.enforcement",
         ),
         (
+            "long-array",
+            good.replace("range_mm = [0.0, 5.0]", "range_mm = [0.0, 5.0, 9.0]"),
+            "3 numbers where 2 are expected",
+        ),
+        (
             "endless",
             good.replace("end_time_us = 3.0", "end_time_us = 1e300"),
             "end_time",
