@@ -36,12 +36,35 @@ pub fn parse_velocities(s: &str) -> Result<Vec<f64>, String> {
             return Err(bad());
         }
         let n = ((b - a) / st + 1e-9).floor() as usize;
-        return Ok((0..=n).map(|i| a + i as f64 * st).collect());
+        return checked(s, (0..=n).map(|i| a + i as f64 * st).collect());
     }
     let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
     let v = v.map_err(|_| bad())?;
-    if v.is_empty() || v.iter().any(|x| !x.is_finite() || *x <= 0.0) {
+    if v.is_empty() {
         return Err(bad());
+    }
+    checked(s, v)
+}
+
+/// Fastest impact a sweep runs (m/s): far beyond the model's range, and each run's
+/// directory is named by its velocity.
+const SWEEP_MAX_VELOCITY: f64 = 1e4;
+
+/// Each velocity positive, at most [`SWEEP_MAX_VELOCITY`], and listed once (two runs of one
+/// velocity would write into one directory).
+fn checked(s: &str, v: Vec<f64>) -> Result<Vec<f64>, String> {
+    if let Some(x) = v
+        .iter()
+        .find(|x| !(x.is_finite() && **x > 0.0 && **x <= SWEEP_MAX_VELOCITY))
+    {
+        return Err(format!(
+            "--velocities {s}: {x:e} m/s: each velocity must be above 0 and at most {SWEEP_MAX_VELOCITY} m/s"
+        ));
+    }
+    for (i, x) in v.iter().enumerate() {
+        if v[..i].contains(x) {
+            return Err(format!("--velocities {s}: {x} m/s is listed twice"));
+        }
     }
     Ok(v)
 }

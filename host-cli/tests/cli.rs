@@ -471,6 +471,14 @@ fn bad_input_is_a_clear_error() {
         (vec!["point", "--rate", "1e300/s"], "--rate × --dt"),
         (vec!["point", "--until", "1e9"], "steps"),
         (vec!["run", "smoke", "--ranks", "0"], "--ranks 0"),
+        (
+            vec!["sweep", "smoke", "--velocities", "30,30"],
+            "listed twice",
+        ),
+        (
+            vec!["sweep", "smoke", "--velocities", "30,1e300"],
+            "at most",
+        ),
         (vec!["run", "smoke", "--vtu-every=-1us"], "--vtu-every"),
         (vec!["check", "smoke", "--dt-safety", "0"], "above 0"),
         (
