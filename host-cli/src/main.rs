@@ -311,6 +311,20 @@ enum Cmd {
 /// A user-facing error with its exit code.
 struct Fail(u8, String);
 
+/// The files a run writes into its directory, by name (and `snap_*.vtu`).
+const OWN_OUTPUTS: [&str; 10] = [
+    "history.csv",
+    "temperature_surface.png",
+    "events.csv",
+    "layers.csv",
+    "case.toml",
+    "summary.json",
+    "band.svg",
+    "temperature.png",
+    "snapshots.pvd",
+    "run.mcap",
+];
+
 /// Most steps of the `point` driver (its history is kept in memory; the default is ~1200).
 const POINT_MAX_STEPS: f64 = 1e6;
 /// Largest strain increment of one `point` step (the default is 4.3e-4).
@@ -968,6 +982,41 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 return Err(Fail(
                     2,
                     "--ranks 0: allowed is 1 (one process part) or more".into(),
+                ));
+            }
+            // --out and --summary-json must not overwrite the run's own files (or each other)
+            let own = |p: &std::path::Path, allowed: &str| {
+                let name = p
+                    .file_name()
+                    .map(|n| n.to_string_lossy().to_string())
+                    .unwrap_or_default();
+                let in_dir = std::path::absolute(p)
+                    .ok()
+                    .and_then(|a| a.parent().map(|d| d.to_path_buf()))
+                    == std::path::absolute(&dir).ok();
+                in_dir
+                    && name != allowed
+                    && (OWN_OUTPUTS.contains(&name.as_str())
+                        || (name.starts_with("snap_") && name.ends_with(".vtu")))
+            };
+            for (flag, p, allowed) in [
+                ("--out", out.as_deref(), "run.mcap"),
+                ("--summary-json", summary_json.as_deref(), "summary.json"),
+            ] {
+                if let Some(p) = p.filter(|p| own(p, allowed)) {
+                    return Err(Fail(2, format!("{flag} {}: that is one of the run's own output files; choose another name", p.display())));
+                }
+            }
+            if out.is_some() && out == summary_json {
+                return Err(Fail(
+                    2,
+                    "--out and --summary-json name the same file".into(),
+                ));
+            }
+            if out.is_some() && (ranks > 1 || under_mpirun()) {
+                return Err(Fail(
+                    2,
+                    "--out: a split run writes no MCAP log yet (see --ranks)".into(),
                 ));
             }
             let vtu_opt = if vtu > 0.0 { Some(vtu) } else { None };

@@ -472,6 +472,21 @@ fn bad_input_is_a_clear_error() {
         (vec!["point", "--until", "1e9"], "steps"),
         (vec!["run", "smoke", "--ranks", "0"], "--ranks 0"),
         (
+            vec![
+                "run",
+                "smoke",
+                "--out-dir",
+                "/tmp/sb-own",
+                "--out",
+                "/tmp/sb-own/history.csv",
+            ],
+            "own output files",
+        ),
+        (
+            vec!["run", "smoke", "--ranks", "2", "--out", "/tmp/sb-x.mcap"],
+            "no MCAP log",
+        ),
+        (
             vec!["sweep", "smoke", "--velocities", "30,30"],
             "listed twice",
         ),
