@@ -539,6 +539,12 @@ impl Scene {
                 // (also a plate smaller than one cell, or a spacing of 1e300)
                 return Err(SpecError::TooCoarse(usize::MAX));
             }
+            if d == 2 && n < 1.0 {
+                return Err(SpecError::NotPositive(
+                    "layers (the thickness / spacing rounds to 0: coarser than the plate is thick)",
+                    n,
+                ));
+            }
             if !(1.0..=4.0e9).contains(&n) {
                 return Err(SpecError::TooMany);
             }
@@ -711,10 +717,11 @@ impl Scene {
                 return Err(SpecError::BoundaryEmpty(i));
             }
             for (j, c) in scene.spec.boundaries.iter().enumerate().take(i) {
-                // (ranges in either order, as `for_boundary_sites` reads them)
+                // (ranges in either order and ends included, as `for_boundary_sites` reads
+                // them; the sites decide)
                 let (c0, c1) = (c.range[0].min(c.range[1]), c.range[0].max(c.range[1]));
                 let (b0, b1) = (b.range[0].min(b.range[1]), b.range[0].max(b.range[1]));
-                if c.component == b.component && c.face == b.face && c0 < b1 && b0 < c1 {
+                if c.component == b.component && c.face == b.face && c0 <= b1 && b0 <= c1 {
                     let mut clash = false;
                     scene.for_boundary_sites(b, |s| {
                         scene.for_boundary_sites(c, |t| clash |= s == t);

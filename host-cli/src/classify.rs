@@ -76,7 +76,7 @@ pub fn replay(dir: &Path, params: TrackParams) -> Result<Replay, String> {
         let t = n(0)? * 1e-6;
         // the events drained at this output step: all up to its time (both rounded to 1 ps);
         // at the last row all that are left (a failed step's events carry the time it would
-        // have reached, and the run's final record drains them too)
+        // have reached; a failed run writes them to events.csv without a history row)
         let last = i + 1 == rows.len();
         while next < events.len() && (last || events[next].time <= t + 1e-12) {
             band.on_event(&events[next]);

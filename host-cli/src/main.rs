@@ -311,9 +311,57 @@ enum Cmd {
 /// A user-facing error with its exit code.
 struct Fail(u8, String);
 
-/// The files a run writes into its directory, by name (and `snap_*.vtu`).
-const OWN_OUTPUTS: [&str; 10] = [
+/// Stop cleanly on Ctrl-C (SIGINT) and SIGTERM: set [`INTERRUPTED`], which the step loops
+/// read. ctrlc's handler also takes SIGHUP, which would end a run started under `nohup`
+/// (which ignores SIGHUP so that closing the terminal does not end it) when the terminal
+/// closes: an ignored SIGHUP is put back to ignored.
+fn on_interrupt() {
+    let nohup = sighup_ignored();
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+    if nohup {
+        // SAFETY: `signal` with `SIG_IGN` installs no handler code; it only sets the
+        // disposition of SIGHUP back to what it was when the process started.
+        #[allow(unsafe_code)]
+        unsafe {
+            libc::signal(libc::SIGHUP, libc::SIG_IGN);
+        }
+    }
+}
+
+/// Whether SIGHUP is ignored, from the `SigIgn` mask in `/proc/self/status` (Linux; false
+/// where it cannot be read).
+fn sighup_ignored() -> bool {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|t| {
+            let l = t.lines().find(|l| l.starts_with("SigIgn:"))?;
+            u64::from_str_radix(l.split_whitespace().nth(1)?, 16).ok()
+        })
+        .is_some_and(|mask| mask & (1 << (libc::SIGHUP - 1)) != 0)
+}
+
+/// `p` made absolute, with its `.` and `..` components folded away (without touching the
+/// file system: the files need not exist yet).
+fn lexical(p: &std::path::Path) -> PathBuf {
+    use std::path::Component;
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let mut out = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            c => out.push(c.as_os_str()),
+        }
+    }
+    out
+}
+
+/// The files a run writes into its directory, by name (and `snap_*.vtu`, `snap_*.pvtu`).
+const OWN_OUTPUTS: [&str; 11] = [
     "history.csv",
+    "layers.svg",
     "temperature_surface.png",
     "events.csv",
     "layers.csv",
@@ -327,8 +375,9 @@ const OWN_OUTPUTS: [&str; 10] = [
 
 /// Most steps of the `point` driver (its history is kept in memory; the default is ~1200).
 const POINT_MAX_STEPS: f64 = 1e6;
-/// Largest strain increment of one `point` step (the default is 4.3e-4).
-const POINT_MAX_INCREMENT: f64 = 1e-2;
+/// Largest strain increment of one `point` step (the default is 4.3e-4; inside a band the
+/// solver's own steps reach ~0.4, which the update sub-steps).
+const POINT_MAX_INCREMENT: f64 = 1.0;
 
 /// Largest case file read (bytes): the presets' files are ~3 kB.
 const CASE_FILE_MAX: u64 = 16 << 20;
@@ -651,8 +700,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 jobs
             };
             let dir = out_dir.unwrap_or_else(|| PathBuf::from(format!("runs/sweep-{name}")));
-            let _ =
-                ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+            on_interrupt();
             eprintln!("sweep {name}: {} velocities, {jobs} at a time", vs.len());
             let mut rows = sweep::sweep(&name, &spec, &vs, jobs, &dir).map_err(|e| Fail(3, e))?;
             let mut transition = None;
@@ -912,9 +960,29 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             let (name, spec) = load(&case)?;
             let scene =
                 shearband_core::Scene::new_checked(spec).map_err(|e| Fail(2, e.to_string()))?;
-            // (the run's memory check: a case too big for this machine is refused here too)
-            let plan = shearband_host::run::plan_within_memory(&scene)
-                .map_err(|e| Fail(2, format!("{name}: {e}")))?;
+            // A case too big for this machine is still checked (it may be meant for a bigger
+            // one): a huge one by the lattice estimate only, as counting its exact plan would
+            // take long; otherwise counted, with a note when `run` would refuse it here.
+            let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+            let avail = shearband_host::run::available_memory();
+            let estimate = shearband_host::run::storage_estimate(&scene);
+            if let Some(a) = avail.filter(|a| estimate > a.saturating_mul(16)) {
+                say!(
+                    "{name}: valid. About {:.0} GiB of storage by the lattice estimate ({} sites; the exact plan not counted), against {:.1} GiB available here: run it on a machine with more memory, or coarsen it",
+                    gib(estimate),
+                    scene.sites(),
+                    gib(a)
+                );
+                return Ok(0);
+            }
+            let plan = shearband_core::Plan::new(&scene);
+            if let Some(a) = avail.filter(|a| plan.bytes() as u64 > a / 10 * 9) {
+                say!(
+                    "note: {:.2} GiB of storage is more than the {:.2} GiB available here; `run` refuses it on this machine",
+                    gib(plan.bytes() as u64),
+                    gib(a)
+                );
+            }
             say!(
                 "{name}: valid. {} particles, {} Gauss points, neighbour width {}, dt = {:.3e} s, {} steps, storage {:.1} MiB",
                 plan.particles,
@@ -990,14 +1058,12 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     .file_name()
                     .map(|n| n.to_string_lossy().to_string())
                     .unwrap_or_default();
-                let in_dir = std::path::absolute(p)
-                    .ok()
-                    .and_then(|a| a.parent().map(|d| d.to_path_buf()))
-                    == std::path::absolute(&dir).ok();
+                let in_dir = lexical(p).parent() == Some(lexical(&dir).as_path());
                 in_dir
                     && name != allowed
                     && (OWN_OUTPUTS.contains(&name.as_str())
-                        || (name.starts_with("snap_") && name.ends_with(".vtu")))
+                        || (name.starts_with("snap_")
+                            && (name.ends_with(".vtu") || name.ends_with(".pvtu"))))
             };
             for (flag, p, allowed) in [
                 ("--out", out.as_deref(), "run.mcap"),
@@ -1007,7 +1073,8 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                     return Err(Fail(2, format!("{flag} {}: that is one of the run's own output files; choose another name", p.display())));
                 }
             }
-            if out.is_some() && out == summary_json {
+            if out.is_some() && out.as_deref().map(lexical) == summary_json.as_deref().map(lexical)
+            {
                 return Err(Fail(
                     2,
                     "--out and --summary-json name the same file".into(),
@@ -1046,8 +1113,7 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 dim3: spec.dim == 3,
             };
             let mut outputs = Outputs::new(ospec).map_err(|e| Fail(3, e.to_string()))?;
-            let _ =
-                ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+            on_interrupt();
             let s = run(&name, spec, &opts, &mut outputs)
                 .map_err(|e| Fail(if e.starts_with("invalid case") { 2 } else { 3 }, e))?;
             print_summary(&s);
@@ -1312,7 +1378,7 @@ fn split_run(
 ) -> Result<Option<u8>, Fail> {
     let fail = |e: String| Fail(if e.starts_with("invalid case") { 2 } else { 3 }, e);
     if under_mpirun() || ranks > 1 {
-        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+        on_interrupt();
     }
     let s = if under_mpirun() {
         #[cfg(feature = "mpi")]

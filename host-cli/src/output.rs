@@ -313,6 +313,30 @@ impl Outputs {
         Ok(())
     }
 
+    /// Append `events` to events.csv and flush it (also after a failed step, whose state is
+    /// not recorded but whose earlier steps' events are).
+    pub fn record_events(&mut self, events: &[shearband_core::Event]) -> std::io::Result<()> {
+        if let Some(f) = &mut self.events {
+            for ev in events {
+                let k = match ev.kind {
+                    EventKind::BandOnset => "band",
+                    EventKind::Cleavage => "cleavage",
+                };
+                writeln!(
+                    f,
+                    "{:.6},{k},{},{:.4},{:.4},{:.4}",
+                    ev.time * 1e6,
+                    ev.point,
+                    ev.at[0] * 1e3,
+                    ev.at[1] * 1e3,
+                    ev.at[2] * 1e3
+                )?;
+            }
+            f.flush()?;
+        }
+        Ok(())
+    }
+
     /// One output step.
     pub fn record(&mut self, r: &Record<'_, '_>) -> std::io::Result<()> {
         let sim = r.sim;
@@ -351,30 +375,11 @@ impl Outputs {
                 sim.fluid_ratio()
             )?;
         }
-        if let Some(f) = &mut self.events {
-            for ev in r.events {
-                let k = match ev.kind {
-                    EventKind::BandOnset => "band",
-                    EventKind::Cleavage => "cleavage",
-                };
-                writeln!(
-                    f,
-                    "{:.6},{k},{},{:.4},{:.4},{:.4}",
-                    ev.time * 1e6,
-                    ev.point,
-                    ev.at[0] * 1e3,
-                    ev.at[1] * 1e3,
-                    ev.at[2] * 1e3
-                )?;
-            }
-        }
         // flushed at every output step: a crash or a kill loses nothing already computed
         if let Some(h) = &mut self.history {
             h.flush()?;
         }
-        if let Some(f) = &mut self.events {
-            f.flush()?;
-        }
+        self.record_events(r.events)?;
         self.series.push([t, b.length, b.speed, b.peak_temperature]);
         let want_vtu = !self.guard.tripped()
             && self
@@ -546,14 +551,14 @@ pub fn summary_json(s: &Summary) -> String {
         Stop::Finished => "\"finished\"".to_string(),
         Stop::Decided => "\"decided\"".to_string(),
         Stop::Interrupted => "\"interrupted\"".to_string(),
-        Stop::Failed(e) => format!("{:?}", format!("failed: {e}")),
+        Stop::Failed(e) => json_str(&format!("failed: {e}")),
         Stop::DiskFull => "\"disk full\"".to_string(),
     };
     let mut j = String::new();
     let _ = write!(
         j,
-        "{{\n  \"case\": {:?},\n  \"velocity_m_s\": {},\n  \"stop\": {stop},\n  \"outcome\": {:?},\n  \"decided_at_us\": {},\n  \"band_initiation_us\": {},\n  \"band_arrest_us\": {},\n  \"band_arrest_length_mm\": {},\n  \"first_cleavage_us\": {},\n  \"first_cleavage_at_mm\": {},\n  \"cleavage_angle_deg\": {},\n  \"deciding_crack_us\": {},\n  \"deciding_crack_at_mm\": {},\n  \"crack_reach_mm\": {},\n  \"crack_angle_deg\": {},\n  \"running_tip_cleavage_us\": {},\n  \"running_tip_cleavage_at_mm\": {},\n  \"pending_crack_us\": {},\n  \"pending_crack_growth_mm\": {},\n  \"passed_cracks\": {},\n  \"passed_crack_us\": {},\n  \"passed_crack_growth_mm\": {},\n  \"evicted_cracks\": {},\n  \"band_length_mm\": {},\n  \"band_tip_mm\": [{}, {}],\n  \"peak_band_speed_m_s\": {},\n  \"peak_temperature_K\": {},\n  \"energy_J\": {{\"kinetic\": {}, \"internal\": {}, \"dissipated\": {}, \"eroded\": {}, \"external\": {}}},\n  \"worst_energy_balance_rel\": {},\n  \"particles\": {},\n  \"gauss_points\": {},\n  \"steps\": {},\n  \"dt_s\": {},\n  \"time_us\": {},\n  \"wall_s\": {},\n  \"setup_wall_s\": {},\n  \"storage_bytes\": {},\n  \"events_dropped\": {},\n  \"peak_fluid_step_ratio\": {},\n  \"fluid_capped_updates\": {}{}{}\n}}\n",
-        s.case,
+        "{{\n  \"case\": {},\n  \"velocity_m_s\": {},\n  \"stop\": {stop},\n  \"outcome\": {:?},\n  \"decided_at_us\": {},\n  \"band_initiation_us\": {},\n  \"band_arrest_us\": {},\n  \"band_arrest_length_mm\": {},\n  \"first_cleavage_us\": {},\n  \"first_cleavage_at_mm\": {},\n  \"cleavage_angle_deg\": {},\n  \"deciding_crack_us\": {},\n  \"deciding_crack_at_mm\": {},\n  \"crack_reach_mm\": {},\n  \"crack_angle_deg\": {},\n  \"running_tip_cleavage_us\": {},\n  \"running_tip_cleavage_at_mm\": {},\n  \"pending_crack_us\": {},\n  \"pending_crack_growth_mm\": {},\n  \"passed_cracks\": {},\n  \"passed_crack_us\": {},\n  \"passed_crack_growth_mm\": {},\n  \"evicted_cracks\": {},\n  \"band_length_mm\": {},\n  \"band_tip_mm\": [{}, {}],\n  \"peak_band_speed_m_s\": {},\n  \"peak_temperature_K\": {},\n  \"energy_J\": {{\"kinetic\": {}, \"internal\": {}, \"dissipated\": {}, \"eroded\": {}, \"external\": {}}},\n  \"worst_energy_balance_rel\": {},\n  \"particles\": {},\n  \"gauss_points\": {},\n  \"steps\": {},\n  \"dt_s\": {},\n  \"time_us\": {},\n  \"wall_s\": {},\n  \"setup_wall_s\": {},\n  \"storage_bytes\": {},\n  \"events_dropped\": {},\n  \"peak_fluid_step_ratio\": {},\n  \"fluid_capped_updates\": {}{}{}\n}}\n",
+        json_str(&s.case),
         s.velocity,
         b.outcome.name(),
         opt(b.decided_at, 1e6),
@@ -627,6 +632,11 @@ pub fn summary_json(s: &Summary) -> String {
         }
     );
     json_nulls(&j)
+}
+
+/// A JSON string literal (Rust's `{:?}` escapes are not all JSON's).
+fn json_str(v: &str) -> String {
+    serde_json::to_string(v).unwrap_or_else(|_| "\"\"".into())
 }
 
 /// `text` (JSON written with `{}` for numbers) with every bare `NaN`, `inf` and `-inf` outside

@@ -219,6 +219,16 @@ pub fn run(
     if matches!(stop, Stop::Interrupted) {
         output_step(&mut sim, &mut tracker, out, &mut events)?;
     }
+    // ... but the events of the good steps since the last output are kept and tracked
+    if matches!(stop, Stop::Failed(_)) {
+        sim.drain_events(|e| events.push(e));
+        for e in events.iter() {
+            tracker.on_event(e);
+        }
+        out.record_events(&events)
+            .map_err(|e| format!("output: {e}"))?;
+        events.clear();
+    }
     tracker.finish();
     let wall = t0.elapsed().as_secs_f64();
     let s = Summary {
@@ -262,15 +272,14 @@ pub fn impact_velocity(spec: &SceneSpec) -> f64 {
 pub fn plan_within_memory(scene: &Scene) -> Result<shearband_core::Plan, String> {
     let too_much = |need: u64, avail: u64| {
         format!(
-            "invalid case: the spacing is too fine for this machine: the solver needs {:.2} GiB, {:.2} GiB are available (coarsen the spacing or use --refine for a local strip)",
+            "invalid case: the spacing is too fine for this machine: the solver needs {:.2} GiB, {:.2} GiB are available (coarsen the spacing, or refine only a strip: --refine for the presets, [[refine]] in a case file)",
             need as f64 / (1u64 << 30) as f64,
             avail as f64 / (1u64 << 30) as f64
         )
     };
-    let per_site = if scene.dim() == 3 { 20_000u64 } else { 2_400 };
     let avail = available_memory();
     if let Some(avail) = avail {
-        let estimate = scene.sites() as u64 * per_site;
+        let estimate = storage_estimate(scene);
         if estimate > avail / 10 * 9 {
             return Err(too_much(estimate, avail));
         }
@@ -282,6 +291,14 @@ pub fn plan_within_memory(scene: &Scene) -> Result<shearband_core::Plan, String>
         }
         _ => Ok(plan),
     }
+}
+
+/// The solver's storage for `scene` estimated from its lattice size alone (bytes): ~2.4 kB
+/// per site in 2D and ~20 kB in 3D (docs/benchmarks.md); the exact count is
+/// [`shearband_core::Plan::bytes`].
+pub fn storage_estimate(scene: &Scene) -> u64 {
+    let per_site = if scene.dim() == 3 { 20_000u64 } else { 2_400 };
+    scene.sites() as u64 * per_site
 }
 
 /// `MemAvailable` from `/proc/meminfo` (bytes), where the system reports it.

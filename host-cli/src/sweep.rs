@@ -58,7 +58,7 @@ fn checked(s: &str, v: Vec<f64>) -> Result<Vec<f64>, String> {
         .find(|x| !(x.is_finite() && **x > 0.0 && **x <= SWEEP_MAX_VELOCITY))
     {
         return Err(format!(
-            "--velocities {s}: {x:e} m/s: each velocity must be above 0 and at most {SWEEP_MAX_VELOCITY} m/s"
+            "--velocities {s}: {x:.4e} m/s: each velocity must be above 0 and at most {SWEEP_MAX_VELOCITY} m/s"
         ));
     }
     for (i, x) in v.iter().enumerate() {

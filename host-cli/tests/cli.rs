@@ -231,6 +231,51 @@ fn sigterm_finishes_the_outputs() {
     check_mcap(&d);
 }
 
+/// Under `nohup` SIGHUP stays ignored (closing the terminal must not end the run), while
+/// SIGTERM still stops it cleanly.
+#[test]
+fn nohup_keeps_sighup_ignored() {
+    let d = tmp("nohup");
+    let mut child = Command::new("nohup")
+        .arg(env!("CARGO_BIN_EXE_shearband"))
+        .args([
+            "run",
+            "zrr",
+            "--spacing",
+            "1mm",
+            "-q",
+            "--vtu-every",
+            "0",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(d.join("history.csv")).map_or(0, |s| s.lines().count()) < 3
+        && t0.elapsed().as_secs() < 60
+    {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-HUP", &pid])
+        .status()
+        .unwrap()
+        .success());
+    // an interrupted run would have written its summary and exited by now (`kill -0` would
+    // also succeed on an unreaped child that has exited)
+    std::thread::sleep(std::time::Duration::from_millis(2000));
+    assert!(
+        child.try_wait().unwrap().is_none() && !d.join("summary.json").exists(),
+        "the run ended on SIGHUP under nohup"
+    );
+    signal_when_stepping(child, &d, "-TERM");
+    assert_eq!(json(&d.join("summary.json"))["stop"], "interrupted");
+}
+
 /// A run that fails (here at its first step: an impact at 1e300 m/s) exits non-zero, and
 /// what it wrote stays valid: the history ends at the last output step before the failure,
 /// with no NaN or infinite value, and the summary is valid JSON (its non-finite energies
@@ -465,7 +510,14 @@ fn bad_input_is_a_clear_error() {
         (vec!["check", "smoke", "--dt-safety", "3"], "dt_safety"),
         // 4e8 sites, ~1 TB: refused from the estimate, without counting the plan
         (
-            vec!["check", "zrr", "--spacing", "0.005mm"],
+            vec![
+                "run",
+                "zrr",
+                "--spacing",
+                "0.005mm",
+                "--out-dir",
+                "/tmp/sb-too-fine",
+            ],
             "too fine for this machine",
         ),
         (vec!["point", "--rate", "1e300/s"], "--rate × --dt"),
@@ -522,6 +574,13 @@ fn bad_input_is_a_clear_error() {
         err.contains("not a regular file") && err.contains("zero.toml"),
         "{err}"
     );
+    // `check` still checks a case too big for this machine (it may be meant for a bigger
+    // one), from the lattice estimate when counting would take long
+    let o = ok(&bin()
+        .args(["check", "zrr", "--spacing", "0.005mm"])
+        .output()
+        .unwrap());
+    assert!(o.contains("valid") && o.contains("lattice estimate"), "{o}");
     // preset options with a case file would be ignored: an error instead
     let p = d.join("opts.toml");
     std::fs::write(&p, &good).unwrap();

@@ -261,7 +261,15 @@ fn every_field_is_checked() {
     two.boundaries[0].range = [0.0, 0.05];
     let _ = two.boundaries.push(b);
     assert_eq!(
-        Scene::new_checked(two).expect_err("overlapping constraints"),
+        Scene::new_checked(two.clone()).expect_err("overlapping constraints"),
+        SpecError::BoundaryOverlap(0, 1)
+    );
+    // ... and when they only share the particle at a common end (y = 49 mm at 2 mm spacing:
+    // both ranges include their ends)
+    two.boundaries[0].range = [0.0, 0.049];
+    two.boundaries[1].range = [0.049, 0.08];
+    assert_eq!(
+        Scene::new_checked(two).expect_err("constraints sharing an end particle"),
         SpecError::BoundaryOverlap(0, 1)
     );
     // every error has a message that names something
