@@ -219,6 +219,8 @@ pub fn run(
     if matches!(stop, Stop::Interrupted) {
         output_step(&mut sim, &mut tracker, out, &mut events)?;
     }
+    // (the digest before draining: it hashes the events not yet drained, as a split run's does)
+    let digest = sim.digest();
     // ... but the events of the good steps since the last output are kept and tracked
     if matches!(stop, Stop::Failed(_)) {
         sim.drain_events(|e| events.push(e));
@@ -248,7 +250,7 @@ pub fn run(
         bytes,
         events_dropped: sim.events_dropped(),
         band: tracker,
-        digest: Some(sim.digest()),
+        digest: Some(digest),
         dist: None,
         fluid,
     };
