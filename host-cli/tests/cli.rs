@@ -178,25 +178,24 @@ fn mcap_log_decodes_and_matches_foxglove_schemas() {
     check_mcap(&d);
 }
 
-/// Wait until the run writing into `d` is stepping (its history has data rows), send it
-/// SIGINT and check it exits with 130.
-fn interrupt_when_stepping(child: std::process::Child, d: &Path) {
-    signal_when_stepping(child, d, "-INT")
+/// The arguments of a run long enough to be signalled while it steps (zrr at 1 mm to 100 µs,
+/// no snapshots), without `--out-dir`.
+const LONG_RUN: [&str; 7] = ["run", "zrr", "--spacing", "1mm", "-q", "--vtu-every", "0"];
+
+/// Wait until the run writing into `d` has written a few history rows (at most 60 s).
+fn wait_until_stepping(d: &Path) {
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(d.join("history.csv")).map_or(0, |s| s.lines().count()) < 3
+        && t0.elapsed().as_secs() < 60
+    {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
 }
 
 /// Send `signal` (`-INT`, `-TERM`) once the run has written a few history rows; the run
 /// must stop as interrupted (exit 130).
 fn signal_when_stepping(mut child: std::process::Child, d: &Path, signal: &str) {
-    let t0 = std::time::Instant::now();
-    loop {
-        let rows = std::fs::read_to_string(d.join("history.csv"))
-            .map(|s| s.lines().count())
-            .unwrap_or(0);
-        if rows >= 3 || t0.elapsed().as_secs() > 60 {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    }
+    wait_until_stepping(d);
     let st = Command::new("kill")
         .args([signal, &child.id().to_string()])
         .status()
@@ -206,31 +205,6 @@ fn signal_when_stepping(mut child: std::process::Child, d: &Path, signal: &str) 
     assert_eq!(status.code(), Some(130), "exit status after {signal}");
 }
 
-/// SIGTERM (what `timeout`, batch schedulers and `kill` send) ends a run as Ctrl-C does: a
-/// readable MCAP log and a summary, not a log cut off mid-chunk.
-#[test]
-fn sigterm_finishes_the_outputs() {
-    let d = tmp("sigterm");
-    let child = bin()
-        .args([
-            "run",
-            "zrr",
-            "--spacing",
-            "1mm",
-            "-q",
-            "--vtu-every",
-            "0",
-            "--out-dir",
-        ])
-        .arg(&d)
-        .spawn()
-        .unwrap();
-    signal_when_stepping(child, &d, "-TERM");
-    let s = json(&d.join("summary.json"));
-    assert_eq!(s["stop"], "interrupted");
-    check_mcap(&d);
-}
-
 /// Under `nohup` SIGHUP stays ignored (closing the terminal must not end the run), while
 /// SIGTERM still stops it cleanly.
 #[test]
@@ -238,27 +212,14 @@ fn nohup_keeps_sighup_ignored() {
     let d = tmp("nohup");
     let mut child = Command::new("nohup")
         .arg(env!("CARGO_BIN_EXE_shearband"))
-        .args([
-            "run",
-            "zrr",
-            "--spacing",
-            "1mm",
-            "-q",
-            "--vtu-every",
-            "0",
-            "--out-dir",
-        ])
+        .args(LONG_RUN)
+        .arg("--out-dir")
         .arg(&d)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let t0 = std::time::Instant::now();
-    while std::fs::read_to_string(d.join("history.csv")).map_or(0, |s| s.lines().count()) < 3
-        && t0.elapsed().as_secs() < 60
-    {
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    }
+    wait_until_stepping(&d);
     let pid = child.id().to_string();
     assert!(Command::new("kill")
         .args(["-HUP", &pid])
@@ -318,28 +279,24 @@ fn a_failed_run_writes_no_non_finite_value() {
     assert!(s["energy_J"]["kinetic"].is_null() || s["energy_J"]["kinetic"].is_f64());
 }
 
+/// Ctrl-C, and SIGTERM (what `timeout`, batch schedulers and `kill` send), end a run with a
+/// readable MCAP log and a summary, not a log cut off mid-chunk.
 #[test]
 fn ctrl_c_finishes_the_outputs() {
-    let d = tmp("sigint");
-    let child = bin()
-        .args([
-            "run",
-            "zrr",
-            "--spacing",
-            "1mm",
-            "-q",
-            "--vtu-every",
-            "0",
-            "--out-dir",
-        ])
-        .arg(&d)
-        .spawn()
-        .unwrap();
-    interrupt_when_stepping(child, &d);
-    let s = json(&d.join("summary.json"));
-    assert_eq!(s["stop"], "interrupted");
-    assert!(s["time_us"].as_f64().unwrap() < 100.0);
-    check_mcap(&d);
+    for signal in ["-INT", "-TERM"] {
+        let d = tmp(&format!("signal{signal}"));
+        let child = bin()
+            .args(LONG_RUN)
+            .arg("--out-dir")
+            .arg(&d)
+            .spawn()
+            .unwrap();
+        signal_when_stepping(child, &d, signal);
+        let s = json(&d.join("summary.json"));
+        assert_eq!(s["stop"], "interrupted", "{signal}");
+        assert!(s["time_us"].as_f64().unwrap() < 100.0, "{signal}");
+        check_mcap(&d);
+    }
 }
 
 #[test]
@@ -955,7 +912,7 @@ fn ctrl_c_stops_a_split_run_cleanly() {
         .arg(&d)
         .spawn()
         .unwrap();
-    interrupt_when_stepping(child, &d);
+    signal_when_stepping(child, &d, "-INT");
     let s = json(&d.join("summary.json"));
     assert_eq!(s["stop"], "interrupted");
     let t = s["time_us"].as_f64().unwrap();

@@ -137,33 +137,35 @@ fn wave_settings_keep_a_margin_to_the_step_limit() {
     assert!(n < 200, "detected only after {n} steps");
 }
 
+/// The coarse viscoplastic `zrr` plate (2 mm, 33 m/s) at `dt_safety` `c`, stepped to `end`:
+/// its step count and energy, or the step's error.
+fn zrr_2mm(c: f64, end: f64) -> Result<(u64, shearband_core::Energy), StepError> {
+    let mut s = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(2e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    s.dt_safety = c;
+    s.end_time = end;
+    let scene = Scene::new_checked(s).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    while sim.time() < end - 0.5 * sim.dt() {
+        sim.step()?;
+    }
+    Ok((sim.steps(), sim.energy()))
+}
+
 /// The same sweep on the coarse viscoplastic `zrr` plate (2 mm, 33 m/s, to 30 µs): stable to
 /// c = 1.2 with the kinetic and dissipated energies converging as Δt shrinks; at c = 1.5
 /// the instability grows only at a few points that the cleavage criterion erodes before any
 /// velocity bound is hit, so it is the energy-balance check that stops it (within 64 steps).
 #[test]
 fn time_step_limit_viscoplastic_plate() {
-    let zrr = |c: f64| {
-        let mut s = preset(
-            "zrr",
-            PresetOptions {
-                spacing: Some(2e-3),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        s.dt_safety = c;
-        s
-    };
-    let run = |c: f64| -> Result<shearband_core::Energy, StepError> {
-        let scene = Scene::new_checked(zrr(c)).unwrap();
-        let mut b = Buffers::for_scene(&scene);
-        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-        while sim.time() < 30e-6 - 0.5 * sim.dt() {
-            sim.step()?;
-        }
-        Ok(sim.energy())
-    };
+    let run = |c: f64| zrr_2mm(c, 30e-6).map(|(_, e)| e);
     let reference = run(0.1).unwrap();
     let mut prev = 0.0;
     eprintln!("c      kinetic err  dissipated err");
@@ -196,30 +198,7 @@ fn time_step_limit_viscoplastic_plate() {
 /// same plate at the default step to 4 µs (23 steps).
 #[test]
 fn a_short_unstable_run_is_stopped_at_its_end() {
-    let zrr = |c: f64, end: f64| {
-        let mut s = preset(
-            "zrr",
-            PresetOptions {
-                spacing: Some(2e-3),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        s.dt_safety = c;
-        s.end_time = end;
-        s
-    };
-    let run = |s: SceneSpec| -> Result<u64, StepError> {
-        let scene = Scene::new_checked(s).unwrap();
-        let mut b = Buffers::for_scene(&scene);
-        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-        let end = sim.scene().spec().end_time;
-        while sim.time() < end - 0.5 * sim.dt() {
-            sim.step()?;
-        }
-        Ok(sim.steps())
-    };
-    let e = run(zrr(1.9, 20e-6)).expect_err("c = 1.9 must be detected as unstable");
+    let e = zrr_2mm(1.9, 20e-6).expect_err("c = 1.9 must be detected as unstable");
     eprintln!("c = 1.9: {e}");
     assert!(
         e.step < 32,
@@ -230,7 +209,7 @@ fn a_short_unstable_run_is_stopped_at_its_end() {
         e.quantity,
         Quantity::Energy | Quantity::Velocity | Quantity::Acceleration | Quantity::Stress
     ));
-    let n = run(zrr(0.5, 4e-6)).expect("the default step is stable");
+    let (n, _) = zrr_2mm(0.5, 4e-6).expect("the default step is stable");
     assert!((16..32).contains(&n), "{n} steps: not a short run");
 }
 
