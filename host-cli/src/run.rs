@@ -144,10 +144,7 @@ pub fn run(
                        out: &mut Outputs,
                        events: &mut Vec<shearband_core::Event>|
      -> Result<f64, String> {
-        sim.drain_events(|e| events.push(e));
-        for e in events.iter() {
-            tracker.on_event(e);
-        }
+        take_events(sim, tracker, events);
         sim.track_band(tracker);
         let e = sim.energy();
         out.record(&Record {
@@ -223,10 +220,7 @@ pub fn run(
     let digest = sim.digest();
     // ... but the events of the good steps since the last output are kept and tracked
     if matches!(stop, Stop::Failed(_)) {
-        sim.drain_events(|e| events.push(e));
-        for e in events.iter() {
-            tracker.on_event(e);
-        }
+        take_events(&mut sim, &mut tracker, &mut events);
         out.record_events(&events)
             .map_err(|e| format!("output: {e}"))?;
         events.clear();
@@ -256,6 +250,18 @@ pub fn run(
     };
     out.finish(&s).map_err(|e| format!("output: {e}"))?;
     Ok(s)
+}
+
+/// Drain the sim's events into `events` and hand them to the tracker.
+fn take_events(
+    sim: &mut Sim<'_>,
+    tracker: &mut BandTracker,
+    events: &mut Vec<shearband_core::Event>,
+) {
+    sim.drain_events(|e| events.push(e));
+    for e in events.iter() {
+        tracker.on_event(e);
+    }
 }
 
 /// The impact velocity of a case: the amplitude of its first loaded boundary (0 if none).
