@@ -39,6 +39,7 @@ pub mod plan;
 pub mod point;
 pub mod prefetch;
 pub mod presets;
+pub mod projectile;
 pub mod rk;
 pub mod scene;
 pub mod sim;
