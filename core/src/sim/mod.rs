@@ -18,15 +18,12 @@
 //! list, with the same bits.
 
 use crate::arena::Carver;
-use crate::balance::{
-    cost_borders, largest_share, COST_FLOW, COST_POINT, COST_QUIESCENT, COST_SUBSTEP, COST_UPDATE,
-    REBALANCE_EVERY,
-};
+use crate::balance::{cost_borders, largest_share, REBALANCE_EVERY};
 use crate::error::{BuildError, Quantity, StepError, Storage};
-use crate::event::{Event, EventKind, CHUNK_EVENTS, EVENT_LOG};
+use crate::event::{Event, CHUNK_EVENTS, EVENT_LOG};
 use crate::exec::{Executor, GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
-use crate::linalg::{band_factor, band_solve, inverse, sym_dot, M3};
-use crate::material::{self, Material, Path, Phase, PointState, Transition};
+use crate::linalg::{band_factor, band_solve};
+use crate::material::{Material, Phase, PointState};
 use crate::part::{self, Share, CELL, LOCAL};
 use crate::plan::Plan;
 use crate::rk::shape_functions;
@@ -37,11 +34,16 @@ mod digest;
 mod energy;
 mod forces;
 mod integrate;
+mod points;
+mod update;
 
 use forces::{scatter_point, Scatter};
 use integrate::advance;
+use points::{qp_stage, qp_stage_with, QpChunk, QpCtx};
 
 pub use energy::{Energy, ENERGY_EVERY, ENERGY_GRACE, ENERGY_TOL};
+pub use points::PathCounts;
+pub use update::T_LIMIT;
 
 /// Widest neighbour table the set-up supports (the per-point scratch is on the stack).
 pub const MAX_WIDTH: usize = 512;
@@ -75,49 +77,6 @@ const QP_CHUNKS: usize = MAX_CHUNKS + 2 * HALO_CHUNKS;
 /// `f_slot` of a particle whose force is gathered: its points lie in more than one fusion
 /// group (or it has none, when there are several groups).
 const GATHERED: u32 = u32::MAX;
-
-/// Counts of the material paths taken in the last step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PathCounts {
-    /// Elastic path (viscoplastic rate skipped).
-    pub elastic: u64,
-    /// Full rate-tangent update.
-    pub viscoplastic: u64,
-    /// Band fluid.
-    pub fluid: u64,
-    /// Eroded (skipped).
-    pub eroded: u64,
-    /// Quiescent (skipped): unstressed at rest, with every neighbour at rest, so the update
-    /// would return the same bits.
-    pub quiescent: u64,
-    /// Of the band-fluid points, those whose viscosity was capped at the stable step ratio
-    /// (`Material::fluid_ratio_cap`).
-    pub fluid_capped: u64,
-    /// Rate-tangent sub-steps of the viscoplastic updates (at least `viscoplastic`).
-    pub substeps: u64,
-    /// Flow-stress evaluations (a `pow` and an `exp` each) of the solid updates.
-    pub flows: u64,
-}
-
-impl PathCounts {
-    /// The work these updates took, in units of about a nanosecond of one core of the CI
-    /// machine (the material bench's per-path costs, docs/benchmarks.md, and the 125 ns of
-    /// a fresh elastic point in the zrr step): [`COST_POINT`] for every point,
-    /// [`COST_QUIESCENT`] more for a quiescent one, [`COST_UPDATE`] more for every one
-    /// updated (its gather, kinematics, a fresh elastic update and its force scatter),
-    /// [`COST_SUBSTEP`] per viscoplastic sub-step, [`COST_FLOW`] per flow stress (the
-    /// constants are in [`crate::balance`]). Deterministic: [`Sim`] places its fusion
-    /// borders by it.
-    pub fn cost(&self) -> u64 {
-        let points = self.elastic + self.viscoplastic + self.fluid + self.eroded + self.quiescent;
-        let updated = self.elastic + self.viscoplastic + self.fluid;
-        COST_POINT * points
-            + COST_QUIESCENT * self.quiescent
-            + COST_UPDATE * updated
-            + COST_SUBSTEP * self.substeps
-            + COST_FLOW * self.flows
-    }
-}
 
 /// The solver over caller-owned storage.
 pub struct Sim<'a> {
@@ -1389,17 +1348,6 @@ impl<'a> Sim<'a> {
         Ok(())
     }
 
-    /// Switch the quiescent-point skip (on by default; the results are the same bits either
-    /// way, only the work differs — for benchmarks and the determinism test).
-    pub fn set_quiescent_skip(&mut self, on: bool) {
-        self.skip_quiescent = on;
-    }
-
-    /// Set the temperature limit (default [`T_LIMIT`]; `f64::INFINITY` disables the check).
-    pub fn set_temperature_limit(&mut self, t: f64) {
-        self.t_limit = t;
-    }
-
     fn fail(&self, quantity: Quantity, index: u32, at: [f64; 3], value: f64) -> StepError {
         StepError {
             step: self.step + 1,
@@ -1412,335 +1360,8 @@ impl<'a> Sim<'a> {
     }
 }
 
-/// A Gauss point hotter than this (K) stops the step with [`Quantity::Temperature`]: the
-/// model has no melting or vaporisation (iron melts at 1811 K and boils at 3134 K), so such a
-/// state is outside its physics, and in practice it is a local runaway that the global energy
-/// balance does not see (at 0.0625 mm along the zrr band path the band fluid at the notch tip
-/// heated to 26 000 K by 30 µs while the balance stayed at 3e-4; docs/validation.md).
-pub const T_LIMIT: f64 = 5000.0;
-
-/// Shared, read-only inputs of the Gauss-point stage.
-struct QpCtx<'s> {
-    dim: usize,
-    dt: f64,
-    /// Temperature above which the state is reported as non-physical (see [`T_LIMIT`]).
-    t_limit: f64,
-    /// Skip quiescent points (see [`quiescent`]).
-    skip: bool,
-    time: f64,
-    mat: &'s Material,
-    grad: &'s [f64],
-    nbr: &'s [u32],
-    qoff: &'s [u32],
-    wq: &'s [f64],
-    xq: &'s [f64],
-    qp_cell: &'s [u32],
-    /// The scene (cell sizes of band-fluid points).
-    scene: &'s Scene,
-    disp: &'s [f64],
-    vel: &'s [f64],
-    /// Particles at rest (see `Sim::still`).
-    still: &'s [u32],
-    /// `ρ₀ b₁ c_d` of the bulk viscosity (0: off; see [`crate::SceneSpec::bulk_viscosity`]).
-    bulk: f64,
-}
-
-/// One chunk of Gauss points: the slices it owns and what it reports.
-struct QpChunk<'s> {
-    start: usize,
-    tau: &'s mut [f64],
-    alpha: &'s mut [f64],
-    ebar: &'s mut [f64],
-    temp: &'s mut [f64],
-    rate: &'s mut [f64],
-    work: &'s mut [f64],
-    dissip: &'s mut [f64],
-    pw: &'s mut [f64],
-    phase: &'s mut [u32],
-    /// The points' flow-stress caches (see `Sim::gflow`).
-    gflow: &'s mut [f64],
-    events: heapless::Vec<Event, CHUNK_EVENTS>,
-    dropped: u32,
-    error: Option<(Quantity, u32, f64)>,
-    paths: PathCounts,
-    /// Largest band-fluid step ratio of the chunk's points this step (before any cap).
-    fluid_ratio: f64,
-}
-
-/// `F` and `Ḟ` at point `q` by gathering over its neighbours (`D` = 2 or 3 in-plane axes).
-#[inline(always)]
-fn gather_f<const D: usize>(ctx: &QpCtx<'_>, q: usize) -> (M3, M3) {
-    let mut f = [[0.0f64; D]; D];
-    let mut fd = [[0.0f64; D]; D];
-    let base = ctx.qoff[q] as usize;
-    let n = ctx.qoff[q + 1] as usize - base;
-    let g = &ctx.grad[base * D..(base + n) * D];
-    let ids = &ctx.nbr[base..base + n];
-    for (j, &p) in ids.iter().enumerate() {
-        crate::prefetch::ahead(g, j * D);
-        let p = p as usize;
-        let gj = &g[j * D..j * D + D];
-        let dj = &ctx.disp[p * D..p * D + D];
-        let vj = &ctx.vel[p * D..p * D + D];
-        for a in 0..D {
-            for b in 0..D {
-                f[a][b] += dj[a] * gj[b];
-                fd[a][b] += vj[a] * gj[b];
-            }
-        }
-    }
-    let mut ff = crate::linalg::I3;
-    let mut ffd = [[0.0; 3]; 3];
-    for a in 0..D {
-        for b in 0..D {
-            ff[a][b] += f[a][b];
-            ffd[a][b] = fd[a][b];
-        }
-    }
-    (ff, ffd)
-}
-
-fn qp_stage(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>) {
-    qp_stage_with(ctx, c, None)
-}
-
-/// The Gauss-point stage of one chunk; with `to`, each finished cell's points also add
-/// their internal forces to the particles it holds ([`scatter_point`]).
-fn qp_stage_with(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, mut to: Option<&mut Scatter<'_>>) {
-    let m = c.ebar.len();
-    let mut i = 0usize;
-    while i < m {
-        // one background cell: [i, e)
-        let cell = ctx.qp_cell[c.start + i];
-        let mut e = i + 1;
-        while e < m && ctx.qp_cell[c.start + e] == cell {
-            e += 1;
-        }
-        let mut cleaved = false;
-        for l in i..e {
-            if let Some(t) = qp_update(ctx, c, l) {
-                if t == Transition::Cleavage {
-                    cleaved = true;
-                }
-            }
-            if c.error.is_some() {
-                return;
-            }
-        }
-        if cleaved {
-            // The paper's cell rule: every point of the cell is eroded with it.
-            for l in i..e {
-                if c.phase[l] != Phase::Cleaved as u32 {
-                    let mut s = load(c, l);
-                    material::erode(ctx.mat, &mut s);
-                    store(c, l, &s);
-                }
-                for v in c.pw[l * ctx.dim * ctx.dim..(l + 1) * ctx.dim * ctx.dim].iter_mut() {
-                    *v = 0.0;
-                }
-            }
-        }
-        if let Some(a) = to.as_deref_mut() {
-            for l in i..e {
-                match (ctx.dim, a.fs.len() == a.slot.len() * ctx.dim) {
-                    (2, true) => scatter_point::<2, true>(ctx, c, l, a),
-                    (2, false) => scatter_point::<2, false>(ctx, c, l, a),
-                    (_, true) => scatter_point::<3, true>(ctx, c, l, a),
-                    (_, false) => scatter_point::<3, false>(ctx, c, l, a),
-                }
-            }
-        }
-        i = e;
-    }
-}
-
 /// A fusion group: consecutive point chunks, run in order, and where they add forces.
 struct FuseGroup<'c, 's> {
     chunks: &'c mut [QpChunk<'s>],
     to: Scatter<'c>,
-}
-
-#[inline(always)]
-fn load(c: &QpChunk<'_>, l: usize) -> PointState {
-    let mut tau = [0.0; 6];
-    tau.copy_from_slice(&c.tau[6 * l..6 * l + 6]);
-    let mut alpha = [0.0; 6];
-    if !c.alpha.is_empty() {
-        alpha.copy_from_slice(&c.alpha[6 * l..6 * l + 6]);
-    }
-    PointState {
-        tau,
-        alpha,
-        ebar: c.ebar[l],
-        temp: c.temp[l],
-        rate: c.rate[l],
-        phase: Phase::from_u32(c.phase[l]),
-    }
-}
-
-#[inline(always)]
-fn store(c: &mut QpChunk<'_>, l: usize, s: &PointState) {
-    c.tau[6 * l..6 * l + 6].copy_from_slice(&s.tau);
-    if !c.alpha.is_empty() {
-        c.alpha[6 * l..6 * l + 6].copy_from_slice(&s.alpha);
-    }
-    c.ebar[l] = s.ebar;
-    c.temp[l] = s.temp;
-    c.rate[l] = s.rate;
-    c.phase[l] = s.phase as u32;
-}
-
-/// Whether point `l` is untouched (stress exactly +0, ε̄ = 0, T = T₀, no rate) and every
-/// neighbour is at rest. Then F = 1 and Ḟ = 0 exactly, the update maps +0 to +0 and adds no
-/// work, so skipping it leaves the same bits (the pinned digests check this).
-#[inline]
-fn quiescent(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize) -> bool {
-    if c.ebar[l] != 0.0
-        || c.rate[l] != 0.0
-        || c.temp[l] != ctx.mat.t0
-        || c.tau[6 * l..6 * l + 6].iter().any(|t| t.to_bits() != 0)
-    {
-        return false;
-    }
-    if !c.alpha.is_empty() && c.alpha[6 * l..6 * l + 6].iter().any(|t| t.to_bits() != 0) {
-        return false;
-    }
-    let q = c.start + l;
-    // (one word a neighbour: reading their displacements and velocities cost about as much
-    // as the update the test saves)
-    ctx.nbr[ctx.qoff[q] as usize..ctx.qoff[q + 1] as usize]
-        .iter()
-        .all(|&p| ctx.still[p as usize] != 0)
-}
-
-/// Update one Gauss point (local index `l` in the chunk).
-fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transition> {
-    let q = c.start + l;
-    let dim = ctx.dim;
-    if c.phase[l] == Phase::Cleaved as u32 {
-        c.paths.eroded += 1;
-        return None;
-    }
-    if ctx.skip && quiescent(ctx, c, l) {
-        c.paths.quiescent += 1;
-        return None;
-    }
-    let (f, fd) = if dim == 2 {
-        gather_f::<2>(ctx, q)
-    } else {
-        gather_f::<3>(ctx, q)
-    };
-    let dt = ctx.dt;
-    let mut fmid = f;
-    for a in 0..3 {
-        for b in 0..3 {
-            fmid[a][b] -= 0.5 * dt * fd[a][b];
-        }
-    }
-    let Some((fmid_inv, _)) = inverse(&fmid) else {
-        c.error = Some((Quantity::Jacobian, q as u32, crate::linalg::det(&fmid)));
-        return None;
-    };
-    let Some((finv, jac)) = inverse(&f) else {
-        c.error = Some((Quantity::Jacobian, q as u32, crate::linalg::det(&f)));
-        return None;
-    };
-    let l_ = crate::linalg::mul(&fd, &fmid_inv);
-    let (d, w) = crate::linalg::split_velocity_gradient(&l_);
-    let mut s = load(c, l);
-    let tau_old = s.tau;
-    let t_old = s.temp;
-    let (path, tr) = if s.phase == Phase::Band {
-        let h = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h;
-        // F⁻¹ at the end of the step: the one the nominal stress below uses
-        let r = material::fluid_step_ratio(ctx.mat, &finv, &h, dt, dim);
-        if r > c.fluid_ratio {
-            c.fluid_ratio = r;
-        }
-        let (mu, capped) = material::fluid_viscosity(ctx.mat, r);
-        if capped {
-            c.paths.fluid_capped += 1;
-        }
-        material::update_fluid(ctx.mat, mu, &mut s, &d, jac, dt);
-        (Path::Fluid, Transition::None)
-    } else {
-        let (p, t, effort) =
-            material::update_cached(ctx.mat, &mut s, &d, &w, jac, dt, dim, &mut c.gflow[l]);
-        c.paths.substeps += effort.substeps as u64;
-        c.paths.flows += effort.flows as u64;
-        (p, t)
-    };
-    match path {
-        Path::Elastic => c.paths.elastic += 1,
-        Path::Viscoplastic => c.paths.viscoplastic += 1,
-        Path::Fluid => c.paths.fluid += 1,
-        Path::Eroded => c.paths.eroded += 1,
-    }
-    let wq = ctx.wq[q];
-    let mut tmid = [0.0; 6];
-    for i in 0..6 {
-        tmid[i] = 0.5 * (tau_old[i] + s.tau[i]);
-    }
-    c.work[l] += wq * dt * sym_dot(&tmid, &d);
-    if ctx.mat.taylor_quinney > 0.0 && s.temp != t_old && s.phase != Phase::Cleaved {
-        c.dissip[l] += wq * (s.temp - t_old) * ctx.mat.density * ctx.mat.specific_heat
-            / ctx.mat.taylor_quinney;
-    }
-    let tsum = s.tau[0] + s.tau[1] + s.tau[2] + s.tau[3] + s.tau[4] + s.tau[5] + s.temp + s.ebar;
-    if !tsum.is_finite() {
-        c.error = Some((Quantity::Stress, q as u32, tsum));
-        return None;
-    }
-    if !(s.temp <= ctx.t_limit) {
-        c.error = Some((Quantity::Temperature, q as u32, s.temp));
-        return None;
-    }
-    store(c, l, &s);
-    // Nominal stress times weight: Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i], τ with the bulk
-    // viscosity's τ_q = ρ₀ b₁ ℓ c_d (tr D) 1 under compression (not stored; its work is
-    // internal work, all of it dissipated)
-    let mut tm = crate::linalg::sym_to_m3(&s.tau);
-    if ctx.bulk > 0.0 {
-        let trd = d[0] + d[1] + d[2];
-        if trd < 0.0 {
-            // the smallest cell size of the point's block, the length the step reduction of
-            // `Scene::dt` assumes
-            let h = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h;
-            let mut ell = h[0];
-            for &hd in &h[1..dim] {
-                ell = ell.min(hd);
-            }
-            let tq = ctx.bulk * ell * trd;
-            for a in 0..3 {
-                tm[a][a] += tq;
-            }
-            c.work[l] += wq * dt * tq * trd;
-            c.dissip[l] += wq * dt * tq * trd;
-        }
-    }
-    let pw = &mut c.pw[l * dim * dim..(l + 1) * dim * dim];
-    for j in 0..dim {
-        for i in 0..dim {
-            let mut acc = 0.0;
-            for kk in 0..dim {
-                acc += finv[j][kk] * tm[kk][i];
-            }
-            pw[j * dim + i] = wq * acc;
-        }
-    }
-    let kind = match tr {
-        Transition::None => return Some(tr),
-        Transition::BandOnset => EventKind::BandOnset,
-        Transition::Cleavage => EventKind::Cleavage,
-    };
-    let ev = Event {
-        time: ctx.time,
-        point: q as u32,
-        kind,
-        at: [ctx.xq[3 * q], ctx.xq[3 * q + 1], ctx.xq[3 * q + 2]],
-    };
-    if c.events.push(ev).is_err() {
-        c.dropped += 1;
-    }
-    Some(tr)
 }

@@ -1,0 +1,243 @@
+//! One Gauss point's update: `F` and `Ḟ` gathered from the neighbours, the mid-step velocity
+//! gradient, the material update (solid or band fluid), its work and heat, and the weighted
+//! nominal stress the force stage reads. Also the quiescent skip, which leaves a point at
+//! rest with every neighbour at rest untouched (the same bits either way).
+
+use super::points::{QpChunk, QpCtx};
+use super::Sim;
+use crate::error::Quantity;
+use crate::event::{Event, EventKind};
+use crate::linalg::{inverse, sym_dot, M3};
+use crate::material::{self, Path, Phase, PointState, Transition};
+
+/// A Gauss point hotter than this (K) stops the step with [`Quantity::Temperature`]: the
+/// model has no melting or vaporisation (iron melts at 1811 K and boils at 3134 K), so such a
+/// state is outside its physics, and in practice it is a local runaway that the global energy
+/// balance does not see (at 0.0625 mm along the zrr band path the band fluid at the notch tip
+/// heated to 26 000 K by 30 µs while the balance stayed at 3e-4; docs/validation.md).
+pub const T_LIMIT: f64 = 5000.0;
+
+/// `F` and `Ḟ` at point `q` by gathering over its neighbours (`D` = 2 or 3 in-plane axes).
+#[inline(always)]
+fn gather_f<const D: usize>(ctx: &QpCtx<'_>, q: usize) -> (M3, M3) {
+    let mut f = [[0.0f64; D]; D];
+    let mut fd = [[0.0f64; D]; D];
+    let base = ctx.qoff[q] as usize;
+    let n = ctx.qoff[q + 1] as usize - base;
+    let g = &ctx.grad[base * D..(base + n) * D];
+    let ids = &ctx.nbr[base..base + n];
+    for (j, &p) in ids.iter().enumerate() {
+        crate::prefetch::ahead(g, j * D);
+        let p = p as usize;
+        let gj = &g[j * D..j * D + D];
+        let dj = &ctx.disp[p * D..p * D + D];
+        let vj = &ctx.vel[p * D..p * D + D];
+        for a in 0..D {
+            for b in 0..D {
+                f[a][b] += dj[a] * gj[b];
+                fd[a][b] += vj[a] * gj[b];
+            }
+        }
+    }
+    let mut ff = crate::linalg::I3;
+    let mut ffd = [[0.0; 3]; 3];
+    for a in 0..D {
+        for b in 0..D {
+            ff[a][b] += f[a][b];
+            ffd[a][b] = fd[a][b];
+        }
+    }
+    (ff, ffd)
+}
+
+#[inline(always)]
+pub(super) fn load(c: &QpChunk<'_>, l: usize) -> PointState {
+    let mut tau = [0.0; 6];
+    tau.copy_from_slice(&c.tau[6 * l..6 * l + 6]);
+    let mut alpha = [0.0; 6];
+    if !c.alpha.is_empty() {
+        alpha.copy_from_slice(&c.alpha[6 * l..6 * l + 6]);
+    }
+    PointState {
+        tau,
+        alpha,
+        ebar: c.ebar[l],
+        temp: c.temp[l],
+        rate: c.rate[l],
+        phase: Phase::from_u32(c.phase[l]),
+    }
+}
+
+#[inline(always)]
+pub(super) fn store(c: &mut QpChunk<'_>, l: usize, s: &PointState) {
+    c.tau[6 * l..6 * l + 6].copy_from_slice(&s.tau);
+    if !c.alpha.is_empty() {
+        c.alpha[6 * l..6 * l + 6].copy_from_slice(&s.alpha);
+    }
+    c.ebar[l] = s.ebar;
+    c.temp[l] = s.temp;
+    c.rate[l] = s.rate;
+    c.phase[l] = s.phase as u32;
+}
+
+/// Whether point `l` is untouched (stress exactly +0, ε̄ = 0, T = T₀, no rate) and every
+/// neighbour is at rest. Then F = 1 and Ḟ = 0 exactly, the update maps +0 to +0 and adds no
+/// work, so skipping it leaves the same bits (the pinned digests check this).
+#[inline]
+fn quiescent(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize) -> bool {
+    if c.ebar[l] != 0.0
+        || c.rate[l] != 0.0
+        || c.temp[l] != ctx.mat.t0
+        || c.tau[6 * l..6 * l + 6].iter().any(|t| t.to_bits() != 0)
+    {
+        return false;
+    }
+    if !c.alpha.is_empty() && c.alpha[6 * l..6 * l + 6].iter().any(|t| t.to_bits() != 0) {
+        return false;
+    }
+    let q = c.start + l;
+    // (one word a neighbour: reading their displacements and velocities cost about as much
+    // as the update the test saves)
+    ctx.nbr[ctx.qoff[q] as usize..ctx.qoff[q + 1] as usize]
+        .iter()
+        .all(|&p| ctx.still[p as usize] != 0)
+}
+
+/// Update one Gauss point (local index `l` in the chunk).
+pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transition> {
+    let q = c.start + l;
+    let dim = ctx.dim;
+    if c.phase[l] == Phase::Cleaved as u32 {
+        c.paths.eroded += 1;
+        return None;
+    }
+    if ctx.skip && quiescent(ctx, c, l) {
+        c.paths.quiescent += 1;
+        return None;
+    }
+    let (f, fd) = if dim == 2 {
+        gather_f::<2>(ctx, q)
+    } else {
+        gather_f::<3>(ctx, q)
+    };
+    let dt = ctx.dt;
+    let mut fmid = f;
+    for a in 0..3 {
+        for b in 0..3 {
+            fmid[a][b] -= 0.5 * dt * fd[a][b];
+        }
+    }
+    let Some((fmid_inv, _)) = inverse(&fmid) else {
+        c.error = Some((Quantity::Jacobian, q as u32, crate::linalg::det(&fmid)));
+        return None;
+    };
+    let Some((finv, jac)) = inverse(&f) else {
+        c.error = Some((Quantity::Jacobian, q as u32, crate::linalg::det(&f)));
+        return None;
+    };
+    let l_ = crate::linalg::mul(&fd, &fmid_inv);
+    let (d, w) = crate::linalg::split_velocity_gradient(&l_);
+    let mut s = load(c, l);
+    let tau_old = s.tau;
+    let t_old = s.temp;
+    let (path, tr) = if s.phase == Phase::Band {
+        let h = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h;
+        // F⁻¹ at the end of the step: the one the nominal stress below uses
+        let r = material::fluid_step_ratio(ctx.mat, &finv, &h, dt, dim);
+        if r > c.fluid_ratio {
+            c.fluid_ratio = r;
+        }
+        let (mu, capped) = material::fluid_viscosity(ctx.mat, r);
+        if capped {
+            c.paths.fluid_capped += 1;
+        }
+        material::update_fluid(ctx.mat, mu, &mut s, &d, jac, dt);
+        (Path::Fluid, Transition::None)
+    } else {
+        let (p, t, effort) =
+            material::update_cached(ctx.mat, &mut s, &d, &w, jac, dt, dim, &mut c.gflow[l]);
+        c.paths.substeps += effort.substeps as u64;
+        c.paths.flows += effort.flows as u64;
+        (p, t)
+    };
+    match path {
+        Path::Elastic => c.paths.elastic += 1,
+        Path::Viscoplastic => c.paths.viscoplastic += 1,
+        Path::Fluid => c.paths.fluid += 1,
+        Path::Eroded => c.paths.eroded += 1,
+    }
+    let wq = ctx.wq[q];
+    let mut tmid = [0.0; 6];
+    for i in 0..6 {
+        tmid[i] = 0.5 * (tau_old[i] + s.tau[i]);
+    }
+    c.work[l] += wq * dt * sym_dot(&tmid, &d);
+    if ctx.mat.taylor_quinney > 0.0 && s.temp != t_old && s.phase != Phase::Cleaved {
+        c.dissip[l] += wq * (s.temp - t_old) * ctx.mat.density * ctx.mat.specific_heat
+            / ctx.mat.taylor_quinney;
+    }
+    let tsum = s.tau[0] + s.tau[1] + s.tau[2] + s.tau[3] + s.tau[4] + s.tau[5] + s.temp + s.ebar;
+    if !tsum.is_finite() {
+        c.error = Some((Quantity::Stress, q as u32, tsum));
+        return None;
+    }
+    if !(s.temp <= ctx.t_limit) {
+        c.error = Some((Quantity::Temperature, q as u32, s.temp));
+        return None;
+    }
+    store(c, l, &s);
+    // Nominal stress times weight: Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i], τ with the bulk
+    // viscosity's τ_q = ρ₀ b₁ ℓ c_d (tr D) 1 under compression (not stored; its work is
+    // internal work, all of it dissipated)
+    let mut tm = crate::linalg::sym_to_m3(&s.tau);
+    if ctx.bulk > 0.0 {
+        let trd = d[0] + d[1] + d[2];
+        if trd < 0.0 {
+            // the smallest cell size of the point's block, the length the step reduction of
+            // `Scene::dt` assumes
+            let h = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h;
+            let mut ell = h[0];
+            for &hd in &h[1..dim] {
+                ell = ell.min(hd);
+            }
+            let tq = ctx.bulk * ell * trd;
+            for a in 0..3 {
+                tm[a][a] += tq;
+            }
+            c.work[l] += wq * dt * tq * trd;
+            c.dissip[l] += wq * dt * tq * trd;
+        }
+    }
+    let pw = &mut c.pw[l * dim * dim..(l + 1) * dim * dim];
+    for j in 0..dim {
+        for i in 0..dim {
+            let mut acc = 0.0;
+            for kk in 0..dim {
+                acc += finv[j][kk] * tm[kk][i];
+            }
+            pw[j * dim + i] = wq * acc;
+        }
+    }
+    let kind = match tr {
+        Transition::None => return Some(tr),
+        Transition::BandOnset => EventKind::BandOnset,
+        Transition::Cleavage => EventKind::Cleavage,
+    };
+    let ev = Event {
+        time: ctx.time,
+        point: q as u32,
+        kind,
+        at: [ctx.xq[3 * q], ctx.xq[3 * q + 1], ctx.xq[3 * q + 2]],
+    };
+    if c.events.push(ev).is_err() {
+        c.dropped += 1;
+    }
+    Some(tr)
+}
+
+impl Sim<'_> {
+    /// Set the temperature limit (default [`T_LIMIT`]; `f64::INFINITY` disables the check).
+    pub fn set_temperature_limit(&mut self, t: f64) {
+        self.t_limit = t;
+    }
+}
