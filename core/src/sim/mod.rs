@@ -22,7 +22,7 @@ use crate::balance::{cost_borders, largest_share, REBALANCE_EVERY};
 use crate::error::{BuildError, Quantity, StepError, Storage};
 use crate::event::{Event, CHUNK_EVENTS, EVENT_LOG};
 use crate::exec::{Executor, GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
-use crate::linalg::{band_factor, band_solve};
+use crate::linalg::band_factor;
 use crate::material::{Material, Phase, PointState};
 use crate::part::{self, Share, CELL, LOCAL};
 use crate::plan::Plan;
@@ -30,46 +30,30 @@ use crate::rk::shape_functions;
 use crate::scene::{Enforcement, Scene, MAX_BOUNDARIES};
 
 mod access;
+mod constraints;
 mod digest;
 mod energy;
 mod forces;
 mod integrate;
 mod points;
+mod projection;
 mod update;
 
+use constraints::IN_GROUP;
 use forces::{scatter_point, Scatter};
 use integrate::advance;
 use points::{qp_stage, qp_stage_with, QpChunk, QpCtx};
 
 pub use energy::{Energy, ENERGY_EVERY, ENERGY_GRACE, ENERGY_TOL};
 pub use points::PathCounts;
+pub use projection::MAX_PROJECTION_SWEEPS;
 pub use update::T_LIMIT;
 
 /// Widest neighbour table the set-up supports (the per-point scratch is on the stack).
 pub const MAX_WIDTH: usize = 512;
 /// Row-sum masses below this fraction of the particle's own cell mass are replaced by it.
 pub const MASS_FLOOR: f64 = 0.25;
-/// Particle of boundary-row entry `e` (`nbr` codes, `list` the constrained particles) of the
-/// group whose rows start at `r0`: an in-group code is a position in the group's list.
-#[inline]
-fn entry_particle(nbr: &[u32], list: &[u32], r0: usize, e: usize) -> usize {
-    let code = nbr[e];
-    if code & IN_GROUP != 0 {
-        list[r0 + (code & !IN_GROUP) as usize] as usize
-    } else {
-        code as usize
-    }
-}
 
-/// Most block Gauss-Seidel sweeps of the projection over coupled boundary groups.
-pub const MAX_PROJECTION_SWEEPS: u32 = 200;
-
-/// The projection's sweeps stop once a sweep begins with every residual `|v̄ − C v|` below
-/// this fraction of the first sweep's largest residual or `|v̄|` (round-off is ~1e-16).
-const PROJECTION_TOL: f64 = 1e-13;
-
-/// Flag marking a boundary-row entry whose particle belongs to the row's own group.
-const IN_GROUP: u32 = 1 << 31;
 /// Most chunks the halo points before (and after) a part's own points are split into.
 const HALO_CHUNKS: usize = 8;
 /// Capacity of the Gauss-point chunk list: the global chunks plus the two halo runs.
@@ -762,327 +746,6 @@ impl<'a> Sim<'a> {
         let g = self.fuse_chunk.len().saturating_sub(1);
         let gathered = self.f_slot.iter().filter(|&&s| s == GATHERED).count();
         (g, gathered)
-    }
-
-    /// Passes the boundary solve makes per step, at most: 1 when no two groups of one
-    /// velocity component are coupled (see `Sim::boundaries_coupled`), else 4 Gauss-Seidel
-    /// sweeps of the boundary-rows solve, or up to [`MAX_PROJECTION_SWEEPS`] of the projection
-    /// (it stops when converged).
-    pub fn boundary_sweeps(&self) -> u32 {
-        match (self.bc_shared, self.scene.spec().kernel.enforcement) {
-            (false, _) => 1,
-            (true, Enforcement::BoundaryRows) => 4,
-            (true, Enforcement::Projection) => MAX_PROJECTION_SWEEPS,
-        }
-    }
-
-    /// The interpolated velocity component `Σ_J Φ_J(X_I) v_J` at every constrained particle
-    /// of group `g`, compared with the prescribed value at the last half step: the largest
-    /// absolute difference and the prescribed value (`None` if released).
-    pub fn boundary_residual(&self, g: usize) -> Option<(f64, f64)> {
-        let b = self.scene.spec().boundaries.get(g)?;
-        let t = self.time - 0.5 * self.dt;
-        let vbar = b.velocity(t)?;
-        let c = b.component as usize;
-        let (r0, r1) = (
-            self.bc_group_row[g] as usize,
-            self.bc_group_row[g + 1] as usize,
-        );
-        let mut worst = 0.0f64;
-        for r in r0..r1 {
-            let mut s = 0.0;
-            for e in self.bc_row_off[r] as usize..self.bc_row_off[r + 1] as usize {
-                s += self.bc_phi[e] * self.vel[self.bc_particle(r0, e) * self.dim + c];
-            }
-            worst = worst.max(libm::fabs(s - vbar));
-        }
-        Some((worst, vbar))
-    }
-
-    /// Whether two boundary groups of the same velocity component are coupled: with
-    /// [`Enforcement::Projection`], their collocation rows share a particle; with
-    /// [`Enforcement::BoundaryRows`], one holds a particle of the other, or one's collocation
-    /// rows reach a particle of the other. Only
-    /// then does one group's solve change another's right-hand side, and
-    /// [`Sim::apply_boundaries`] iterates; uncoupled groups (the plane wave's opposite roller
-    /// faces) are exact after one pass, so further passes would repeat the same numbers.
-    /// Uses `scratch` as a per-particle mark (free during set-up).
-    /// Every part of a split run holds all rows of every group (their particles are its
-    /// ghosts), so it finds what the whole scene finds for the projection, which must be the
-    /// same: a second pass moves velocities by round-off. With boundary rows a part keeps
-    /// the rule "any two groups of one component" (a repeated pass of that solve reproduces
-    /// its bits).
-    fn boundaries_coupled(&mut self) -> bool {
-        let groups = self.scene.spec().boundaries.clone();
-        let n = self.mass.len();
-        for comp in 0..3u8 {
-            let same: heapless::Vec<usize, MAX_BOUNDARIES> = (0..groups.len())
-                .filter(|&g| groups[g].component == comp)
-                .collect();
-            if same.len() < 2 {
-                continue;
-            }
-            if self.scene.spec().kernel.enforcement == Enforcement::Projection {
-                // a group's correction moves every particle of its rows, and its residual
-                // reads them all: coupled when two groups' rows share a particle
-                let mark = &mut self.scratch[..n];
-                mark.fill(0);
-                for &g in same.iter() {
-                    let tag = g as u32 + 1;
-                    let (r0, r1) = (
-                        self.bc_group_row[g] as usize,
-                        self.bc_group_row[g + 1] as usize,
-                    );
-                    for e in self.bc_row_off[r0] as usize..self.bc_row_off[r1] as usize {
-                        let p = entry_particle(self.bc_nbr, self.bc_list, r0, e);
-                        if mark[p] != 0 && mark[p] != tag {
-                            return true;
-                        }
-                        mark[p] = tag;
-                    }
-                }
-                continue;
-            }
-            if self.plan.has_maps() {
-                return true;
-            }
-            let mark = &mut self.scratch[..n];
-            mark.fill(0);
-            for &g in same.iter() {
-                for r in self.bc_group_row[g] as usize..self.bc_group_row[g + 1] as usize {
-                    let p = self.bc_list[r] as usize;
-                    if mark[p] != 0 {
-                        return true;
-                    }
-                    mark[p] = 1;
-                }
-            }
-            for &g in same.iter() {
-                let (r0, r1) = (
-                    self.bc_group_row[g] as usize,
-                    self.bc_group_row[g + 1] as usize,
-                );
-                for e in self.bc_row_off[r0] as usize..self.bc_row_off[r1] as usize {
-                    let code = self.bc_nbr[e];
-                    if code & IN_GROUP == 0 && mark[code as usize] != 0 {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
-    }
-
-    /// Particle of entry `e` of a boundary row of the group whose rows start at `r0`.
-    #[inline]
-    fn bc_particle(&self, r0: usize, e: usize) -> usize {
-        entry_particle(self.bc_nbr, self.bc_list, r0, e)
-    }
-
-    /// Factor every group's projection system `A = C M⁻¹ Cᵀ` ([`Enforcement::Projection`]),
-    /// banded in the group's row order: `A_{rs} = Σ_I Φ_I(X_s) (Φ_I(X_r) / m_I)`, over the
-    /// particles the two rows share (row `r` is spread over a per-particle array first, so
-    /// each entry costs one multiply-add per row of the band). `Err(group)` if two rows that
-    /// share a particle lie further apart than the band, or if the matrix is not positive
-    /// definite (a rank-deficient `C` or a non-positive mass). Uses `dv` as scratch.
-    fn factor_projection(&mut self) -> Result<(), u32> {
-        let ng = self.scene.spec().boundaries.len();
-        self.dv.fill(0.0);
-        let mut bad = None;
-        for g in 0..ng {
-            let (r0, r1) = (
-                self.bc_group_row[g] as usize,
-                self.bc_group_row[g + 1] as usize,
-            );
-            let nb = r1 - r0;
-            let bw = self.plan.bc_band[g] as usize;
-            let wd = 2 * bw + 1;
-            let off = self.bc_group_lu[g];
-            let rows =
-                |r: usize| self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize;
-            // rows sharing a particle must lie within the band (each particle's first row
-            // kept in `dv`, NaN until seen)
-            self.dv.fill(f64::NAN);
-            for r in 0..nb {
-                for e in rows(r) {
-                    let p = self.bc_particle(r0, e);
-                    let first = self.dv[p];
-                    if first.is_nan() {
-                        self.dv[p] = r as f64;
-                    } else if r - first as usize > bw {
-                        bad = Some(g as u32);
-                    }
-                }
-            }
-            self.dv.fill(0.0);
-            if bad.is_some() {
-                break;
-            }
-            for r in 0..nb {
-                for e in rows(r) {
-                    let p = self.bc_particle(r0, e);
-                    self.dv[p] = self.bc_phi[e] / self.mass[p];
-                }
-                for k in 0..wd {
-                    let mut a = 0.0;
-                    if let Some(c) = (r + k).checked_sub(bw).filter(|&c| c < nb) {
-                        for f in rows(c) {
-                            a += self.bc_phi[f] * self.dv[self.bc_particle(r0, f)];
-                        }
-                    }
-                    self.bc_lu[off + r * wd + k] = a;
-                }
-                for e in rows(r) {
-                    let p = self.bc_particle(r0, e);
-                    self.dv[p] = 0.0;
-                }
-            }
-            // positive definite: every pivot positive (a non-positive mass shows here)
-            let lu = &mut self.bc_lu[off..off + nb * wd];
-            if !band_factor(lu, nb, bw) || (0..nb).any(|k| !(lu[k * wd + bw] > 0.0)) {
-                bad = Some(g as u32);
-                break;
-            }
-        }
-        self.dv.fill(f64::NAN);
-        bad.map_or(Ok(()), Err)
-    }
-
-    /// Enforce the velocity constraints `C v = v̄(t)` at time `t` as the scene's
-    /// [`Enforcement`] says.
-    fn apply_boundaries(&mut self, t: f64, dt: f64) -> Result<(), StepError> {
-        if self.scene.spec().kernel.enforcement == Enforcement::BoundaryRows {
-            self.apply_rows(t, dt);
-            return Ok(());
-        }
-        if !self.bc_factored {
-            if let Err(g) = self.factor_projection() {
-                return Err(StepError {
-                    step: self.step,
-                    time: self.time,
-                    quantity: Quantity::Boundary,
-                    index: g,
-                    at: [0.0; 3],
-                    value: f64::NAN,
-                });
-            }
-            self.bc_factored = true;
-        }
-        self.apply_projection(t, dt);
-        Ok(())
-    }
-
-    /// [`Enforcement::BoundaryRows`]: for each active group, solve
-    /// `Σ_{J∈B} Φ_J(X_I) v_J = v̄(t) − Σ_{J∉B} Φ_J(X_I) v_J` for `v_B`.
-    fn apply_rows(&mut self, t: f64, dt: f64) {
-        let ng = self.scene.spec().boundaries.len();
-        let sweeps = self.boundary_sweeps();
-        for _ in 0..sweeps {
-            for g in 0..ng {
-                let b = self.scene.spec().boundaries[g];
-                let Some(vbar) = b.velocity(t) else { continue };
-                let c = b.component as usize;
-                let (r0, r1) = (
-                    self.bc_group_row[g] as usize,
-                    self.bc_group_row[g + 1] as usize,
-                );
-                let nb = r1 - r0;
-                for r in 0..nb {
-                    let mut s = vbar;
-                    for e in self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize
-                    {
-                        let code = self.bc_nbr[e];
-                        if code & IN_GROUP == 0 {
-                            s -= self.bc_phi[e] * self.vel[code as usize * self.dim + c];
-                        }
-                    }
-                    self.bc_rhs[r] = s;
-                }
-                let bw = self.plan.bc_band[g] as usize;
-                let lu = &self.bc_lu[self.bc_group_lu[g]..self.bc_group_lu[g] + nb * (2 * bw + 1)];
-                band_solve(lu, nb, bw, &mut self.bc_rhs[..nb]);
-                for r in 0..nb {
-                    let p = self.bc_list[r0 + r] as usize;
-                    let i = p * self.dim + c;
-                    let old = self.vel[i];
-                    let new = self.bc_rhs[r];
-                    // Work of the constraint impulse J = M (new − old) over the step, at the
-                    // mean of the velocities before the kick and after the constraint; with
-                    // it, kinetic + internal − external is conserved to O(Δt²).
-                    let before_kick = old - dt * self.acc[i];
-                    self.w_ext += self.mass[p] * (new - old) * 0.5 * (new + before_kick);
-                    self.vel[i] = new;
-                }
-            }
-        }
-    }
-
-    fn apply_projection(&mut self, t: f64, dt: f64) {
-        let ng = self.scene.spec().boundaries.len();
-        let sweeps = self.boundary_sweeps();
-        // Coupled groups (rows sharing particles) are solved by block Gauss-Seidel until a
-        // sweep starts every group already satisfied: two x groups side by side on one face
-        // converge by ~0.45 a sweep, so a fixed 4 sweeps left up to half of v̄ unmet there.
-        let mut scale = 0.0f64;
-        for sweep in 0..sweeps {
-            let mut worst = 0.0f64;
-            for g in 0..ng {
-                let b = self.scene.spec().boundaries[g];
-                let Some(vbar) = b.velocity(t) else { continue };
-                let c = b.component as usize;
-                let (r0, r1) = (
-                    self.bc_group_row[g] as usize,
-                    self.bc_group_row[g + 1] as usize,
-                );
-                let nb = r1 - r0;
-                for r in 0..nb {
-                    let mut s = vbar;
-                    for e in self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize
-                    {
-                        let p = self.bc_particle(r0, e);
-                        s -= self.bc_phi[e] * self.vel[p * self.dim + c];
-                    }
-                    self.bc_rhs[r] = s;
-                    worst = worst.max(libm::fabs(s));
-                    if sweep == 0 {
-                        scale = scale.max(libm::fabs(s)).max(libm::fabs(vbar));
-                    }
-                }
-                let bw = self.plan.bc_band[g] as usize;
-                let lu = &self.bc_lu[self.bc_group_lu[g]..self.bc_group_lu[g] + nb * (2 * bw + 1)];
-                band_solve(lu, nb, bw, &mut self.bc_rhs[..nb]);
-                let (e0, e1) = (self.bc_row_off[r0] as usize, self.bc_row_off[r1] as usize);
-                for e in e0..e1 {
-                    let p = self.bc_particle(r0, e);
-                    self.dv[p] = 0.0;
-                }
-                for r in 0..nb {
-                    let mu = self.bc_rhs[r];
-                    for e in self.bc_row_off[r0 + r] as usize..self.bc_row_off[r0 + r + 1] as usize
-                    {
-                        let p = self.bc_particle(r0, e);
-                        self.dv[p] += self.bc_phi[e] * mu / self.mass[p];
-                    }
-                }
-                for e in e0..e1 {
-                    let p = self.bc_particle(r0, e);
-                    let dv = self.dv[p];
-                    if dv.is_nan() {
-                        continue;
-                    }
-                    let i = p * self.dim + c;
-                    let old = self.vel[i];
-                    let new = old + dv;
-                    let before_kick = old - dt * self.acc[i];
-                    self.w_ext += self.mass[p] * (new - old) * 0.5 * (new + before_kick);
-                    self.vel[i] = new;
-                    self.dv[p] = f64::NAN;
-                }
-            }
-            if sweep > 0 && worst <= PROJECTION_TOL * scale {
-                break;
-            }
-        }
     }
 
     /// Advance one step with the serial executor.

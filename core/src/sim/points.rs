@@ -59,7 +59,7 @@ pub(super) struct QpCtx<'s> {
     pub(super) dt: f64,
     /// Temperature above which the state is reported as non-physical (see [`T_LIMIT`](super::T_LIMIT)).
     pub(super) t_limit: f64,
-    /// Skip quiescent points (see [`quiescent`](super::update::quiescent)).
+    /// Skip quiescent points (see `update::quiescent`).
     pub(super) skip: bool,
     pub(super) time: f64,
     pub(super) mat: &'s Material,
