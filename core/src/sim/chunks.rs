@@ -1,0 +1,136 @@
+//! How the work is cut: the executor chunks of Gauss points and particles (fixed by the
+//! scene, never by the thread count), and the fusion groups of consecutive point chunks whose
+//! particles get their forces summed as the points finish (see [`crate::balance`] for where
+//! the group borders go).
+
+use super::{QpChunk, Scatter, Sim};
+use crate::balance::{cost_borders, largest_share, REBALANCE_EVERY};
+use crate::exec::{GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS};
+
+/// Most chunks the halo points before (and after) a part's own points are split into.
+pub(super) const HALO_CHUNKS: usize = 8;
+/// Capacity of the Gauss-point chunk list: the global chunks plus the two halo runs.
+pub(super) const QP_CHUNKS: usize = MAX_CHUNKS + 2 * HALO_CHUNKS;
+/// `f_slot` of a particle whose force is gathered: its points lie in more than one fusion
+/// group (or it has none, when there are several groups).
+pub(super) const GATHERED: u32 = u32::MAX;
+
+/// A fusion group: consecutive point chunks, run in order, and where they add forces.
+pub(super) struct FuseGroup<'c, 's> {
+    pub(super) chunks: &'c mut [QpChunk<'s>],
+    pub(super) to: Scatter<'c>,
+}
+
+impl Sim<'_> {
+    /// Group the point chunks for `workers` workers (one group for one worker, else
+    /// [`GROUPS_PER_WORKER`] per worker, at most [`MAX_GROUPS`] and one per chunk) and give
+    /// every particle whose points all lie in one group a slot of that group's sums
+    /// (`f_slot`). The borders start at equal chunk counts; every [`REBALANCE_EVERY`] steps
+    /// they move to equal shares of the last step's [`PathCounts::cost`] (see
+    /// [`crate::balance`]), when that cuts the largest share by more than 1 %. The results do
+    /// not depend on the grouping, only the work does: a particle gets the same sum, in the
+    /// same order, from its group as from the gather.
+    ///
+    /// [`PathCounts::cost`]: super::PathCounts::cost
+    pub(super) fn fuse_for(&mut self, workers: usize) {
+        if self.f_slot.is_empty() {
+            return;
+        }
+        let nc = self.qp_chunks.len() - 1;
+        let want = if workers <= 1 {
+            1
+        } else {
+            workers.saturating_mul(GROUPS_PER_WORKER)
+        };
+        let g = want.min(MAX_GROUPS).min(nc).max(1);
+        let mut borders: heapless::Vec<u32, { MAX_GROUPS + 1 }> = heapless::Vec::new();
+        if self.fuse_chunk.len() != g + 1 {
+            // at equal point-chunk counts
+            for k in 0..=g {
+                let _ = borders.push((k * nc / g) as u32);
+            }
+        } else if g > 1 && self.step.is_multiple_of(REBALANCE_EVERY) && self.chunk_cost.len() == nc
+        {
+            borders = cost_borders(&self.chunk_cost, g);
+            let now = largest_share(&self.chunk_cost, &self.fuse_chunk);
+            let then = largest_share(&self.chunk_cost, &borders);
+            if borders == self.fuse_chunk || then as f64 >= 0.99 * now as f64 {
+                return;
+            }
+        } else {
+            return;
+        }
+        self.set_fusion(&borders);
+    }
+
+    /// Build `f_slot` for the fusion groups of chunk `borders` (see [`Sim::fuse_for`]).
+    fn set_fusion(&mut self, borders: &[u32]) {
+        let g = borders.len() - 1;
+        self.fuse_chunk.clear();
+        let _ = self.fuse_chunk.extend_from_slice(borders);
+        self.fuse_base.clear();
+        if g == 1 {
+            // every particle in its own index (one with no points keeps a zero sum, which is
+            // what the gather gives it)
+            for (p, s) in self.f_slot.iter_mut().enumerate() {
+                *s = p as u32;
+            }
+            let _ = self.fuse_base.push(0);
+            let _ = self.fuse_base.push(self.f_slot.len() as u32);
+            return;
+        }
+        // the group of point q: the last group whose first point is at or below q
+        let first: heapless::Vec<u32, { MAX_GROUPS + 1 }> = self
+            .fuse_chunk
+            .iter()
+            .map(|&c| self.qp_chunks[c as usize])
+            .collect();
+        let group_of = |q: u32| first[1..g].partition_point(|&f| f <= q);
+        // pass 1: each particle's group (or GATHERED), counted per group
+        let mut count = [0u32; MAX_GROUPS];
+        for p in 0..self.f_slot.len() {
+            let (a, b) = (self.p2q_off[p] as usize, self.p2q_off[p + 1] as usize);
+            self.f_slot[p] = if a == b {
+                GATHERED
+            } else {
+                let k = group_of(self.pair_q[a]);
+                if group_of(self.pair_q[b - 1]) == k {
+                    count[k] += 1;
+                    k as u32
+                } else {
+                    GATHERED
+                }
+            };
+        }
+        // pass 2: slots, group by group, in particle order within a group
+        let mut next = [0u32; MAX_GROUPS];
+        let mut total = 0u32;
+        for k in 0..g {
+            let _ = self.fuse_base.push(total);
+            next[k] = total;
+            total += count[k];
+        }
+        let _ = self.fuse_base.push(total);
+        for s in self.f_slot.iter_mut() {
+            if *s != GATHERED {
+                let k = *s as usize;
+                *s = next[k];
+                next[k] += 1;
+            }
+        }
+    }
+
+    /// The point-chunk borders of the fusion groups of the last step (group `k` runs the
+    /// chunks `[b[k], b[k + 1])`; empty before the first step and in a part of a split run).
+    pub fn fusion_borders(&self) -> &[u32] {
+        &self.fuse_chunk
+    }
+
+    /// The number of fusion groups of the last step and how many particles their borders
+    /// leave to the gather (see [`Sim::fuse_for`]).
+    pub fn fusion(&self) -> (usize, usize) {
+        let g = self.fuse_chunk.len().saturating_sub(1);
+        let gathered = self.f_slot.iter().filter(|&&s| s == GATHERED).count();
+        (g, gathered)
+    }
+}
