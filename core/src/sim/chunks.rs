@@ -5,10 +5,11 @@
 
 use super::{QpChunk, Scatter, Sim};
 use crate::balance::{cost_borders, largest_share, REBALANCE_EVERY};
-use crate::exec::{GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS};
+use crate::exec::{GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
+use crate::part;
 
 /// Most chunks the halo points before (and after) a part's own points are split into.
-pub(super) const HALO_CHUNKS: usize = 8;
+const HALO_CHUNKS: usize = 8;
 /// Capacity of the Gauss-point chunk list: the global chunks plus the two halo runs.
 pub(super) const QP_CHUNKS: usize = MAX_CHUNKS + 2 * HALO_CHUNKS;
 /// `f_slot` of a particle whose force is gathered: its points lie in more than one fusion
@@ -22,6 +23,59 @@ pub(super) struct FuseGroup<'c, 's> {
 }
 
 impl Sim<'_> {
+    /// Executor chunks of the `qi` points and of the particles, fixed by the scene.
+    pub(super) fn set_chunks(&mut self, qi: usize) {
+        // Executor chunks: Gauss-point chunks end on a cell boundary (cell erosion stays in a
+        // chunk). The own points and particles get up to MAX_CHUNKS chunks each (all of them
+        // in a single-process run), a part's halo points before and after its own ones up to
+        // HALO_CHUNKS each. (Results do not depend on the chunking: sums over chunks are per
+        // ownership block, see `energy_parts`.)
+        let qc = &self.qp_cell;
+        let cell_start = |mut e: usize| {
+            while e < qi && e > 0 && qc[e] == qc[e - 1] {
+                e += 1;
+            }
+            e
+        };
+        let (lq0, lq1) = (self.own_q.0 as usize, self.own_q.1 as usize);
+        let mut qv: heapless::Vec<u32, { QP_CHUNKS + 1 }> = heapless::Vec::new();
+        let _ = qv.push(0);
+        // halo before, own, halo after; `ends[k]` is the chunk count after run k
+        let mut ends = [0u32; 3];
+        let runs = [
+            (0, lq0, HALO_CHUNKS),
+            (lq0, lq1, MAX_CHUNKS),
+            (lq1, qi, HALO_CHUNKS),
+        ];
+        for (k, (a, b, most)) in runs.into_iter().enumerate() {
+            part::chunk_ends(
+                b - a,
+                QP_CHUNK,
+                most,
+                |e| cell_start(e + a) - a,
+                |e| {
+                    let _ = qv.push((e + a) as u32);
+                },
+            );
+            ends[k] = qv.len() as u32 - 1;
+        }
+        self.qp_chunks = qv;
+        self.qp_own_chunks = (ends[0], ends[1]);
+        let mut pv: heapless::Vec<u32, { MAX_CHUNKS + 1 }> = heapless::Vec::new();
+        let lp0 = self.own_p.0;
+        let _ = pv.push(lp0);
+        part::chunk_ends(
+            (self.own_p.1 - lp0) as usize,
+            PARTICLE_CHUNK,
+            MAX_CHUNKS,
+            |e| e,
+            |e| {
+                let _ = pv.push(lp0 + e as u32);
+            },
+        );
+        self.p_chunks = pv;
+    }
+
     /// Group the point chunks for `workers` workers (one group for one worker, else
     /// [`GROUPS_PER_WORKER`] per worker, at most [`MAX_GROUPS`] and one per chunk) and give
     /// every particle whose points all lie in one group a slot of that group's sums

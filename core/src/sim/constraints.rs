@@ -5,10 +5,11 @@
 //! `projection.rs`).
 
 use super::projection::MAX_PROJECTION_SWEEPS;
-use super::Sim;
-use crate::error::{Quantity, StepError};
-use crate::linalg::band_solve;
-use crate::scene::{Enforcement, MAX_BOUNDARIES};
+use super::setup::Cloud;
+use super::{Sim, MAX_WIDTH};
+use crate::error::{BuildError, Quantity, StepError};
+use crate::linalg::{band_factor, band_solve};
+use crate::scene::{Boundary, Enforcement, MAX_BOUNDARIES};
 
 /// Flag marking a boundary-row entry whose particle belongs to the row's own group.
 pub(super) const IN_GROUP: u32 = 1 << 31;
@@ -26,6 +27,105 @@ fn entry_particle(nbr: &[u32], list: &[u32], r0: usize, e: usize) -> usize {
 }
 
 impl Sim<'_> {
+    /// Boundary groups: rows Φ_J(X_I), and the banded LU of the in-group block (boundary
+    /// rows) or of C M⁻¹ Cᵀ (projection, [`Sim::factor_projection`]; in a part of a split
+    /// run, at the first step, once the host has written the ghost masses).
+    pub(super) fn set_boundaries(&mut self, whole: bool) -> Result<(), BuildError> {
+        let mut row = 0usize;
+        let mut ent = 0usize;
+        let mut lu_off = 0usize;
+        self.bc_row_off[0] = 0;
+        let groups = self.scene.spec().boundaries.clone();
+        let project = self.scene.spec().kernel.enforcement == Enforcement::Projection;
+        for (g, b) in groups.iter().enumerate() {
+            self.bc_group_row[g] = row as u32;
+            self.bc_group_lu[g] = lu_off;
+            let r0 = row;
+            let site_particle = &self.site_particle;
+            let bc_list = &mut self.bc_list;
+            self.scene.for_boundary_sites(b, |s| {
+                bc_list[row] = site_particle[s as usize];
+                row += 1;
+            });
+            let nb = row - r0;
+            let bw = self.plan.bc_band[g] as usize;
+            let wd = 2 * bw + 1;
+            self.bc_lu[lu_off..lu_off + nb * wd].fill(0.0);
+            ent = self.group_rows(g, b, nb, ent)?;
+            let lu = &mut self.bc_lu[lu_off..lu_off + nb * wd];
+            if !project && !band_factor(lu, nb, bw) {
+                return Err(BuildError::Boundary { group: g as u32 });
+            }
+            lu_off += nb * wd;
+        }
+        let ng = groups.len();
+        self.bc_group_row[ng] = row as u32;
+        self.bc_group_lu[ng] = lu_off;
+        self.bc_shared = self.boundaries_coupled();
+        // a part's ghost masses are partial sums until the host writes them (`masses_mut`)
+        if project && whole {
+            self.factor_projection()
+                .map_err(|g| BuildError::Boundary { group: g })?;
+            self.bc_factored = true;
+        }
+        Ok(())
+    }
+
+    /// The `nb` collocation rows of group `g` (boundary `b`), from entry `ent` on: each
+    /// row's entries `Φ_J(X_I)` with their particle codes (an in-group particle by its
+    /// position in the group's list, written into the group's band block too). Returns the
+    /// entry count after the group.
+    fn group_rows(
+        &mut self,
+        g: usize,
+        b: &Boundary,
+        nb: usize,
+        mut ent: usize,
+    ) -> Result<usize, BuildError> {
+        let r0 = self.bc_group_row[g] as usize;
+        let lu_off = self.bc_group_lu[g];
+        let bw = self.plan.bc_band[g] as usize;
+        let wd = 2 * bw + 1;
+        let lu = &mut self.bc_lu[lu_off..lu_off + nb * wd];
+        let cloud = Cloud {
+            scene: &self.scene,
+            site_particle: self.site_particle,
+            x0: self.x0,
+            particle_site: self.particle_site,
+            dim: self.dim,
+            basis: self.scene.spec().kernel.basis,
+        };
+        let mut phi = [0.0f64; MAX_WIDTH];
+        let mut ids = [0u32; MAX_WIDTH];
+        for r in 0..nb {
+            let pi = self.bc_list[r0 + r] as usize;
+            let x = cloud.scene.collocation_point(b, cloud.particle_site[pi]);
+            let m = cloud.neighbours(&x, &mut ids);
+            let mut gscratch = [0.0f64; MAX_WIDTH * 3];
+            cloud
+                .shape_functions(&x, &ids[..m], &mut phi, &mut gscratch)
+                .map_err(|_| BuildError::SingularMoment { at: x })?;
+            for j in 0..m {
+                let list = &self.bc_list[r0..r0 + nb];
+                let code = match list.iter().position(|&p| p == ids[j]) {
+                    Some(c) => {
+                        if c.abs_diff(r) > bw {
+                            return Err(BuildError::Boundary { group: g as u32 });
+                        }
+                        lu[r * wd + (c + bw - r)] = phi[j];
+                        c as u32 | IN_GROUP
+                    }
+                    None => ids[j],
+                };
+                self.bc_nbr[ent] = code;
+                self.bc_phi[ent] = phi[j];
+                ent += 1;
+            }
+            self.bc_row_off[r0 + r + 1] = ent as u32;
+        }
+        Ok(ent)
+    }
+
     /// Passes the boundary solve makes per step, at most: 1 when no two groups of one
     /// velocity component are coupled (see `Sim::boundaries_coupled`), else 4 Gauss-Seidel
     /// sweeps of the boundary-rows solve, or up to [`MAX_PROJECTION_SWEEPS`] of the projection

@@ -17,15 +17,12 @@
 //! cell finishes (the fused sums, [`Sim::fuse_for`]) or gathered from its own (point, slot)
 //! list, with the same bits.
 
-use crate::error::{BuildError, Quantity, StepError};
+use crate::error::{Quantity, StepError};
 use crate::event::{Event, CHUNK_EVENTS, EVENT_LOG};
-use crate::exec::{Executor, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
-use crate::linalg::band_factor;
-use crate::material::{Material, Phase, PointState};
-use crate::part::{self, Share, CELL, LOCAL};
+use crate::exec::{Executor, MAX_CHUNKS, MAX_GROUPS};
+use crate::material::Material;
 use crate::plan::Plan;
-use crate::rk::shape_functions;
-use crate::scene::{Enforcement, Scene, MAX_BOUNDARIES};
+use crate::scene::{Scene, MAX_BOUNDARIES};
 
 mod access;
 mod build;
@@ -37,9 +34,10 @@ mod forces;
 mod integrate;
 mod points;
 mod projection;
+mod setup;
 mod update;
 
-use chunks::{FuseGroup, GATHERED, HALO_CHUNKS, QP_CHUNKS};
+use chunks::{FuseGroup, GATHERED, QP_CHUNKS};
 use constraints::IN_GROUP;
 use forces::{scatter_point, Scatter};
 use integrate::advance;
@@ -137,6 +135,8 @@ pub struct Sim<'a> {
     pub(crate) bc_shared: bool,
     /// Whether the projection systems `C M⁻¹ Cᵀ` of the boundary groups are factored with the
     /// final masses ([`Enforcement::Projection`]; a split run's ghosts get theirs after set-up).
+    ///
+    /// [`Enforcement::Projection`]: crate::scene::Enforcement::Projection
     bc_factored: bool,
     pub(crate) qp_chunks: heapless::Vec<u32, { QP_CHUNKS + 1 }>,
     /// The chunks of `qp_chunks` with the part's own points, `[first, end)` (all of them in
@@ -173,326 +173,6 @@ pub struct Sim<'a> {
 }
 
 impl<'a> Sim<'a> {
-    fn setup(&mut self) -> Result<(), BuildError> {
-        let dim = self.dim;
-        let scene = &self.scene;
-        let basis = scene.spec().kernel.basis;
-        let sh: Share = self.plan.share;
-        let whole = !self.plan.has_maps();
-        let sites = scene.sites() as usize;
-        if !whole {
-            // gid and flags of every site (the scratch is free until the first band track)
-            let (gid, flags) = self.scratch.split_at_mut(sites);
-            part::mark(scene, &sh, gid, flags);
-        }
-        // Particles, numbered in site order (a part: its own and ghost particles, still in
-        // global order, so every gather below sees its entries in the single-process order).
-        let mut np = 0usize;
-        let mut below = 0u32; // kept particles before the own ones
-        for s in 0..scene.sites() {
-            let keep = whole || self.scratch[sites + s as usize] & LOCAL != 0;
-            match scene.particle_at(s).filter(|_| keep) {
-                Some(x) => {
-                    self.site_particle[s as usize] = np as u32;
-                    self.particle_site[np] = s;
-                    self.x0[3 * np..3 * np + 3].copy_from_slice(&x);
-                    if !whole {
-                        let g = self.scratch[s as usize];
-                        self.p_global[np] = g;
-                        if g < sh.particles.0 {
-                            below += 1;
-                        }
-                    }
-                    np += 1;
-                }
-                None => self.site_particle[s as usize] = u32::MAX,
-            }
-        }
-        self.own_p = (below, below + (sh.particles.1 - sh.particles.0));
-        self.mass.fill(0.0);
-        self.disp.fill(0.0);
-        self.vel.fill(0.0);
-        self.acc.fill(0.0);
-        // Gauss points, neighbour tables, shape-function gradients, lumped mass.
-        let rho = self.mat.density;
-        let mut qi = 0usize;
-        let mut off = 0usize;
-        self.qoff[0] = 0;
-        let mut phi = [0.0f64; MAX_WIDTH];
-        let mut ids = [0u32; MAX_WIDTH];
-        let mut err: Option<BuildError> = None;
-        let mut gq = 0u32; // global index of the next point
-        let mut q_below = 0u32; // kept points before the own ones
-        for s in 0..scene.sites() {
-            if !whole && self.scratch[sites + s as usize] & CELL == 0 {
-                scene.for_cell_gauss(s, |_, _| gq += 1);
-                continue;
-            }
-            let q_global = &mut *self.q_global;
-            scene.for_cell_gauss(s, |x, w| {
-                if !whole {
-                    q_global[qi] = gq;
-                    if gq < sh.qpoints.0 {
-                        q_below += 1;
-                    }
-                }
-                gq += 1;
-                if err.is_some() {
-                    return;
-                }
-                let mut m = 0usize;
-                scene.for_neighbours(&x, |site, _| {
-                    ids[m] = self.site_particle[site as usize];
-                    m += 1;
-                });
-                let x0 = &self.x0;
-                let psite = &self.particle_site;
-                let base = off;
-                let r = shape_functions(
-                    &x,
-                    dim,
-                    basis,
-                    scene.h_at(&x),
-                    m,
-                    |j| {
-                        let p = ids[j] as usize;
-                        (
-                            [x0[3 * p], x0[3 * p + 1], x0[3 * p + 2]],
-                            scene.dilation_of(psite[p]),
-                        )
-                    },
-                    &mut phi,
-                    &mut self.grad[base * dim..(base + m) * dim],
-                );
-                // (finite gradients: the force scatter relies on `g · 0 = ±0`)
-                if r.is_err()
-                    || !self.grad[base * dim..(base + m) * dim]
-                        .iter()
-                        .all(|g| g.is_finite())
-                {
-                    err = Some(BuildError::SingularMoment { at: x });
-                    return;
-                }
-                self.nbr[base..base + m].copy_from_slice(&ids[..m]);
-                for j in 0..m {
-                    self.mass[ids[j] as usize] += rho * w * phi[j];
-                }
-                // Own-cell volume of the site's particle (the fallback mass below), kept in
-                // the acceleration array until the masses are final.
-                let own = self.site_particle[s as usize];
-                if own != u32::MAX {
-                    self.acc[own as usize * dim] += w;
-                }
-                off += m;
-                self.qoff[qi + 1] = off as u32;
-                self.xq[3 * qi..3 * qi + 3].copy_from_slice(&x);
-                self.wq[qi] = w;
-                self.qp_cell[qi] = s;
-                self.phase[qi] = Phase::Intact as u32;
-                qi += 1;
-            });
-            if let Some(e) = err {
-                return Err(e);
-            }
-        }
-        self.own_q = (q_below, q_below + (sh.qpoints.1 - sh.qpoints.0));
-        // Row-sum masses can turn small or negative where the corrected shape functions
-        // are negative (a particle just across a cut from most of its support). There the
-        // particle gets its own cell's mass ρ V_cell instead; the count is reported. (A
-        // part's ghosts have partial sums here: their owners send the masses,
-        // [`Sim::masses_mut`].)
-        self.mass_fallbacks = 0;
-        for i in self.own_p.0 as usize..self.own_p.1 as usize {
-            let cell_mass = rho * self.acc[i * dim];
-            if !(self.mass[i] >= MASS_FLOOR * cell_mass) {
-                self.mass[i] = cell_mass;
-                self.mass_fallbacks += 1;
-            }
-            if !(self.mass[i] > 0.0 && self.mass[i].is_finite()) {
-                return Err(BuildError::Mass {
-                    particle: self.global_particle(i),
-                });
-            }
-        }
-        self.acc.fill(0.0);
-        // Gather lists: for each particle, its (point, slot) entries in point order.
-        self.p2q_off.fill(0);
-        for e in 0..off {
-            self.p2q_off[self.nbr[e] as usize + 1] += 1;
-        }
-        for i in 0..np {
-            self.p2q_off[i + 1] += self.p2q_off[i];
-        }
-        // Shift the starts up by one so p2q_off[i + 1] is particle i's write cursor; after
-        // the fill it equals the start of particle i + 1 again.
-        for i in (0..np).rev() {
-            self.p2q_off[i + 1] = self.p2q_off[i];
-        }
-        // now p2q_off[i+1] = start of particle i; used as the write cursor.
-        for qp in 0..qi {
-            for e in self.qoff[qp] as usize..self.qoff[qp + 1] as usize {
-                let p = self.nbr[e] as usize;
-                let c = self.p2q_off[p + 1] as usize;
-                if self.p2q.is_empty() {
-                    self.grad_p[c * dim..(c + 1) * dim]
-                        .copy_from_slice(&self.grad[e * dim..(e + 1) * dim]);
-                } else {
-                    self.p2q[c] = e as u32;
-                }
-                self.pair_q[c] = qp as u32;
-                self.p2q_off[p + 1] += 1;
-            }
-        }
-        self.p2q_off[0] = 0;
-        // State.
-        let st = PointState::initial(&self.mat);
-        self.tau.fill(0.0);
-        self.alpha.fill(0.0);
-        self.ebar.fill(0.0);
-        self.temp.fill(st.temp);
-        self.rate.fill(0.0);
-        self.work.fill(0.0);
-        self.dissip.fill(0.0);
-        self.pw.fill(0.0);
-        self.gflow.fill(f64::NAN);
-        self.dv.fill(f64::NAN);
-        // Boundary groups: rows Φ_J(X_I), and the banded LU of the in-group block (boundary
-        // rows) or of C M⁻¹ Cᵀ (projection, below).
-        let mut row = 0usize;
-        let mut ent = 0usize;
-        let mut lu_off = 0usize;
-        self.bc_row_off[0] = 0;
-        let groups = self.scene.spec().boundaries.clone();
-        let project = self.scene.spec().kernel.enforcement == Enforcement::Projection;
-        for (g, b) in groups.iter().enumerate() {
-            self.bc_group_row[g] = row as u32;
-            self.bc_group_lu[g] = lu_off;
-            let r0 = row;
-            let site_particle = &self.site_particle;
-            let bc_list = &mut self.bc_list;
-            self.scene.for_boundary_sites(b, |s| {
-                bc_list[row] = site_particle[s as usize];
-                row += 1;
-            });
-            let nb = row - r0;
-            let bw = self.plan.bc_band[g] as usize;
-            let wd = 2 * bw + 1;
-            let lu = &mut self.bc_lu[lu_off..lu_off + nb * wd];
-            lu.fill(0.0);
-            for r in 0..nb {
-                let pi = self.bc_list[r0 + r] as usize;
-                let x = self.scene.collocation_point(b, self.particle_site[pi]);
-                let mut m = 0usize;
-                self.scene.for_neighbours(&x, |site, _| {
-                    ids[m] = self.site_particle[site as usize];
-                    m += 1;
-                });
-                let x0 = &self.x0;
-                let psite = &self.particle_site;
-                let scene = &self.scene;
-                let mut gscratch = [0.0f64; MAX_WIDTH * 3];
-                shape_functions(
-                    &x,
-                    dim,
-                    basis,
-                    scene.h_at(&x),
-                    m,
-                    |j| {
-                        let p = ids[j] as usize;
-                        (
-                            [x0[3 * p], x0[3 * p + 1], x0[3 * p + 2]],
-                            scene.dilation_of(psite[p]),
-                        )
-                    },
-                    &mut phi,
-                    &mut gscratch,
-                )
-                .map_err(|_| BuildError::SingularMoment { at: x })?;
-                for j in 0..m {
-                    let list = &self.bc_list[r0..r0 + nb];
-                    let code = match list.iter().position(|&p| p == ids[j]) {
-                        Some(c) => {
-                            if c.abs_diff(r) > bw {
-                                return Err(BuildError::Boundary { group: g as u32 });
-                            }
-                            lu[r * wd + (c + bw - r)] = phi[j];
-                            c as u32 | IN_GROUP
-                        }
-                        None => ids[j],
-                    };
-                    self.bc_nbr[ent] = code;
-                    self.bc_phi[ent] = phi[j];
-                    ent += 1;
-                }
-                self.bc_row_off[r0 + r + 1] = ent as u32;
-            }
-            if !project && !band_factor(lu, nb, bw) {
-                return Err(BuildError::Boundary { group: g as u32 });
-            }
-            lu_off += nb * wd;
-        }
-        let ng = groups.len();
-        self.bc_group_row[ng] = row as u32;
-        self.bc_group_lu[ng] = lu_off;
-        self.bc_shared = self.boundaries_coupled();
-        // a part's ghost masses are partial sums until the host writes them (`masses_mut`)
-        if project && whole {
-            self.factor_projection()
-                .map_err(|g| BuildError::Boundary { group: g })?;
-            self.bc_factored = true;
-        }
-        // Executor chunks: Gauss-point chunks end on a cell boundary (cell erosion stays in a
-        // chunk). The own points and particles get up to MAX_CHUNKS chunks each (all of them
-        // in a single-process run), a part's halo points before and after its own ones up to
-        // HALO_CHUNKS each. (Results do not depend on the chunking: sums over chunks are per
-        // ownership block, see `energy_parts`.)
-        let qc = &self.qp_cell;
-        let cell_start = |mut e: usize| {
-            while e < qi && e > 0 && qc[e] == qc[e - 1] {
-                e += 1;
-            }
-            e
-        };
-        let (lq0, lq1) = (self.own_q.0 as usize, self.own_q.1 as usize);
-        let mut qv: heapless::Vec<u32, { QP_CHUNKS + 1 }> = heapless::Vec::new();
-        let _ = qv.push(0);
-        // halo before, own, halo after; `ends[k]` is the chunk count after run k
-        let mut ends = [0u32; 3];
-        let runs = [
-            (0, lq0, HALO_CHUNKS),
-            (lq0, lq1, MAX_CHUNKS),
-            (lq1, qi, HALO_CHUNKS),
-        ];
-        for (k, (a, b, most)) in runs.into_iter().enumerate() {
-            part::chunk_ends(
-                b - a,
-                QP_CHUNK,
-                most,
-                |e| cell_start(e + a) - a,
-                |e| {
-                    let _ = qv.push((e + a) as u32);
-                },
-            );
-            ends[k] = qv.len() as u32 - 1;
-        }
-        self.qp_chunks = qv;
-        self.qp_own_chunks = (ends[0], ends[1]);
-        let mut pv: heapless::Vec<u32, { MAX_CHUNKS + 1 }> = heapless::Vec::new();
-        let lp0 = self.own_p.0;
-        let _ = pv.push(lp0);
-        part::chunk_ends(
-            (self.own_p.1 - lp0) as usize,
-            PARTICLE_CHUNK,
-            MAX_CHUNKS,
-            |e| e,
-            |e| {
-                let _ = pv.push(lp0 + e as u32);
-            },
-        );
-        self.p_chunks = pv;
-        Ok(())
-    }
-
     /// Advance one step with the serial executor.
     pub fn step(&mut self) -> Result<(), StepError> {
         self.step_with(&crate::exec::Serial)
