@@ -93,7 +93,9 @@ impl Sim<'_> {
     /// Mutable lumped masses: a distributed host writes its ghosts' from their owners once
     /// after set-up (their local sums miss the points only the owner has). This drops the
     /// factored projection systems; the next step factors them again, and fails with
-    /// [`Quantity::Boundary`](crate::error::Quantity::Boundary) if they are not positive definite with the new masses.
+    /// [`Quantity::Boundary`] if they are not positive definite with the new masses.
+    ///
+    /// [`Quantity::Boundary`]: crate::error::Quantity::Boundary
     pub fn masses_mut(&mut self) -> &mut [f64] {
         self.bc_factored = false;
         self.mass
@@ -128,8 +130,10 @@ impl Sim<'_> {
     pub fn velocities_mut(&mut self) -> &mut [f64] {
         self.vel
     }
-    /// Particles whose row-sum mass fell below [`MASS_FLOOR`](crate::sim::MASS_FLOOR) of their cell mass and were
+    /// Particles whose row-sum mass fell below [`MASS_FLOOR`] of their cell mass and were
     /// given the cell mass instead.
+    ///
+    /// [`MASS_FLOOR`]: crate::sim::MASS_FLOOR
     pub fn mass_fallbacks(&self) -> u32 {
         self.mass_fallbacks
     }

@@ -1,7 +1,8 @@
 //! Building a solver: the capacity checks, the arrays carved out of the caller's two arenas
 //! in the order [`Plan`] counts them, and then the set-up (`setup.rs`).
 
-use super::{PathCounts, Sim, ENERGY_TOL, IN_GROUP, MAX_WIDTH, T_LIMIT};
+use super::constraints::IN_GROUP;
+use super::{PathCounts, Sim, ENERGY_TOL, MAX_WIDTH, T_LIMIT};
 use crate::arena::Carver;
 use crate::error::{BuildError, Storage};
 use crate::plan::Plan;

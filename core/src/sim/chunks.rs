@@ -3,9 +3,11 @@
 //! particles get their forces summed as the points finish (see [`crate::balance`] for where
 //! the group borders go).
 
-use super::{QpChunk, Scatter, Sim};
+use super::forces::Scatter;
+use super::points::{qp_stage_with, QpChunk, QpCtx};
+use super::Sim;
 use crate::balance::{cost_borders, largest_share, REBALANCE_EVERY};
-use crate::exec::{GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
+use crate::exec::{Executor, GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
 use crate::part;
 
 /// Most chunks the halo points before (and after) a part's own points are split into.
@@ -17,9 +19,9 @@ pub(super) const QP_CHUNKS: usize = MAX_CHUNKS + 2 * HALO_CHUNKS;
 pub(super) const GATHERED: u32 = u32::MAX;
 
 /// A fusion group: consecutive point chunks, run in order, and where they add forces.
-pub(super) struct FuseGroup<'c, 's> {
-    pub(super) chunks: &'c mut [QpChunk<'s>],
-    pub(super) to: Scatter<'c>,
+struct FuseGroup<'c, 's> {
+    chunks: &'c mut [QpChunk<'s>],
+    to: Scatter<'c>,
 }
 
 impl Sim<'_> {
@@ -187,4 +189,48 @@ impl Sim<'_> {
         let gathered = self.f_slot.iter().filter(|&&s| s == GATHERED).count();
         (g, gathered)
     }
+}
+
+/// Run the point chunks in the fusion groups `fuse_chunk` on `exec`, each group's chunks in
+/// point order, each group adding the forces of the particles it owns to its slots
+/// (`fuse_base`) of `fsum`.
+///
+/// A single-process step adds each point's forces to its particles right after the point's
+/// cell is done, while its gradients are still in cache. A group adds only to the
+/// particles whose points are all its own: each of those then gets its terms in the order
+/// the gather would (see `scatter_point`), and no two groups write the same slot. The other
+/// particles, and every particle of a part, are gathered.
+pub(super) fn run_fused<E: Executor>(
+    exec: &E,
+    ctx: &QpCtx<'_>,
+    chunks: &mut [QpChunk<'_>],
+    fsum: &mut [f64],
+    slot: &[u32],
+    fuse_chunk: &[u32],
+    fuse_base: &[u32],
+) {
+    let dim = ctx.dim;
+    let mut groups: heapless::Vec<FuseGroup<'_, '_>, MAX_GROUPS> = heapless::Vec::new();
+    let mut rest = chunks;
+    let mut fs = fsum;
+    for k in 0..fuse_chunk.len() - 1 {
+        let nc = (fuse_chunk[k + 1] - fuse_chunk[k]) as usize;
+        let base = fuse_base[k];
+        let ns = (fuse_base[k + 1] - base) as usize;
+        let (c, cr) = core::mem::take(&mut rest).split_at_mut(nc);
+        rest = cr;
+        let (f, fr) = core::mem::take(&mut fs).split_at_mut(dim * ns);
+        fs = fr;
+        let _ = groups.push(FuseGroup {
+            chunks: c,
+            to: Scatter { slot, base, fs: f },
+        });
+    }
+    let f: &(dyn Fn(&mut FuseGroup<'_, '_>) + Sync) = &|g| {
+        g.to.fs.fill(0.0);
+        for c in g.chunks.iter_mut() {
+            qp_stage_with(ctx, c, Some(&mut g.to));
+        }
+    };
+    exec.for_each(&mut groups, f);
 }

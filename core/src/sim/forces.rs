@@ -4,7 +4,10 @@
 //! gathered here from the particle's own (point, slot) list ([`force_particle`]); both add the
 //! same terms in the same order, so they give the same bits.
 
-use super::{QpChunk, QpCtx, Sim, GATHERED};
+use super::chunks::GATHERED;
+use super::points::{QpChunk, QpCtx};
+use super::Sim;
+use crate::error::{Quantity, StepError};
 use crate::exec::{Executor, MAX_CHUNKS};
 
 /// Where a fusion group adds its forces: particle `p` has slot `slot[p]`, and the group
@@ -154,10 +157,29 @@ fn force_stage(ctx: &ForceCtx<'_>, c: &mut ForceChunk<'_>) {
 }
 
 impl Sim<'_> {
+    /// The force stage and its check: the error of the first particle whose acceleration is
+    /// not finite.
+    pub(super) fn forces<E: Executor>(&mut self, exec: &E) -> Option<StepError> {
+        let bad = self.run_forces(exec);
+        bad.map(|(p, v)| {
+            let at = [
+                self.x0[3 * p as usize],
+                self.x0[3 * p as usize + 1],
+                self.x0[3 * p as usize + 2],
+            ];
+            self.fail(
+                Quantity::Acceleration,
+                self.global_particle(p as usize),
+                at,
+                v,
+            )
+        })
+    }
+
     /// The force stage over the particle chunks on `exec`: each particle's force is read
     /// from its fused sum (`f_slot`) or gathered; returns the first particle whose
     /// acceleration is not finite.
-    pub(super) fn forces<E: Executor>(&mut self, exec: &E) -> Option<(u32, f64)> {
+    fn run_forces<E: Executor>(&mut self, exec: &E) -> Option<(u32, f64)> {
         let dim = self.dim;
         let fctx = ForceCtx {
             dim,

@@ -1,7 +1,43 @@
 //! The central-difference update of the particle arrays: the kick `v += Δt a` and the drift
 //! `u += Δt v`, each word updated alone, in blocks run on the executor.
 
+use super::Sim;
+use crate::error::{Quantity, StepError};
 use crate::exec::{Executor, MAX_CHUNKS, PARTICLE_CHUNK};
+
+impl Sim<'_> {
+    /// The kick `v^{n+½} = v^{n−½} + Δt a^n`, the velocity constraints at `t^{n+½}`, and the
+    /// velocity check: the first error of the constraints or the first velocity component
+    /// over the limit (half the dilatational wave speed).
+    pub(super) fn kick<E: Executor>(&mut self, exec: &E) -> Option<StepError> {
+        let dt = self.dt;
+        let dim = self.dim;
+        advance(exec, dim, self.vel, self.acc, dt, &mut []);
+        let mut bad_v = self.apply_boundaries(self.time + 0.5 * dt, dt).err();
+        for i in 0..self.vel.len() {
+            if bad_v.is_some() {
+                break;
+            }
+            let v = self.vel[i];
+            if !(libm::fabs(v) <= self.v_limit) {
+                let p = i / dim;
+                bad_v = Some(self.fail(
+                    Quantity::Velocity,
+                    self.global_particle(p),
+                    [self.x0[3 * p], self.x0[3 * p + 1], self.x0[3 * p + 2]],
+                    v,
+                ));
+                break;
+            }
+        }
+        bad_v
+    }
+
+    /// The drift `d^{n+1} = d^n + Δt v^{n+½}`, marking the particles at rest (`still`).
+    pub(super) fn drift<E: Executor>(&mut self, exec: &E) {
+        advance(exec, self.dim, self.disp, self.vel, self.dt, self.still);
+    }
+}
 
 /// One block of [`advance`] (`still` empty for the kick).
 struct Advance<'a> {
@@ -18,14 +54,7 @@ struct Advance<'a> {
 /// worker a contiguous run of blocks (the host's team) updates the particles its points read
 /// next, in its own core's cache. Each word is updated alone: the bits do not depend on the
 /// blocks.
-pub(super) fn advance<E: Executor>(
-    exec: &E,
-    dim: usize,
-    y: &mut [f64],
-    x: &[f64],
-    a: f64,
-    still: &mut [u32],
-) {
+fn advance<E: Executor>(exec: &E, dim: usize, y: &mut [f64], x: &[f64], a: f64, still: &mut [u32]) {
     let flags = !still.is_empty();
     let mut n = y.len().min(x.len()) / dim;
     if flags {

@@ -2,11 +2,14 @@
 //! the paper's cell erosion (a cleaved point erodes its whole background cell), and what the
 //! chunks report (material paths, events, the first error).
 
+use super::chunks::{run_fused, QP_CHUNKS};
+use super::forces::{scatter_point, Scatter};
 use super::update::{load, qp_update, store};
-use super::{scatter_point, Scatter, Sim};
+use super::Sim;
 use crate::balance::{COST_FLOW, COST_POINT, COST_QUIESCENT, COST_SUBSTEP, COST_UPDATE};
-use crate::error::Quantity;
+use crate::error::{Quantity, StepError};
 use crate::event::{Event, CHUNK_EVENTS};
+use crate::exec::Executor;
 use crate::material::{self, Material, Phase, Transition};
 use crate::scene::Scene;
 
@@ -57,7 +60,8 @@ impl PathCounts {
 pub(super) struct QpCtx<'s> {
     pub(super) dim: usize,
     pub(super) dt: f64,
-    /// Temperature above which the state is reported as non-physical (see [`T_LIMIT`](super::T_LIMIT)).
+    /// Temperature above which the state is reported as non-physical (see
+    /// [`T_LIMIT`](super::T_LIMIT)).
     pub(super) t_limit: f64,
     /// Skip quiescent points (see `update::quiescent`).
     pub(super) skip: bool,
@@ -159,7 +163,231 @@ pub(super) fn qp_stage_with(
     }
 }
 
+/// The point arrays not yet handed to a chunk (see [`PointArrays::take`]).
+struct PointArrays<'s> {
+    tau: &'s mut [f64],
+    alpha: &'s mut [f64],
+    ebar: &'s mut [f64],
+    temp: &'s mut [f64],
+    rate: &'s mut [f64],
+    work: &'s mut [f64],
+    dissip: &'s mut [f64],
+    pw: &'s mut [f64],
+    phase: &'s mut [u32],
+    gflow: &'s mut [f64],
+    /// Whether the points have back stresses (`alpha` is empty without).
+    has_alpha: bool,
+    dim: usize,
+}
+
+impl<'s> PointArrays<'s> {
+    /// The chunk of the next `m` points, the first of them point `start`.
+    fn take(&mut self, start: usize, m: usize) -> QpChunk<'s> {
+        let dim = self.dim;
+        let (a, b) = core::mem::take(&mut self.tau).split_at_mut(6 * m);
+        self.tau = b;
+        let (al, alr) =
+            core::mem::take(&mut self.alpha).split_at_mut(if self.has_alpha { 6 * m } else { 0 });
+        self.alpha = alr;
+        let (eb, ebr) = core::mem::take(&mut self.ebar).split_at_mut(m);
+        self.ebar = ebr;
+        let (tp, tpr) = core::mem::take(&mut self.temp).split_at_mut(m);
+        self.temp = tpr;
+        let (rt, rtr) = core::mem::take(&mut self.rate).split_at_mut(m);
+        self.rate = rtr;
+        let (wk, wkr) = core::mem::take(&mut self.work).split_at_mut(m);
+        self.work = wkr;
+        let (ds, dsr) = core::mem::take(&mut self.dissip).split_at_mut(m);
+        self.dissip = dsr;
+        let (p, pr) = core::mem::take(&mut self.pw).split_at_mut(dim * dim * m);
+        self.pw = pr;
+        let (ph, phr) = core::mem::take(&mut self.phase).split_at_mut(m);
+        self.phase = phr;
+        let (gf, gfr) = core::mem::take(&mut self.gflow).split_at_mut(m);
+        self.gflow = gfr;
+        QpChunk {
+            start,
+            tau: a,
+            alpha: al,
+            ebar: eb,
+            temp: tp,
+            rate: rt,
+            work: wk,
+            dissip: ds,
+            pw: p,
+            phase: ph,
+            gflow: gf,
+            events: heapless::Vec::new(),
+            dropped: 0,
+            error: None,
+            paths: PathCounts::default(),
+            fluid_ratio: 0.0,
+        }
+    }
+}
+
+/// What the point chunks reported ([`reduce`]).
+struct PointReport {
+    /// Summed over the own chunks.
+    paths: PathCounts,
+    /// The largest of the own chunks'.
+    fluid_ratio: f64,
+    /// The error at the lowest point: `(quantity, local point, value)`.
+    first_err: Option<(Quantity, u32, f64)>,
+    /// The own chunks' events in chunk order, with global point indices.
+    events: heapless::Vec<Event, { CHUNK_EVENTS * 4 }>,
+    dropped: u64,
+}
+
+/// Sum up the chunks' reports, the own chunks `own` (`[first, end)`) only but for the error,
+/// and put each chunk's [`PathCounts::cost`] into `cost`.
+fn reduce(
+    chunks: &[QpChunk<'_>],
+    own: (u32, u32),
+    q_global: &[u32],
+    cost: &mut heapless::Vec<u32, QP_CHUNKS>,
+) -> PointReport {
+    let mut r = PointReport {
+        paths: PathCounts::default(),
+        fluid_ratio: 0.0f64,
+        first_err: None,
+        events: heapless::Vec::new(),
+        dropped: 0u64,
+    };
+    let (own0, own1) = (own.0 as usize, own.1 as usize);
+    cost.clear();
+    for (k, c) in chunks.iter().enumerate() {
+        let _ = cost.push(u32::try_from(c.paths.cost()).unwrap_or(u32::MAX));
+        // the error at the lowest point (the first in chunk order; halo chunks too, whose
+        // errors their owners see as well)
+        if let Some(e) = c.error {
+            if r.first_err.is_none_or(|f| e.1 < f.1) {
+                r.first_err = Some(e);
+            }
+        }
+        if k < own0 || k >= own1 {
+            continue;
+        }
+        r.paths.elastic += c.paths.elastic;
+        r.paths.viscoplastic += c.paths.viscoplastic;
+        r.paths.fluid += c.paths.fluid;
+        r.paths.eroded += c.paths.eroded;
+        r.paths.quiescent += c.paths.quiescent;
+        r.paths.fluid_capped += c.paths.fluid_capped;
+        r.paths.substeps += c.paths.substeps;
+        r.paths.flows += c.paths.flows;
+        if c.fluid_ratio > r.fluid_ratio {
+            r.fluid_ratio = c.fluid_ratio;
+        }
+        r.dropped += c.dropped as u64;
+        for e in c.events.iter() {
+            let mut e = *e;
+            if !q_global.is_empty() {
+                e.point = q_global[e.point as usize];
+            }
+            if r.events.push(e).is_err() {
+                r.dropped += 1;
+            }
+        }
+    }
+    r
+}
+
 impl Sim<'_> {
+    /// The point stage of the step to `t_new` on `exec`: the chunks run in the fusion groups
+    /// ([`Sim::fuse_for`]) when the solver sums forces as the points finish, else alone (a
+    /// part of a split run). Returns the error at the lowest point, if any.
+    pub(super) fn point_stage<E: Executor>(&mut self, exec: &E, t_new: f64) -> Option<StepError> {
+        self.fuse_for(exec.workers());
+        let dim = self.dim;
+        let dt = self.dt;
+        let ctx = QpCtx {
+            dim,
+            dt,
+            t_limit: self.t_limit,
+            skip: self.skip_quiescent,
+            time: t_new,
+            mat: &self.mat,
+            grad: self.grad,
+            nbr: self.nbr,
+            qoff: self.qoff,
+            wq: self.wq,
+            xq: self.xq,
+            qp_cell: self.qp_cell,
+            scene: &self.scene,
+            disp: self.disp,
+            vel: self.vel,
+            still: self.still,
+            bulk: self.mat.density
+                * self.scene.spec().bulk_viscosity
+                * self.mat.dilatational_speed(),
+        };
+        let has_alpha = !self.alpha.is_empty();
+        let mut rest = PointArrays {
+            tau: &mut *self.tau,
+            alpha: &mut *self.alpha,
+            ebar: &mut *self.ebar,
+            temp: &mut *self.temp,
+            rate: &mut *self.rate,
+            work: &mut *self.work,
+            dissip: &mut *self.dissip,
+            pw: &mut *self.pw,
+            phase: &mut *self.phase,
+            gflow: &mut *self.gflow,
+            has_alpha,
+            dim,
+        };
+        let mut chunks: heapless::Vec<QpChunk<'_>, QP_CHUNKS> = heapless::Vec::new();
+        for w in self.qp_chunks.windows(2) {
+            let (s, e) = (w[0] as usize, w[1] as usize);
+            let _ = chunks.push(rest.take(s, e - s));
+        }
+        let fused = !self.f_slot.is_empty();
+        if fused {
+            run_fused(
+                exec,
+                &ctx,
+                &mut chunks,
+                &mut *self.fsum,
+                &*self.f_slot,
+                &self.fuse_chunk,
+                &self.fuse_base,
+            );
+        } else {
+            let f: &(dyn Fn(&mut QpChunk<'_>) + Sync) = &|c| qp_stage(&ctx, c);
+            exec.for_each(&mut chunks, f);
+        }
+        let report = reduce(
+            &chunks,
+            self.qp_own_chunks,
+            self.q_global,
+            &mut self.chunk_cost,
+        );
+        drop(chunks);
+        self.record(report)
+    }
+
+    /// Keep what the point chunks reported and turn their error into the step's.
+    fn record(&mut self, r: PointReport) -> Option<StepError> {
+        self.paths = r.paths;
+        self.fluid_ratio = r.fluid_ratio;
+        let mut dropped = r.dropped;
+        for e in r.events {
+            if self.events.push_back(e).is_err() {
+                dropped += 1;
+            }
+        }
+        self.events_dropped += dropped;
+        r.first_err.map(|(qty, q, v)| {
+            let at = [
+                self.xq[3 * q as usize],
+                self.xq[3 * q as usize + 1],
+                self.xq[3 * q as usize + 2],
+            ];
+            self.fail(qty, self.global_qpoint(q as usize), at, v)
+        })
+    }
+
     /// Switch the quiescent-point skip (on by default; the results are the same bits either
     /// way, only the work differs — for benchmarks and the determinism test).
     pub fn set_quiescent_skip(&mut self, on: bool) {
