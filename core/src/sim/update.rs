@@ -7,7 +7,7 @@ use super::points::{QpChunk, QpCtx};
 use super::Sim;
 use crate::error::Quantity;
 use crate::event::{Event, EventKind};
-use crate::linalg::{inverse, sym_dot, M3};
+use crate::linalg::{inverse, sym_dot, Sym, M3};
 use crate::material::{self, Path, Phase, PointState, Transition};
 
 /// A Gauss point hotter than this (K) stops the step with [`Quantity::Temperature`]: the
@@ -103,10 +103,18 @@ fn quiescent(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize) -> bool {
         .all(|&p| ctx.still[p as usize] != 0)
 }
 
+/// `F⁻¹` and `J = det F` at the end of the step, and the rate of deformation `D` and spin
+/// `W` of the mid-step velocity gradient `L = Ḟ (F^{n+½})⁻¹` (eqs. 41-43).
+struct Kinematics {
+    finv: M3,
+    jac: f64,
+    d: Sym,
+    w: M3,
+}
+
 /// Update one Gauss point (local index `l` in the chunk).
 pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transition> {
     let q = c.start + l;
-    let dim = ctx.dim;
     if c.phase[l] == Phase::Cleaved as u32 {
         c.paths.eroded += 1;
         return None;
@@ -115,7 +123,42 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
         c.paths.quiescent += 1;
         return None;
     }
-    let (f, fd) = if dim == 2 {
+    let k = kinematics(ctx, c, q)?;
+    let dt = ctx.dt;
+    let d = k.d;
+    let mut s = load(c, l);
+    let tau_old = s.tau;
+    let t_old = s.temp;
+    let tr = material_update(ctx, c, l, &k, &mut s);
+    let wq = ctx.wq[q];
+    let mut tmid = [0.0; 6];
+    for i in 0..6 {
+        tmid[i] = 0.5 * (tau_old[i] + s.tau[i]);
+    }
+    c.work[l] += wq * dt * sym_dot(&tmid, &d);
+    if ctx.mat.taylor_quinney > 0.0 && s.temp != t_old && s.phase != Phase::Cleaved {
+        c.dissip[l] += wq * (s.temp - t_old) * ctx.mat.density * ctx.mat.specific_heat
+            / ctx.mat.taylor_quinney;
+    }
+    let tsum = s.tau[0] + s.tau[1] + s.tau[2] + s.tau[3] + s.tau[4] + s.tau[5] + s.temp + s.ebar;
+    if !tsum.is_finite() {
+        c.error = Some((Quantity::Stress, q as u32, tsum));
+        return None;
+    }
+    if !(s.temp <= ctx.t_limit) {
+        c.error = Some((Quantity::Temperature, q as u32, s.temp));
+        return None;
+    }
+    store(c, l, &s);
+    nominal_stress(ctx, c, l, &s, &k);
+    log_event(ctx, c, q, tr)
+}
+
+/// The kinematics of point `q` from the current displacements and velocities: `None`, with
+/// the chunk's error set, if `F` or `F^{n+½}` is singular.
+#[inline(always)]
+fn kinematics(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, q: usize) -> Option<Kinematics> {
+    let (f, fd) = if ctx.dim == 2 {
         gather_f::<2>(ctx, q)
     } else {
         gather_f::<3>(ctx, q)
@@ -137,13 +180,27 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
     };
     let l_ = crate::linalg::mul(&fd, &fmid_inv);
     let (d, w) = crate::linalg::split_velocity_gradient(&l_);
-    let mut s = load(c, l);
-    let tau_old = s.tau;
-    let t_old = s.temp;
+    Some(Kinematics { finv, jac, d, w })
+}
+
+/// The material update of point `l` into `s`: the band fluid's viscous update (its viscosity
+/// capped at the stable step ratio) or the solid's rate-tangent update, counted by path.
+#[inline(always)]
+fn material_update(
+    ctx: &QpCtx<'_>,
+    c: &mut QpChunk<'_>,
+    l: usize,
+    k: &Kinematics,
+    s: &mut PointState,
+) -> Transition {
+    let q = c.start + l;
+    let dim = ctx.dim;
+    let dt = ctx.dt;
+    let (finv, jac, d, w) = (&k.finv, k.jac, &k.d, &k.w);
     let (path, tr) = if s.phase == Phase::Band {
         let h = ctx.scene.blocks()[ctx.scene.locate(ctx.qp_cell[q]).0].h;
         // F⁻¹ at the end of the step: the one the nominal stress below uses
-        let r = material::fluid_step_ratio(ctx.mat, &finv, &h, dt, dim);
+        let r = material::fluid_step_ratio(ctx.mat, finv, &h, dt, dim);
         if r > c.fluid_ratio {
             c.fluid_ratio = r;
         }
@@ -151,11 +208,11 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
         if capped {
             c.paths.fluid_capped += 1;
         }
-        material::update_fluid(ctx.mat, mu, &mut s, &d, jac, dt);
+        material::update_fluid(ctx.mat, mu, s, d, jac, dt);
         (Path::Fluid, Transition::None)
     } else {
         let (p, t, effort) =
-            material::update_cached(ctx.mat, &mut s, &d, &w, jac, dt, dim, &mut c.gflow[l]);
+            material::update_cached(ctx.mat, s, d, w, jac, dt, dim, &mut c.gflow[l]);
         c.paths.substeps += effort.substeps as u64;
         c.paths.flows += effort.flows as u64;
         (p, t)
@@ -166,29 +223,19 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
         Path::Fluid => c.paths.fluid += 1,
         Path::Eroded => c.paths.eroded += 1,
     }
+    tr
+}
+
+/// Nominal stress times weight of point `l`: `Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i]`, τ with
+/// the bulk viscosity's `τ_q = ρ₀ b₁ ℓ c_d (tr D) 1` under compression (not stored; its work
+/// is internal work, all of it dissipated).
+#[inline(always)]
+fn nominal_stress(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize, s: &PointState, k: &Kinematics) {
+    let q = c.start + l;
+    let dim = ctx.dim;
+    let dt = ctx.dt;
     let wq = ctx.wq[q];
-    let mut tmid = [0.0; 6];
-    for i in 0..6 {
-        tmid[i] = 0.5 * (tau_old[i] + s.tau[i]);
-    }
-    c.work[l] += wq * dt * sym_dot(&tmid, &d);
-    if ctx.mat.taylor_quinney > 0.0 && s.temp != t_old && s.phase != Phase::Cleaved {
-        c.dissip[l] += wq * (s.temp - t_old) * ctx.mat.density * ctx.mat.specific_heat
-            / ctx.mat.taylor_quinney;
-    }
-    let tsum = s.tau[0] + s.tau[1] + s.tau[2] + s.tau[3] + s.tau[4] + s.tau[5] + s.temp + s.ebar;
-    if !tsum.is_finite() {
-        c.error = Some((Quantity::Stress, q as u32, tsum));
-        return None;
-    }
-    if !(s.temp <= ctx.t_limit) {
-        c.error = Some((Quantity::Temperature, q as u32, s.temp));
-        return None;
-    }
-    store(c, l, &s);
-    // Nominal stress times weight: Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i], τ with the bulk
-    // viscosity's τ_q = ρ₀ b₁ ℓ c_d (tr D) 1 under compression (not stored; its work is
-    // internal work, all of it dissipated)
+    let (finv, d) = (&k.finv, &k.d);
     let mut tm = crate::linalg::sym_to_m3(&s.tau);
     if ctx.bulk > 0.0 {
         let trd = d[0] + d[1] + d[2];
@@ -218,6 +265,11 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
             pw[j * dim + i] = wq * acc;
         }
     }
+}
+
+/// Log the event of point `q`'s transition `tr`, if any.
+#[inline(always)]
+fn log_event(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, q: usize, tr: Transition) -> Option<Transition> {
     let kind = match tr {
         Transition::None => return Some(tr),
         Transition::BandOnset => EventKind::BandOnset,
