@@ -183,7 +183,7 @@ impl Sim<'_> {
     }
 
     /// The number of fusion groups of the last step and how many particles their borders
-    /// leave to the gather (see [`Sim::fuse_for`]).
+    /// leave to the gather (see `Sim::fuse_for`).
     pub fn fusion(&self) -> (usize, usize) {
         let g = self.fuse_chunk.len().saturating_sub(1);
         let gathered = self.f_slot.iter().filter(|&&s| s == GATHERED).count();

@@ -12,10 +12,40 @@
 //! f_I = Σ_q w_q ∇_X Φ_I(X_q) · P_q,  a_I^{n+1} = −f_I / M_I                    (eq. 13)
 //! ```
 //!
-//! with the row-sum lumped mass `M_I = Σ_q ρ₀ w_q Φ_I(X_q)` (eq. 11). Each particle's internal
-//! force sums its points' terms in increasing point index: added by the point stage as each
-//! cell finishes (the fused sums, [`Sim::fuse_for`]) or gathered from its own (point, slot)
-//! list, with the same bits.
+//! with the row-sum lumped mass `M_I = Σ_q ρ₀ w_q Φ_I(X_q)` (eq. 11).
+//!
+//! # Set-up
+//!
+//! [`Sim::new`] builds, once, in the reference configuration:
+//!
+//! 1. the arrays, carved out of the caller's two arenas after the capacity checks
+//!    (`build.rs`);
+//! 2. the particles in site order, the Gauss points with their neighbour tables and
+//!    shape-function gradients, the lumped masses with their floor ([`MASS_FLOOR`]), the force
+//!    gather's (point, slot) lists and the initial state (`setup.rs`);
+//! 3. the boundary groups' collocation rows `Φ_J(X_I)` and their banded factors
+//!    (`constraints.rs`, `projection.rs`);
+//! 4. the executor chunks of points and particles (`chunks.rs`).
+//!
+//! # One step
+//!
+//! [`Sim::step_agreed`] (`step.rs`) runs, in this order:
+//!
+//! 1. the kick `v += Δt a`, the velocity constraints at `t^{n+½}` (`constraints.rs`, or the
+//!    projection in `projection.rs`) and the velocity check (`integrate.rs`);
+//! 2. the drift `d += Δt v`, marking the particles at rest (`integrate.rs`);
+//! 3. the point stage (`points.rs`; one point in `update.rs`): kinematics, the material update
+//!    or a skip (eroded, quiescent), the erosion of a cleaved point's cell, the nominal
+//!    stress, the events. Its chunks run in fusion groups (`chunks.rs`), each adding the
+//!    forces of the particles whose points are all its own as each cell finishes;
+//! 4. the force stage (`forces.rs`): the other particles' forces gathered, `a = −f / M`;
+//! 5. the time advanced and, when due, the energy balance checked (`energy.rs`).
+//!
+//! Stages 1, 3 and 4 can fail; the parts of a split run agree on the error after each. Each
+//! particle's internal force sums its points' terms in increasing point index, whether the
+//! point stage adds them or the force stage gathers them, so both give the same bits.
+//!
+//! The state is read through `access.rs`; `digest.rs` hashes it for the determinism tests.
 
 use crate::event::{Event, EVENT_LOG};
 use crate::exec::{MAX_CHUNKS, MAX_GROUPS};
