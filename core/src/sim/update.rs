@@ -113,6 +113,7 @@ struct Kinematics {
 }
 
 /// Update one Gauss point (local index `l` in the chunk).
+#[inline]
 pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Option<Transition> {
     let q = c.start + l;
     if c.phase[l] == Phase::Cleaved as u32 {
@@ -150,7 +151,7 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
         return None;
     }
     store(c, l, &s);
-    nominal_stress(ctx, c, l, &s, &k);
+    nominal_stress(ctx, c, l, wq, &s, &k);
     log_event(ctx, c, q, tr)
 }
 
@@ -226,15 +227,21 @@ fn material_update(
     tr
 }
 
-/// Nominal stress times weight of point `l`: `Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i]`, τ with
+/// Nominal stress times weight `wq` of point `l`: `Pw[j][i] = w Σ_k F⁻¹[j][k] τ[k][i]`, τ with
 /// the bulk viscosity's `τ_q = ρ₀ b₁ ℓ c_d (tr D) 1` under compression (not stored; its work
 /// is internal work, all of it dissipated).
 #[inline(always)]
-fn nominal_stress(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize, s: &PointState, k: &Kinematics) {
+fn nominal_stress(
+    ctx: &QpCtx<'_>,
+    c: &mut QpChunk<'_>,
+    l: usize,
+    wq: f64,
+    s: &PointState,
+    k: &Kinematics,
+) {
     let q = c.start + l;
     let dim = ctx.dim;
     let dt = ctx.dt;
-    let wq = ctx.wq[q];
     let (finv, d) = (&k.finv, &k.d);
     let mut tm = crate::linalg::sym_to_m3(&s.tau);
     if ctx.bulk > 0.0 {
