@@ -1,0 +1,396 @@
+//! The point stage: every Gauss point's kinematics and material update, chunk by chunk, with
+//! the paper's cell erosion (a cleaved point erodes its whole background cell), and what the
+//! chunks report (material paths, events, the first error).
+
+use super::chunks::{run_fused, QP_CHUNKS};
+use super::forces::{scatter_point, Scatter};
+use super::update::{load, qp_update, store};
+use super::Sim;
+use crate::balance::{COST_FLOW, COST_POINT, COST_QUIESCENT, COST_SUBSTEP, COST_UPDATE};
+use crate::error::{Quantity, StepError};
+use crate::event::{Event, CHUNK_EVENTS};
+use crate::exec::Executor;
+use crate::material::{self, Material, Phase, Transition};
+use crate::scene::Scene;
+
+/// Counts of the material paths taken in the last step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PathCounts {
+    /// Elastic path (viscoplastic rate skipped).
+    pub elastic: u64,
+    /// Full rate-tangent update.
+    pub viscoplastic: u64,
+    /// Band fluid.
+    pub fluid: u64,
+    /// Eroded (skipped).
+    pub eroded: u64,
+    /// Quiescent (skipped): unstressed at rest, with every neighbour at rest, so the update
+    /// would return the same bits.
+    pub quiescent: u64,
+    /// Of the band-fluid points, those whose viscosity was capped at the stable step ratio
+    /// (`Material::fluid_ratio_cap`).
+    pub fluid_capped: u64,
+    /// Rate-tangent sub-steps of the viscoplastic updates (at least `viscoplastic`).
+    pub substeps: u64,
+    /// Flow-stress evaluations (a `pow` and an `exp` each) of the solid updates.
+    pub flows: u64,
+}
+
+impl PathCounts {
+    /// The work these updates took, in units of about a nanosecond of one core of the CI
+    /// machine (the material bench's per-path costs, docs/benchmarks.md, and the 125 ns of
+    /// a fresh elastic point in the zrr step): [`COST_POINT`] for every point,
+    /// [`COST_QUIESCENT`] more for a quiescent one, [`COST_UPDATE`] more for every one
+    /// updated (its gather, kinematics, a fresh elastic update and its force scatter),
+    /// [`COST_SUBSTEP`] per viscoplastic sub-step, [`COST_FLOW`] per flow stress (the
+    /// constants are in [`crate::balance`]). Deterministic: [`Sim`] places its fusion
+    /// borders by it.
+    pub fn cost(&self) -> u64 {
+        let points = self.elastic + self.viscoplastic + self.fluid + self.eroded + self.quiescent;
+        let updated = self.elastic + self.viscoplastic + self.fluid;
+        COST_POINT * points
+            + COST_QUIESCENT * self.quiescent
+            + COST_UPDATE * updated
+            + COST_SUBSTEP * self.substeps
+            + COST_FLOW * self.flows
+    }
+}
+
+/// Shared, read-only inputs of the Gauss-point stage.
+pub(super) struct QpCtx<'s> {
+    pub(super) dim: usize,
+    pub(super) dt: f64,
+    /// Temperature above which the state is reported as non-physical (see
+    /// [`T_LIMIT`](super::T_LIMIT)).
+    pub(super) t_limit: f64,
+    /// Skip quiescent points (see `update::quiescent`).
+    pub(super) skip: bool,
+    pub(super) time: f64,
+    pub(super) mat: &'s Material,
+    pub(super) grad: &'s [f64],
+    pub(super) nbr: &'s [u32],
+    pub(super) qoff: &'s [u32],
+    pub(super) wq: &'s [f64],
+    pub(super) xq: &'s [f64],
+    pub(super) qp_cell: &'s [u32],
+    /// The scene (cell sizes of band-fluid points).
+    pub(super) scene: &'s Scene,
+    pub(super) disp: &'s [f64],
+    pub(super) vel: &'s [f64],
+    /// Particles at rest (see `Sim::still`).
+    pub(super) still: &'s [u32],
+    /// `ρ₀ b₁ c_d` of the bulk viscosity (0: off; see [`crate::SceneSpec::bulk_viscosity`]).
+    pub(super) bulk: f64,
+}
+
+/// One chunk of Gauss points: the slices it owns and what it reports.
+pub(super) struct QpChunk<'s> {
+    pub(super) start: usize,
+    pub(super) tau: &'s mut [f64],
+    pub(super) alpha: &'s mut [f64],
+    pub(super) ebar: &'s mut [f64],
+    pub(super) temp: &'s mut [f64],
+    pub(super) rate: &'s mut [f64],
+    pub(super) work: &'s mut [f64],
+    pub(super) dissip: &'s mut [f64],
+    pub(super) pw: &'s mut [f64],
+    pub(super) phase: &'s mut [u32],
+    /// The points' flow-stress caches (see `Sim::gflow`).
+    pub(super) gflow: &'s mut [f64],
+    pub(super) events: heapless::Vec<Event, CHUNK_EVENTS>,
+    pub(super) dropped: u32,
+    pub(super) error: Option<(Quantity, u32, f64)>,
+    pub(super) paths: PathCounts,
+    /// Largest band-fluid step ratio of the chunk's points this step (before any cap).
+    pub(super) fluid_ratio: f64,
+}
+
+pub(super) fn qp_stage(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>) {
+    qp_stage_with(ctx, c, None)
+}
+
+/// The Gauss-point stage of one chunk; with `to`, each finished cell's points also add
+/// their internal forces to the particles it holds ([`scatter_point`]).
+pub(super) fn qp_stage_with(
+    ctx: &QpCtx<'_>,
+    c: &mut QpChunk<'_>,
+    mut to: Option<&mut Scatter<'_>>,
+) {
+    let m = c.ebar.len();
+    let mut i = 0usize;
+    while i < m {
+        // one background cell: [i, e)
+        let cell = ctx.qp_cell[c.start + i];
+        let mut e = i + 1;
+        while e < m && ctx.qp_cell[c.start + e] == cell {
+            e += 1;
+        }
+        let mut cleaved = false;
+        for l in i..e {
+            if let Some(t) = qp_update(ctx, c, l) {
+                if t == Transition::Cleavage {
+                    cleaved = true;
+                }
+            }
+            if c.error.is_some() {
+                return;
+            }
+        }
+        if cleaved {
+            // The paper's cell rule: every point of the cell is eroded with it.
+            for l in i..e {
+                if c.phase[l] != Phase::Cleaved as u32 {
+                    let mut s = load(c, l);
+                    material::erode(ctx.mat, &mut s);
+                    store(c, l, &s);
+                }
+                for v in c.pw[l * ctx.dim * ctx.dim..(l + 1) * ctx.dim * ctx.dim].iter_mut() {
+                    *v = 0.0;
+                }
+            }
+        }
+        if let Some(a) = to.as_deref_mut() {
+            for l in i..e {
+                match (ctx.dim, a.fs.len() == a.slot.len() * ctx.dim) {
+                    (2, true) => scatter_point::<2, true>(ctx, c, l, a),
+                    (2, false) => scatter_point::<2, false>(ctx, c, l, a),
+                    (_, true) => scatter_point::<3, true>(ctx, c, l, a),
+                    (_, false) => scatter_point::<3, false>(ctx, c, l, a),
+                }
+            }
+        }
+        i = e;
+    }
+}
+
+/// The point arrays not yet handed to a chunk (see [`PointArrays::take`]).
+struct PointArrays<'s> {
+    tau: &'s mut [f64],
+    alpha: &'s mut [f64],
+    ebar: &'s mut [f64],
+    temp: &'s mut [f64],
+    rate: &'s mut [f64],
+    work: &'s mut [f64],
+    dissip: &'s mut [f64],
+    pw: &'s mut [f64],
+    phase: &'s mut [u32],
+    gflow: &'s mut [f64],
+    /// Whether the points have back stresses (`alpha` is empty without).
+    has_alpha: bool,
+    dim: usize,
+}
+
+impl<'s> PointArrays<'s> {
+    /// The chunk of the next `m` points, the first of them point `start`.
+    fn take(&mut self, start: usize, m: usize) -> QpChunk<'s> {
+        let dim = self.dim;
+        let (a, b) = core::mem::take(&mut self.tau).split_at_mut(6 * m);
+        self.tau = b;
+        let (al, alr) =
+            core::mem::take(&mut self.alpha).split_at_mut(if self.has_alpha { 6 * m } else { 0 });
+        self.alpha = alr;
+        let (eb, ebr) = core::mem::take(&mut self.ebar).split_at_mut(m);
+        self.ebar = ebr;
+        let (tp, tpr) = core::mem::take(&mut self.temp).split_at_mut(m);
+        self.temp = tpr;
+        let (rt, rtr) = core::mem::take(&mut self.rate).split_at_mut(m);
+        self.rate = rtr;
+        let (wk, wkr) = core::mem::take(&mut self.work).split_at_mut(m);
+        self.work = wkr;
+        let (ds, dsr) = core::mem::take(&mut self.dissip).split_at_mut(m);
+        self.dissip = dsr;
+        let (p, pr) = core::mem::take(&mut self.pw).split_at_mut(dim * dim * m);
+        self.pw = pr;
+        let (ph, phr) = core::mem::take(&mut self.phase).split_at_mut(m);
+        self.phase = phr;
+        let (gf, gfr) = core::mem::take(&mut self.gflow).split_at_mut(m);
+        self.gflow = gfr;
+        QpChunk {
+            start,
+            tau: a,
+            alpha: al,
+            ebar: eb,
+            temp: tp,
+            rate: rt,
+            work: wk,
+            dissip: ds,
+            pw: p,
+            phase: ph,
+            gflow: gf,
+            events: heapless::Vec::new(),
+            dropped: 0,
+            error: None,
+            paths: PathCounts::default(),
+            fluid_ratio: 0.0,
+        }
+    }
+}
+
+/// What the point chunks reported ([`reduce`]).
+struct PointReport {
+    /// Summed over the own chunks.
+    paths: PathCounts,
+    /// The largest of the own chunks'.
+    fluid_ratio: f64,
+    /// The error at the lowest point: `(quantity, local point, value)`.
+    first_err: Option<(Quantity, u32, f64)>,
+    /// The own chunks' events in chunk order, with global point indices.
+    events: heapless::Vec<Event, { CHUNK_EVENTS * 4 }>,
+    dropped: u64,
+}
+
+/// Sum up the chunks' reports, the own chunks `own` (`[first, end)`) only but for the error,
+/// and put each chunk's [`PathCounts::cost`] into `cost`.
+fn reduce(
+    chunks: &[QpChunk<'_>],
+    own: (u32, u32),
+    q_global: &[u32],
+    cost: &mut heapless::Vec<u32, QP_CHUNKS>,
+) -> PointReport {
+    let mut r = PointReport {
+        paths: PathCounts::default(),
+        fluid_ratio: 0.0f64,
+        first_err: None,
+        events: heapless::Vec::new(),
+        dropped: 0u64,
+    };
+    let (own0, own1) = (own.0 as usize, own.1 as usize);
+    cost.clear();
+    for (k, c) in chunks.iter().enumerate() {
+        let _ = cost.push(u32::try_from(c.paths.cost()).unwrap_or(u32::MAX));
+        // the error at the lowest point (the first in chunk order; halo chunks too, whose
+        // errors their owners see as well)
+        if let Some(e) = c.error {
+            if r.first_err.is_none_or(|f| e.1 < f.1) {
+                r.first_err = Some(e);
+            }
+        }
+        if k < own0 || k >= own1 {
+            continue;
+        }
+        r.paths.elastic += c.paths.elastic;
+        r.paths.viscoplastic += c.paths.viscoplastic;
+        r.paths.fluid += c.paths.fluid;
+        r.paths.eroded += c.paths.eroded;
+        r.paths.quiescent += c.paths.quiescent;
+        r.paths.fluid_capped += c.paths.fluid_capped;
+        r.paths.substeps += c.paths.substeps;
+        r.paths.flows += c.paths.flows;
+        if c.fluid_ratio > r.fluid_ratio {
+            r.fluid_ratio = c.fluid_ratio;
+        }
+        r.dropped += c.dropped as u64;
+        for e in c.events.iter() {
+            let mut e = *e;
+            if !q_global.is_empty() {
+                e.point = q_global[e.point as usize];
+            }
+            if r.events.push(e).is_err() {
+                r.dropped += 1;
+            }
+        }
+    }
+    r
+}
+
+impl Sim<'_> {
+    /// The point stage of the step to `t_new` on `exec`: the chunks run in the fusion groups
+    /// ([`Sim::fuse_for`]) when the solver sums forces as the points finish, else alone (a
+    /// part of a split run). Returns the error at the lowest point, if any.
+    pub(super) fn point_stage<E: Executor>(&mut self, exec: &E, t_new: f64) -> Option<StepError> {
+        self.fuse_for(exec.workers());
+        let dim = self.dim;
+        let dt = self.dt;
+        let ctx = QpCtx {
+            dim,
+            dt,
+            t_limit: self.t_limit,
+            skip: self.skip_quiescent,
+            time: t_new,
+            mat: &self.mat,
+            grad: self.grad,
+            nbr: self.nbr,
+            qoff: self.qoff,
+            wq: self.wq,
+            xq: self.xq,
+            qp_cell: self.qp_cell,
+            scene: &self.scene,
+            disp: self.disp,
+            vel: self.vel,
+            still: self.still,
+            bulk: self.mat.density
+                * self.scene.spec().bulk_viscosity
+                * self.mat.dilatational_speed(),
+        };
+        let has_alpha = !self.alpha.is_empty();
+        let mut rest = PointArrays {
+            tau: &mut *self.tau,
+            alpha: &mut *self.alpha,
+            ebar: &mut *self.ebar,
+            temp: &mut *self.temp,
+            rate: &mut *self.rate,
+            work: &mut *self.work,
+            dissip: &mut *self.dissip,
+            pw: &mut *self.pw,
+            phase: &mut *self.phase,
+            gflow: &mut *self.gflow,
+            has_alpha,
+            dim,
+        };
+        let mut chunks: heapless::Vec<QpChunk<'_>, QP_CHUNKS> = heapless::Vec::new();
+        for w in self.qp_chunks.windows(2) {
+            let (s, e) = (w[0] as usize, w[1] as usize);
+            let _ = chunks.push(rest.take(s, e - s));
+        }
+        let fused = !self.f_slot.is_empty();
+        if fused {
+            run_fused(
+                exec,
+                &ctx,
+                &mut chunks,
+                &mut *self.fsum,
+                &*self.f_slot,
+                &self.fuse_chunk,
+                &self.fuse_base,
+            );
+        } else {
+            let f: &(dyn Fn(&mut QpChunk<'_>) + Sync) = &|c| qp_stage(&ctx, c);
+            exec.for_each(&mut chunks, f);
+        }
+        let report = reduce(
+            &chunks,
+            self.qp_own_chunks,
+            self.q_global,
+            &mut self.chunk_cost,
+        );
+        drop(chunks);
+        self.record(report)
+    }
+
+    /// Keep what the point chunks reported and turn their error into the step's.
+    fn record(&mut self, r: PointReport) -> Option<StepError> {
+        self.paths = r.paths;
+        self.fluid_ratio = r.fluid_ratio;
+        let mut dropped = r.dropped;
+        for e in r.events {
+            if self.events.push_back(e).is_err() {
+                dropped += 1;
+            }
+        }
+        self.events_dropped += dropped;
+        r.first_err.map(|(qty, q, v)| {
+            let at = [
+                self.xq[3 * q as usize],
+                self.xq[3 * q as usize + 1],
+                self.xq[3 * q as usize + 2],
+            ];
+            self.fail(qty, self.global_qpoint(q as usize), at, v)
+        })
+    }
+
+    /// Switch the quiescent-point skip (on by default; the results are the same bits either
+    /// way, only the work differs — for benchmarks and the determinism test).
+    pub fn set_quiescent_skip(&mut self, on: bool) {
+        self.skip_quiescent = on;
+    }
+}
