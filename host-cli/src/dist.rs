@@ -14,7 +14,8 @@
 //! single-process order), and the digest hashes the parts' slices in rank order: all give
 //! the same answer for any number of ranks.
 
-use crate::run::{RunOptions, Stop, Summary};
+use crate::report::{FluidStats, Stop, Summary};
+use crate::run::RunOptions;
 use crate::Team;
 use shearband_core::{
     BandTracker, Energy, Event, EventKind, Part, Plan, Quantity, Scene, SceneSpec, Sim, StepError,
@@ -22,6 +23,8 @@ use shearband_core::{
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
+
+pub use crate::report::DistInfo;
 
 /// The message passing a distributed run needs: point-to-point exchange and two
 /// collectives, all of `f64` words (bit-exact; indices travel as exact integers).
@@ -64,16 +67,6 @@ impl Halo {
     pub fn ghosts(&self) -> usize {
         self.recvs.iter().map(|(_, v)| v.len()).sum()
     }
-}
-
-/// What a distributed run adds to the summary.
-#[derive(Clone, Debug, Default)]
-pub struct DistInfo {
-    /// Ranks.
-    pub ranks: usize,
-    /// Per rank: particles kept (own + ghost), own particles, points kept, storage bytes,
-    /// halo bytes sent per step.
-    pub per_rank: Vec<[u64; 5]>,
 }
 
 /// Find the owner of global particle `g` from the ranks' own ranges.
@@ -385,9 +378,9 @@ pub fn digest(sim: &Sim<'_>, pending: &[Event], comm: &dyn Comm) -> (u64, u64) {
 /// Write this part's own particles as `snap_<k>_r<rank>.vtu`; rank 0 also writes the
 /// `snap_<k>.pvtu` index of all pieces (ParaView opens it as one data set).
 fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<String, String> {
-    let all = crate::output::particle_fields(sim);
+    let all = crate::fields::particle_fields(sim);
     let own = sim.owned_particles();
-    let f = crate::output::ParticleFields {
+    let f = crate::fields::ParticleFields {
         pos: all.pos[3 * own.start..3 * own.end].to_vec(),
         dtemp: all.dtemp[own.clone()].to_vec(),
         ebar: all.ebar[own.clone()].to_vec(),
@@ -532,7 +525,7 @@ pub fn run(
     let t0 = Instant::now();
     let mut next_out = 0.0;
     let mut worst = 0.0f64;
-    let mut fluid = crate::run::FluidStats::default();
+    let mut fluid = FluidStats::default();
     let mut last_print = Instant::now();
     let mut output = |sim: &mut Sim<'_>, tracker: &mut BandTracker| -> Result<f64, String> {
         let evs = events(sim, comm);
@@ -725,7 +718,7 @@ pub fn run(
         dist: Some(info),
         fluid: {
             let all = comm.allgather(&[fluid.peak_ratio, fluid.capped_updates as f64]);
-            crate::run::FluidStats {
+            FluidStats {
                 peak_ratio: all.iter().map(|v| v[0]).fold(0.0, f64::max),
                 capped_updates: all.iter().map(|v| v[1] as u64).sum(),
             }

@@ -14,9 +14,9 @@
 //! simulated time in `sim_time_s`. A metadata record holds version, case and sizes; the case
 //! TOML is attached.
 
+use crate::fields::ParticleFields;
 use crate::guard::{DiskGuard, Guarded};
-use crate::output::{ParticleFields, Record};
-use crate::run::{Stop, Summary};
+use crate::report::{Record, Stop, Summary};
 use base64::Engine as _;
 use serde_json::json;
 use shearband_core::Sim;

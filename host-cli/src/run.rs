@@ -1,27 +1,14 @@
 //! Running a case: the step loop with output steps, histories, the band tracker, the
 //! progress line and the end-of-run summary.
 
-use crate::output::{Outputs, Record};
+use crate::output::Outputs;
+use crate::report::Record;
 use crate::{Buffers, Team};
-use shearband_core::{BandTracker, BuildError, Scene, SceneSpec, Sim, StepError, TrackParams};
+use shearband_core::{BandTracker, BuildError, Scene, SceneSpec, Sim, TrackParams};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// How a run ended.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Stop {
-    /// Reached the end time.
-    Finished,
-    /// Stopped early because the outcome was decided (`--stop-when-decided`).
-    Decided,
-    /// Interrupted (Ctrl-C).
-    Interrupted,
-    /// The step failed (instability or a non-finite value).
-    Failed(StepError),
-    /// An output found the disk full: the run stopped at the output step that tripped it
-    /// and closed its log and histories in the reserved space.
-    DiskFull,
-}
+pub use crate::report::{FluidStats, Stop, Summary};
 
 /// Options of a run that are not part of the case.
 #[derive(Clone, Debug)]
@@ -47,67 +34,6 @@ impl Default for RunOptions {
     }
 }
 
-/// What a run produced.
-#[derive(Clone, Debug)]
-pub struct Summary {
-    /// Case name.
-    pub case: String,
-    /// 2 or 3.
-    pub dim: usize,
-    /// Impact velocity (m/s) of the first loaded boundary, if any.
-    pub velocity: f64,
-    /// How it ended.
-    pub stop: Stop,
-    /// Final tracker state (outcome, band data).
-    pub band: BandTracker,
-    /// Particles, Gauss points.
-    pub particles: usize,
-    /// Gauss points.
-    pub qpoints: usize,
-    /// Steps taken.
-    pub steps: u64,
-    /// Time step (s).
-    pub dt: f64,
-    /// Simulated time reached (s).
-    pub time: f64,
-    /// Wall time of the step loop (s).
-    pub wall: f64,
-    /// Wall time of the set-up (s).
-    pub setup_wall: f64,
-    /// Final energies.
-    pub energy: shearband_core::Energy,
-    /// Largest |balance| / external work over the output steps.
-    pub worst_balance: f64,
-    /// Storage bytes.
-    pub bytes: usize,
-    /// Events dropped by a full log.
-    pub events_dropped: u64,
-    /// The state digest at the end ([`Sim::digest`]; a distributed run's equals the
-    /// single-process one), on rank 0.
-    pub digest: Option<(u64, u64)>,
-    /// Ranks, per-rank sizes and halo traffic of a distributed run.
-    pub dist: Option<crate::dist::DistInfo>,
-    /// The band fluid's viscous step ratio over the run.
-    pub fluid: FluidStats,
-}
-
-/// The band fluid's viscous step ratio over a run ([`Sim::fluid_ratio`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct FluidStats {
-    /// Largest ratio of any step (before the cap).
-    pub peak_ratio: f64,
-    /// Point updates whose viscosity was capped, summed over the steps.
-    pub capped_updates: u64,
-}
-
-impl FluidStats {
-    /// Add the last step of `sim`.
-    pub fn add(&mut self, sim: &Sim<'_>) {
-        self.peak_ratio = self.peak_ratio.max(sim.fluid_ratio());
-        self.capped_updates += sim.path_counts().fluid_capped;
-    }
-}
-
 /// Set by the Ctrl-C handler; checked between steps.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
@@ -119,7 +45,7 @@ pub fn run(
     opts: &RunOptions,
     out: &mut Outputs,
 ) -> Result<Summary, String> {
-    let velocity = crate::run::impact_velocity(&spec);
+    let velocity = impact_velocity(&spec);
     let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
     let t_setup = Instant::now();
     let mut buf = Buffers::for_plan(plan_within_memory(&scene)?);

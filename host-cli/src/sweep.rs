@@ -4,7 +4,8 @@
 
 use crate::case::CaseFile;
 use crate::output::{OutputSpec, Outputs};
-use crate::run::{run, RunOptions, Stop, Summary};
+use crate::report::{Stop, Summary};
+use crate::run::{run, RunOptions};
 use shearband_core::{Outcome, SceneSpec};
 use std::path::{Path, PathBuf};
 

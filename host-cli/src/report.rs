@@ -1,0 +1,106 @@
+//! The plain records a run hands its outputs: one output step ([`Record`]), how the run
+//! ended ([`Stop`]) and what it produced ([`Summary`]).
+//!
+//! The step loops (`run`, `dist`) fill these in; the outputs (`output`, `mcaplog`, `plot`)
+//! only read them, so the outputs never depend on the step loops.
+
+use shearband_core::{BandTracker, Energy, Event, Sim, StepError};
+
+/// One output step.
+pub struct Record<'r, 's> {
+    /// The solver.
+    pub sim: &'r Sim<'s>,
+    /// Band state.
+    pub band: &'r BandTracker,
+    /// Events since the last record.
+    pub events: &'r [Event],
+    /// Energies.
+    pub energy: Energy,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stop {
+    /// Reached the end time.
+    Finished,
+    /// Stopped early because the outcome was decided (`--stop-when-decided`).
+    Decided,
+    /// Interrupted (Ctrl-C).
+    Interrupted,
+    /// The step failed (instability or a non-finite value).
+    Failed(StepError),
+    /// An output found the disk full: the run stopped at the output step that tripped it
+    /// and closed its log and histories in the reserved space.
+    DiskFull,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// Case name.
+    pub case: String,
+    /// 2 or 3.
+    pub dim: usize,
+    /// Impact velocity (m/s) of the first loaded boundary, if any.
+    pub velocity: f64,
+    /// How it ended.
+    pub stop: Stop,
+    /// Final tracker state (outcome, band data).
+    pub band: BandTracker,
+    /// Particles, Gauss points.
+    pub particles: usize,
+    /// Gauss points.
+    pub qpoints: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Simulated time reached (s).
+    pub time: f64,
+    /// Wall time of the step loop (s).
+    pub wall: f64,
+    /// Wall time of the set-up (s).
+    pub setup_wall: f64,
+    /// Final energies.
+    pub energy: Energy,
+    /// Largest |balance| / external work over the output steps.
+    pub worst_balance: f64,
+    /// Storage bytes.
+    pub bytes: usize,
+    /// Events dropped by a full log.
+    pub events_dropped: u64,
+    /// The state digest at the end ([`Sim::digest`]; a distributed run's equals the
+    /// single-process one), on rank 0.
+    pub digest: Option<(u64, u64)>,
+    /// Ranks, per-rank sizes and halo traffic of a distributed run.
+    pub dist: Option<DistInfo>,
+    /// The band fluid's viscous step ratio over the run.
+    pub fluid: FluidStats,
+}
+
+/// The band fluid's viscous step ratio over a run ([`Sim::fluid_ratio`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidStats {
+    /// Largest ratio of any step (before the cap).
+    pub peak_ratio: f64,
+    /// Point updates whose viscosity was capped, summed over the steps.
+    pub capped_updates: u64,
+}
+
+impl FluidStats {
+    /// Add the last step of `sim`.
+    pub fn add(&mut self, sim: &Sim<'_>) {
+        self.peak_ratio = self.peak_ratio.max(sim.fluid_ratio());
+        self.capped_updates += sim.path_counts().fluid_capped;
+    }
+}
+
+/// What a distributed run adds to the summary.
+#[derive(Clone, Debug, Default)]
+pub struct DistInfo {
+    /// Ranks.
+    pub ranks: usize,
+    /// Per rank: particles kept (own + ghost), own particles, points kept, storage bytes,
+    /// halo bytes sent per step.
+    pub per_rank: Vec<[u64; 5]>,
+}
