@@ -1,0 +1,225 @@
+//! The case options shared by `run`, `sweep`, `preset` and `check`, and the scene they load.
+
+use crate::exit::Fail;
+use shearband_core::presets::{self, PresetOptions};
+use shearband_core::SceneSpec;
+use shearband_host::case::CaseFile;
+use shearband_host::units::{parse, Unit};
+
+/// The case of `run`, `sweep`, `preset` and `check`: a preset or a case file, and the
+/// options that override its values.
+#[derive(clap::Args, Clone)]
+pub struct CaseArgs {
+    /// A preset (zrr, zrr-fatigue, kalthoff, plane-wave, smoke) or a case file (.toml).
+    pub case: String,
+    /// Impact velocity, e.g. 33 or 33m/s.
+    #[arg(long)]
+    velocity: Option<String>,
+    /// Particle spacing, e.g. 0.5mm (a bare number is mm).
+    #[arg(long)]
+    spacing: Option<String>,
+    /// End time, e.g. 100us (a bare number is µs).
+    #[arg(long)]
+    end: Option<String>,
+    /// 2 (plane strain) or 3 [default: 2; a case file sets its own]
+    #[arg(long)]
+    dim: Option<u8>,
+    /// Refine the band-path strip of the notched presets by this total factor; a power of
+    /// two is graded (nested levels of 2), any other factor is one jump.
+    #[arg(long)]
+    refine: Option<u32>,
+    /// Particle layers through the thickness of the coarse plate (3D presets).
+    #[arg(long)]
+    layers: Option<u32>,
+    /// Plate height along the impacted edge of the zrr presets, e.g. 200mm (default 100 mm;
+    /// the notch stays at mid-height, the impact on the 50 mm below it).
+    #[arg(long)]
+    height: Option<String>,
+    /// Prescribe V/2 on the impact face (the elastic equal-impedance estimate, physics.md §6)
+    /// instead of V.
+    #[arg(long)]
+    half_velocity: bool,
+    /// Hold the impact face at zero velocity after the contact time (the notched presets'
+    /// default: the paper's loading).
+    #[arg(long, conflicts_with = "release")]
+    clamp: bool,
+    /// Release the impact face (traction-free) after the contact time instead of clamping it:
+    /// the projectile separating, physics.md §10.
+    #[arg(long)]
+    release: bool,
+    /// How the velocity constraints correct the velocities: `projection` (the default, a
+    /// lumped-mass Lagrange multiplier) or `boundary-rows` (only the first particle layer is
+    /// corrected: the solve before 2026-12-16, for reproducing older runs).
+    #[arg(long, value_parser = ["projection", "boundary-rows"])]
+    enforcement: Option<String>,
+    /// Linear bulk viscosity coefficient b1, 0 to 1 (default 0: off, as in the paper's model;
+    /// 0.06 is LS-DYNA's default): damps the ringing behind steep fronts, shortens the step.
+    #[arg(long)]
+    bulk_viscosity: Option<f64>,
+    /// Kernel dilation a / spacing, 0.8 to 2 (the support radius is 2a; default 1.1, Li's
+    /// inputs used 1.0-1.12).
+    #[arg(long)]
+    dilation: Option<f64>,
+    /// Time step as a fraction of h_min / c_d, above 0 and at most 2 (default 0.5).
+    #[arg(long)]
+    dt_safety: Option<f64>,
+}
+
+/// Largest case file read (bytes): the presets' files are ~3 kB.
+const CASE_FILE_MAX: u64 = 16 << 20;
+
+/// The quantity options, parsed in their units.
+struct Quantities {
+    velocity: Option<f64>,
+    spacing: Option<f64>,
+    end: Option<f64>,
+    height: Option<f64>,
+}
+
+/// The case `c` names with its options applied, and its name (the preset's, or the case
+/// file's stem), checked as `run` would build it.
+pub fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
+    let q = quantities(c)?;
+    let (name, mut spec) = if c.case.ends_with(".toml") || std::path::Path::new(&c.case).is_file() {
+        from_file(c)?
+    } else {
+        (c.case.clone(), from_preset(c, &q)?)
+    };
+    apply(c, &q, &mut spec);
+    shearband_core::Scene::new_checked(spec.clone())
+        .map_err(|e| Fail::input(format!("{}: {e}", c.case)))?;
+    Ok((name, spec))
+}
+
+/// Parse the quantity options and check the options that do not need the case.
+fn quantities(c: &CaseArgs) -> Result<Quantities, Fail> {
+    // an optional quantity option: parsed in its unit, the error naming the option
+    let num = |v: &Option<String>, unit, name: &str| {
+        v.as_deref()
+            .map(|v| parse(v, unit))
+            .transpose()
+            .map_err(|e| Fail::input(format!("--{name} {e}")))
+    };
+    let q = Quantities {
+        velocity: num(&c.velocity, Unit::Velocity, "velocity")?,
+        spacing: num(&c.spacing, Unit::Length, "spacing")?,
+        end: num(&c.end, Unit::Time, "end")?,
+        height: num(&c.height, Unit::Length, "height")?,
+    };
+    if let Some(h) = q.height {
+        if !(60e-3..=1.0).contains(&h) {
+            return Err(Fail::input(format!(
+                "--height {}: allowed are 60 mm to 1 m (the notch at mid-height and the 50 mm impact below it must fit)",
+                c.height.as_deref().unwrap_or_default()
+            )));
+        }
+    }
+    if q.height.is_some() && c.case != "zrr" && c.case != "zrr-fatigue" {
+        return Err(Fail::input(format!(
+            "--height is an option of the zrr and zrr-fatigue presets, not of `{}` (a case file sets size_mm, slots, boundaries and refine itself)",
+            c.case
+        )));
+    }
+    if let Some(d) = c.dim.filter(|d| *d != 2 && *d != 3) {
+        return Err(Fail::input(format!(
+            "--dim {d}: allowed values are 2 and 3"
+        )));
+    }
+    Ok(q)
+}
+
+/// Read the case file `c.case`: its stem and its spec.
+fn from_file(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
+    let bad = |e: String| Fail::input(format!("{}: {e}", c.case));
+    // a regular file of sane size (not a FIFO that blocks, not /dev/zero behind a link)
+    let meta = std::fs::metadata(&c.case).map_err(|e| bad(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(bad(
+            "not a regular file (a case file is a .toml text file)".into()
+        ));
+    }
+    if meta.len() > CASE_FILE_MAX {
+        return Err(bad(format!(
+            "{} bytes; a case file is at most {} MiB",
+            meta.len(),
+            CASE_FILE_MAX >> 20
+        )));
+    }
+    let text = std::fs::read_to_string(&c.case).map_err(|e| bad(e.to_string()))?;
+    let file = CaseFile::parse(&text).map_err(bad)?;
+    let spec = file.to_spec().map_err(bad)?;
+    // the preset-building options would be silently ignored here
+    if c.dim.is_some_and(|d| d != spec.dim) || c.refine.is_some() || c.layers.is_some() {
+        return Err(bad(format!(
+            "--dim, --refine and --layers are options of the presets; a case file sets dim, refine and layers itself (this one has dim = {})",
+            spec.dim
+        )));
+    }
+    let stem = std::path::Path::new(&c.case)
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    Ok((stem, spec))
+}
+
+/// Build the preset `c.case` with the options that shape it.
+fn from_preset(c: &CaseArgs, q: &Quantities) -> Result<SceneSpec, Fail> {
+    presets::preset(
+        &c.case,
+        PresetOptions {
+            velocity: q.velocity,
+            spacing: q.spacing,
+            dim: c.dim.unwrap_or(2),
+            end_time: q.end,
+            refine: c.refine,
+            layers: c.layers,
+            height: q.height,
+        },
+    )
+    .ok_or_else(|| {
+        Fail::input(format!(
+            "unknown case `{}`: not a file, and the presets are {}",
+            c.case,
+            presets::NAMES.join(", ")
+        ))
+    })
+}
+
+/// Apply the options that override a case's values (a case file's too).
+fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) {
+    if let Some(v) = q.velocity {
+        for b in spec.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
+            b.amplitude = v;
+        }
+    }
+    if let Some(s) = q.spacing {
+        spec.spacing = s;
+    }
+    for b in spec.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
+        if c.half_velocity {
+            b.amplitude *= 0.5;
+        }
+        if c.clamp {
+            b.after = shearband_core::After::Clamp;
+        }
+        if c.release {
+            b.after = shearband_core::After::Release;
+        }
+    }
+    if let Some(e) = q.end {
+        spec.end_time = e;
+    }
+    shearband_host::bench::SolverOverrides {
+        bulk_viscosity: c.bulk_viscosity,
+        dilation: c.dilation,
+        dt_safety: c.dt_safety,
+    }
+    .apply(spec);
+    match c.enforcement.as_deref() {
+        Some("boundary-rows") => {
+            spec.kernel.enforcement = shearband_core::Enforcement::BoundaryRows
+        }
+        Some(_) => spec.kernel.enforcement = shearband_core::Enforcement::Projection,
+        None => {}
+    }
+}

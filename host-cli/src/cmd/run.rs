@@ -1,0 +1,326 @@
+//! `shearband run`: run a case and write its outputs, in one process or split into parts
+//! (`--ranks N`, or the ranks of `mpirun`).
+
+use crate::cmd::case::{load, CaseArgs};
+use crate::cmd::on_interrupt;
+use crate::cmd::summary::print_summary;
+use crate::exit::{Exit, Fail};
+use shearband_core::SceneSpec;
+use shearband_host::case::CaseFile;
+use shearband_host::output::{OutputSpec, Outputs};
+use shearband_host::report::{Stop, Summary};
+use shearband_host::run::{run, RunOptions};
+use shearband_host::units::{parse, Unit};
+use std::path::{Path, PathBuf};
+
+/// The arguments of `run`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    case: CaseArgs,
+    /// Output directory (default runs/<case>-<velocity>).
+    #[arg(long)]
+    out_dir: Option<PathBuf>,
+    /// MCAP log path (default <out-dir>/run.mcap).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (0: all cores; one per rank under mpirun). Results are
+    /// bit-identical for any count.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Split the run into this many parts, one thread each, in this process: the
+    /// distributed code path without MPI (bit-identical to one part). Under `mpirun`
+    /// (built with `--features mpi`) the parts are the MPI ranks instead. Split runs write
+    /// summary.json, history.csv, events.csv and per-rank VTU pieces with .pvtu indices (no
+    /// MCAP log or plots yet).
+    #[arg(long, default_value_t = 1)]
+    ranks: usize,
+    /// Write the end-of-run summary as JSON here too.
+    #[arg(long)]
+    summary_json: Option<PathBuf>,
+    /// ParaView snapshot interval, e.g. 10us (0 for none).
+    #[arg(long, default_value = "10us")]
+    vtu_every: String,
+    /// Do not write the MCAP log.
+    #[arg(long)]
+    no_mcap: bool,
+    /// Do not write CSV histories.
+    #[arg(long)]
+    no_csv: bool,
+    /// Do not draw plots.
+    #[arg(long)]
+    no_plots: bool,
+    /// End the run as soon as the outcome is decided (penetrates or mode-switch).
+    #[arg(long)]
+    stop_when_decided: bool,
+    /// No progress line.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// The files a run writes into its directory, by name (and `snap_*.vtu`, `snap_*.pvtu`).
+const OWN_OUTPUTS: [&str; 11] = [
+    "history.csv",
+    "layers.svg",
+    "temperature_surface.png",
+    "events.csv",
+    "layers.csv",
+    "case.toml",
+    "summary.json",
+    "band.svg",
+    "temperature.png",
+    "snapshots.pvd",
+    "run.mcap",
+];
+
+/// Check the options, then run the case split or in one process.
+pub fn exec(args: Args) -> Result<Exit, Fail> {
+    let (name, spec) = load(&args.case)?;
+    let v = shearband_host::run::impact_velocity(&spec);
+    let dir = args.out_dir.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "runs/{name}-{v}ms{}",
+            if spec.dim == 3 { "-3d" } else { "" }
+        ))
+    });
+    let opts = run_options(&args);
+    let vtu = check_outputs(&args, &dir)?;
+    if let Some(code) = split_run(
+        &name,
+        &spec,
+        &opts,
+        args.ranks,
+        &dir,
+        args.summary_json.as_deref(),
+        vtu,
+    )? {
+        return Ok(code);
+    }
+    let ospec = OutputSpec {
+        mcap: if args.no_mcap {
+            None
+        } else {
+            Some(args.out.unwrap_or_else(|| dir.join("run.mcap")))
+        },
+        dir,
+        csv: !args.no_csv,
+        vtu_every: vtu,
+        plots: !args.no_plots,
+        summary_json: args.summary_json,
+        case_toml: CaseFile::from(&spec).to_toml(),
+        dim3: spec.dim == 3,
+    };
+    let mut outputs = Outputs::new(ospec).map_err(|e| Fail::output(e.to_string()))?;
+    on_interrupt();
+    let s = run(&name, spec, &opts, &mut outputs).map_err(Fail::run)?;
+    print_summary(&s);
+    say!("files:");
+    for f in outputs.files() {
+        say!("  {}", f.display());
+    }
+    Ok(report_stop(&s))
+}
+
+/// The run's options: the thread count resolved (with a note when it oversubscribes).
+fn run_options(args: &Args) -> RunOptions {
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    // (0: every core, but one per rank under mpirun, whose ranks fill the cores)
+    let threads = match args.threads {
+        0 if under_mpirun() => 1,
+        0 => cores,
+        t => t,
+    };
+    if threads > cores && args.ranks <= 1 && !args.quiet {
+        eprintln!(
+            "note: --threads {threads} on {cores} cores: the step's threads spin between stages, so more threads than cores run slower, not faster (the results are the same bits)"
+        );
+    }
+    RunOptions {
+        threads,
+        progress: !args.quiet,
+        stop_when_decided: args.stop_when_decided,
+        ..Default::default()
+    }
+}
+
+/// Check the output options against each other and against the run's own files in `dir`:
+/// the snapshot interval (`None`: no snapshots).
+fn check_outputs(args: &Args, dir: &Path) -> Result<Option<f64>, Fail> {
+    let vtu =
+        parse(&args.vtu_every, Unit::Time).map_err(|e| Fail::input(format!("--vtu-every {e}")))?;
+    if vtu < 0.0 {
+        return Err(Fail::input(format!(
+            "--vtu-every {}: must be 0 (no snapshots) or a positive interval",
+            args.vtu_every
+        )));
+    }
+    if args.ranks == 0 {
+        return Err(Fail::input(
+            "--ranks 0: allowed is 1 (one process part) or more",
+        ));
+    }
+    // --out and --summary-json must not overwrite the run's own files (or each other)
+    let own = |p: &Path, allowed: &str| {
+        let name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let in_dir = lexical(p).parent() == Some(lexical(dir).as_path());
+        in_dir
+            && name != allowed
+            && (OWN_OUTPUTS.contains(&name.as_str())
+                || (name.starts_with("snap_")
+                    && (name.ends_with(".vtu") || name.ends_with(".pvtu"))))
+    };
+    for (flag, p, allowed) in [
+        ("--out", args.out.as_deref(), "run.mcap"),
+        (
+            "--summary-json",
+            args.summary_json.as_deref(),
+            "summary.json",
+        ),
+    ] {
+        if let Some(p) = p.filter(|p| own(p, allowed)) {
+            return Err(Fail::input(format!(
+                "{flag} {}: that is one of the run's own output files; choose another name",
+                p.display()
+            )));
+        }
+    }
+    let (out, summary_json) = (args.out.as_deref(), args.summary_json.as_deref());
+    if out.is_some() && out.map(lexical) == summary_json.map(lexical) {
+        return Err(Fail::input("--out and --summary-json name the same file"));
+    }
+    if out.is_some() && (args.ranks > 1 || under_mpirun()) {
+        return Err(Fail::input(
+            "--out: a split run writes no MCAP log yet (see --ranks)",
+        ));
+    }
+    Ok(if vtu > 0.0 { Some(vtu) } else { None })
+}
+
+/// The exit code of a finished single-process run, with its message on stderr.
+fn report_stop(s: &Summary) -> Exit {
+    match &s.stop {
+        Stop::Finished | Stop::Decided => {}
+        Stop::Interrupted => eprintln!(
+            "interrupted: outputs are complete up to t = {:.2} us",
+            s.time * 1e6
+        ),
+        Stop::Failed(e) => {
+            eprintln!("error: {e}\n(outputs are complete up to the last output step)")
+        }
+        Stop::DiskFull => eprintln!(
+            "error: the disk is full: the run stopped at t = {:.2} us; the MCAP log, histories and summary are closed and valid up to that output step (snapshots and plots that did not fit were dropped)",
+            s.time * 1e6
+        ),
+    }
+    Exit::of_stop(&s.stop)
+}
+
+/// `p` made absolute, with its `.` and `..` components folded away (without touching the
+/// file system: the files need not exist yet).
+fn lexical(p: &Path) -> PathBuf {
+    use std::path::Component;
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let mut out = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            c => out.push(c.as_os_str()),
+        }
+    }
+    out
+}
+
+/// Whether this process was started by an MPI launcher (Open MPI, MPICH/Hydra, PMIx).
+fn under_mpirun() -> bool {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some())
+}
+
+/// A split run (`--ranks N > 1`, or any run under `mpirun`): `Some(exit code)` when it ran.
+fn split_run(
+    name: &str,
+    spec: &SceneSpec,
+    opts: &RunOptions,
+    ranks: usize,
+    dir: &Path,
+    summary_json: Option<&Path>,
+    vtu_every: Option<f64>,
+) -> Result<Option<Exit>, Fail> {
+    if under_mpirun() || ranks > 1 {
+        on_interrupt();
+    }
+    let (s, reports) = if under_mpirun() {
+        mpi_run(name, spec, opts, dir, vtu_every)?
+    } else if ranks > 1 {
+        let s =
+            shearband_host::dist::run_local(name, spec.clone(), opts, ranks, Some(dir), vtu_every)
+                .map_err(Fail::run)?;
+        (s, true)
+    } else {
+        return Ok(None);
+    };
+    if !reports {
+        // rank 0 reports; the others only exit with the same code
+        return Ok(Some(Exit::of_stop(&s.stop)));
+    }
+    if let Some(p) = summary_json {
+        std::fs::write(p, shearband_host::output::summary_json(&s))
+            .map_err(|e| Fail::output(format!("{}: {e}", p.display())))?;
+    }
+    print_summary(&s);
+    say!("files:");
+    for f in ["summary.json", "history.csv", "events.csv"] {
+        say!("  {}", dir.join(f).display());
+    }
+    if vtu_every.is_some() {
+        say!(
+            "  {} (per-rank snap_*_r*.vtu pieces, snap_*.pvtu indices)",
+            dir.join("snapshots.pvd").display()
+        );
+    }
+    if let Stop::Failed(e) = &s.stop {
+        eprintln!("error: {e}\n(outputs are complete up to the last output step)");
+    }
+    Ok(Some(Exit::of_stop(&s.stop)))
+}
+
+/// Run as one rank of `mpirun`: the summary, and whether this rank reports it (rank 0).
+#[cfg(feature = "mpi")]
+fn mpi_run(
+    name: &str,
+    spec: &SceneSpec,
+    opts: &RunOptions,
+    dir: &Path,
+    vtu_every: Option<f64>,
+) -> Result<(Summary, bool), Fail> {
+    use shearband_host::dist::{self, mpi_comm::MpiComm, Comm};
+    // (MPI is finalised when `comm` is dropped, before the report)
+    let comm = MpiComm::init().ok_or_else(|| Fail::output("MPI could not be initialised"))?;
+    let mut o = opts.clone();
+    o.progress &= comm.rank() == 0;
+    let s = dist::run(name, spec.clone(), &o, &comm, Some(dir), vtu_every).map_err(Fail::run)?;
+    Ok((s, comm.rank() == 0))
+}
+
+/// Started by `mpirun` without the `mpi` feature: bad input.
+#[cfg(not(feature = "mpi"))]
+fn mpi_run(
+    _name: &str,
+    _spec: &SceneSpec,
+    _opts: &RunOptions,
+    _dir: &Path,
+    _vtu_every: Option<f64>,
+) -> Result<(Summary, bool), Fail> {
+    Err(Fail::input(
+        "started by mpirun, but this shearband was built without MPI: rebuild with `cargo build --release --features mpi` (or run without mpirun; `--ranks N` splits the run in one process)",
+    ))
+}
