@@ -4,7 +4,7 @@
 use crate::output::Outputs;
 use crate::report::Record;
 use crate::{Buffers, Team};
-use shearband_core::{BandTracker, BuildError, Scene, SceneSpec, Sim, TrackParams};
+use shearband_core::{BandTracker, BuildError, Event, Scene, SceneSpec, Sim, TrackParams};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -54,94 +54,11 @@ pub fn run(
         .map_err(|e: BuildError| format!("set-up failed: {e}"))?;
     let setup_wall = t_setup.elapsed().as_secs_f64();
     let mut tracker = BandTracker::new(&sim, opts.track);
-    let end = sim.scene().spec().end_time;
-    let every = sim.scene().spec().output_interval;
     let ex = Team::new(opts.threads);
     out.begin(case, &sim).map_err(|e| format!("output: {e}"))?;
     let t0 = Instant::now();
-    let mut next_out = 0.0;
-    let mut worst = 0.0f64;
-    let mut last_print = Instant::now();
-    let mut fluid = FluidStats::default();
     let mut events = Vec::new();
-    // One output step: drain events into the tracker, track the band, record everything.
-    let output_step = |sim: &mut Sim<'_>,
-                       tracker: &mut BandTracker,
-                       out: &mut Outputs,
-                       events: &mut Vec<shearband_core::Event>|
-     -> Result<f64, String> {
-        take_events(sim, tracker, events);
-        sim.track_band(tracker);
-        let e = sim.energy();
-        out.record(&Record {
-            sim,
-            band: tracker,
-            events,
-            energy: e,
-        })
-        .map_err(|e| format!("output: {e}"))?;
-        events.clear();
-        Ok(if e.external.abs() > 0.0 {
-            e.balance().abs() / e.external.abs()
-        } else {
-            0.0
-        })
-    };
-    let stop = loop {
-        // output at t = 0, every `every`, and at the end
-        if sim.time() + 0.5 * sim.dt() >= next_out || sim.time() >= end - 0.5 * sim.dt() {
-            match output_step(&mut sim, &mut tracker, out, &mut events) {
-                Ok(w) => worst = worst.max(w),
-                // a write that failed after the disk filled up: stop and close what can be
-                Err(_) if out.disk_full() => break Stop::DiskFull,
-                Err(e) => return Err(e),
-            }
-            next_out += every;
-            if out.disk_full() {
-                break Stop::DiskFull;
-            }
-            if opts.stop_when_decided && tracker.settled() {
-                break Stop::Decided;
-            }
-        }
-        if sim.time() >= end - 0.5 * sim.dt() {
-            break Stop::Finished;
-        }
-        if INTERRUPTED.load(Ordering::Relaxed) {
-            break Stop::Interrupted;
-        }
-        // (a team of one thread runs every stage on this one, as `Sim::step` does)
-        let r = sim.step_with(&ex);
-        // the failing step's ratio too: it is the one a runaway is read from
-        fluid.add(&sim);
-        if let Err(e) = r {
-            break Stop::Failed(e);
-        }
-        if opts.progress && last_print.elapsed().as_secs_f64() > 0.5 {
-            last_print = Instant::now();
-            let el = t0.elapsed().as_secs_f64();
-            let rate = sim.steps() as f64 / el;
-            let left = ((end - sim.time()) / sim.dt()).max(0.0) / rate;
-            eprint!(
-                "\r  t = {:7.2} us / {:.1} us  {:6.0} steps/s  ETA {:5.0} s  band {:5.1} mm  {:11}",
-                sim.time() * 1e6,
-                end * 1e6,
-                rate,
-                left,
-                tracker.length * 1e3,
-                tracker.outcome.name()
-            );
-        }
-    };
-    if opts.progress {
-        eprintln!();
-    }
-    // final record for interrupted runs too (not when the disk is full: that one was just
-    // written; not for a failed step, whose state holds the non-finite values it failed on:
-    // the outputs end at the last output step before it, as the report says)
-    if matches!(stop, Stop::Interrupted) {
-        output_step(&mut sim, &mut tracker, out, &mut events)?;
-    }
+    let (stop, worst, fluid) = step_loop(&mut sim, &mut tracker, out, &ex, opts, &mut events, t0)?;
     // (the digest before draining: it hashes the events not yet drained, as a split run's does)
     let digest = sim.digest();
     // ... but the events of the good steps since the last output are kept and tracked
@@ -178,12 +95,116 @@ pub fn run(
     Ok(s)
 }
 
-/// Drain the sim's events into `events` and hand them to the tracker.
-fn take_events(
+/// Step `sim` to the end time, with an output step at t = 0, every output interval and at
+/// the end (and one more for an interrupted run): how it stopped, the worst energy balance
+/// of the output steps, and the band fluid's step ratio over the steps. `t0` is when
+/// stepping started (for the progress line); `events` is the output steps' event buffer.
+fn step_loop(
     sim: &mut Sim<'_>,
     tracker: &mut BandTracker,
-    events: &mut Vec<shearband_core::Event>,
-) {
+    out: &mut Outputs,
+    ex: &Team,
+    opts: &RunOptions,
+    events: &mut Vec<Event>,
+    t0: Instant,
+) -> Result<(Stop, f64, FluidStats), String> {
+    let end = sim.scene().spec().end_time;
+    let every = sim.scene().spec().output_interval;
+    let mut next_out = 0.0;
+    let mut worst = 0.0f64;
+    let mut last_print = Instant::now();
+    let mut fluid = FluidStats::default();
+    let stop = loop {
+        // output at t = 0, every `every`, and at the end
+        if sim.time() + 0.5 * sim.dt() >= next_out || sim.time() >= end - 0.5 * sim.dt() {
+            match output_step(sim, tracker, out, events) {
+                Ok(w) => worst = worst.max(w),
+                // a write that failed after the disk filled up: stop and close what can be
+                Err(_) if out.disk_full() => break Stop::DiskFull,
+                Err(e) => return Err(e),
+            }
+            next_out += every;
+            if out.disk_full() {
+                break Stop::DiskFull;
+            }
+            if opts.stop_when_decided && tracker.settled() {
+                break Stop::Decided;
+            }
+        }
+        if sim.time() >= end - 0.5 * sim.dt() {
+            break Stop::Finished;
+        }
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            break Stop::Interrupted;
+        }
+        // (a team of one thread runs every stage on this one, as `Sim::step` does)
+        let r = sim.step_with(ex);
+        // the failing step's ratio too: it is the one a runaway is read from
+        fluid.add(sim);
+        if let Err(e) = r {
+            break Stop::Failed(e);
+        }
+        if opts.progress && last_print.elapsed().as_secs_f64() > 0.5 {
+            last_print = Instant::now();
+            progress(sim, tracker, end, t0);
+        }
+    };
+    if opts.progress {
+        eprintln!();
+    }
+    // final record for interrupted runs too (not when the disk is full: that one was just
+    // written; not for a failed step, whose state holds the non-finite values it failed on:
+    // the outputs end at the last output step before it, as the report says)
+    if matches!(stop, Stop::Interrupted) {
+        output_step(sim, tracker, out, events)?;
+    }
+    Ok((stop, worst, fluid))
+}
+
+/// One output step: drain events into the tracker, track the band, record everything. The
+/// step's |energy balance| / external work.
+fn output_step(
+    sim: &mut Sim<'_>,
+    tracker: &mut BandTracker,
+    out: &mut Outputs,
+    events: &mut Vec<Event>,
+) -> Result<f64, String> {
+    take_events(sim, tracker, events);
+    sim.track_band(tracker);
+    let e = sim.energy();
+    out.record(&Record {
+        sim,
+        band: tracker,
+        events,
+        energy: e,
+    })
+    .map_err(|e| format!("output: {e}"))?;
+    events.clear();
+    Ok(if e.external.abs() > 0.0 {
+        e.balance().abs() / e.external.abs()
+    } else {
+        0.0
+    })
+}
+
+/// The progress line on stderr (overwritten in place).
+fn progress(sim: &Sim<'_>, tracker: &BandTracker, end: f64, t0: Instant) {
+    let el = t0.elapsed().as_secs_f64();
+    let rate = sim.steps() as f64 / el;
+    let left = ((end - sim.time()) / sim.dt()).max(0.0) / rate;
+    eprint!(
+        "\r  t = {:7.2} us / {:.1} us  {:6.0} steps/s  ETA {:5.0} s  band {:5.1} mm  {:11}",
+        sim.time() * 1e6,
+        end * 1e6,
+        rate,
+        left,
+        tracker.length * 1e3,
+        tracker.outcome.name()
+    );
+}
+
+/// Drain the sim's events into `events` and hand them to the tracker.
+fn take_events(sim: &mut Sim<'_>, tracker: &mut BandTracker, events: &mut Vec<Event>) {
     sim.drain_events(|e| events.push(e));
     for e in events.iter() {
         tracker.on_event(e);
