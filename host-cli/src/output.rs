@@ -230,51 +230,65 @@ impl Outputs {
         let want_mcap = self.mcap.is_some();
         if want_vtu || want_mcap || self.spec.plots || self.layers.is_some() {
             let f = particle_fields(sim);
-            if let Some(l) = &mut self.layers {
-                let (mid, sur) = layer_fronts(sim, &f, b.tip[1]);
-                writeln!(
-                    l,
-                    "{:.6},{:.4},{:.4},{:.2},{:.2},{:.2},{:.2}",
-                    t * 1e6,
-                    mid.tip_x * 1e3,
-                    sur.tip_x * 1e3,
-                    mid.peak_dt,
-                    sur.peak_dt,
-                    mid.ahead_dt,
-                    sur.ahead_dt
-                )?;
-                l.flush()?;
-                self.layer_series.0.push([t, mid.tip_x, mid.ahead_dt, 0.0]);
-                self.layer_series.1.push([t, sur.tip_x, sur.ahead_dt, 0.0]);
-            }
-            if want_vtu {
-                let name = format!("snap_{:06}.vtu", self.snapshots.len());
-                let p = self.spec.dir.join(&name);
-                match write_vtu(&p, &f, &self.guard) {
-                    Ok(()) => {
-                        self.files.push(p);
-                        self.snapshots.push((t, name));
-                    }
-                    // a snapshot that does not fit is dropped, the log and histories go on
-                    Err(_) if self.guard.tripped() => {
-                        let _ = fs::remove_file(&p);
-                    }
-                    Err(e) => return Err(e),
+            self.record_fields(r, &f, want_vtu)?;
+        }
+        Ok(())
+    }
+
+    /// The outputs of an output step that need the particle fields `f`: the layers row, the
+    /// snapshot (when `snapshot`), the log's point cloud and the temperature maps.
+    fn record_fields(
+        &mut self,
+        r: &Record<'_, '_>,
+        f: &ParticleFields,
+        snapshot: bool,
+    ) -> std::io::Result<()> {
+        let (sim, b) = (r.sim, r.band);
+        let t = sim.time();
+        if let Some(l) = &mut self.layers {
+            let (mid, sur) = layer_fronts(sim, f, b.tip[1]);
+            writeln!(
+                l,
+                "{:.6},{:.4},{:.4},{:.2},{:.2},{:.2},{:.2}",
+                t * 1e6,
+                mid.tip_x * 1e3,
+                sur.tip_x * 1e3,
+                mid.peak_dt,
+                sur.peak_dt,
+                mid.ahead_dt,
+                sur.ahead_dt
+            )?;
+            l.flush()?;
+            self.layer_series.0.push([t, mid.tip_x, mid.ahead_dt, 0.0]);
+            self.layer_series.1.push([t, sur.tip_x, sur.ahead_dt, 0.0]);
+        }
+        if snapshot {
+            let name = format!("snap_{:06}.vtu", self.snapshots.len());
+            let p = self.spec.dir.join(&name);
+            match write_vtu(&p, f, &self.guard) {
+                Ok(()) => {
+                    self.files.push(p);
+                    self.snapshots.push((t, name));
                 }
-                self.next_vtu += self.spec.vtu_every.unwrap_or(f64::INFINITY);
-            }
-            // once the disk is full the log gets no more point clouds (the bulkiest record):
-            // the reserve is for its summary and footer
-            if let Some(m) = self.mcap.as_mut().filter(|_| !self.guard.tripped()) {
-                m.record(r, &f)?;
-            }
-            if self.spec.plots {
-                let (img, w, h) = crate::plot::temperature_map(sim, &f);
-                self.last_png = Some((img, w, h));
-                if self.spec.dim3 {
-                    self.last_surface_png =
-                        Some(crate::plot::temperature_map_at(sim, &f, Layer::Surface));
+                // a snapshot that does not fit is dropped, the log and histories go on
+                Err(_) if self.guard.tripped() => {
+                    let _ = fs::remove_file(&p);
                 }
+                Err(e) => return Err(e),
+            }
+            self.next_vtu += self.spec.vtu_every.unwrap_or(f64::INFINITY);
+        }
+        // once the disk is full the log gets no more point clouds (the bulkiest record):
+        // the reserve is for its summary and footer
+        if let Some(m) = self.mcap.as_mut().filter(|_| !self.guard.tripped()) {
+            m.record(r, f)?;
+        }
+        if self.spec.plots {
+            let (img, w, h) = crate::plot::temperature_map(sim, f);
+            self.last_png = Some((img, w, h));
+            if self.spec.dim3 {
+                self.last_surface_png =
+                    Some(crate::plot::temperature_map_at(sim, f, Layer::Surface));
             }
         }
         Ok(())
