@@ -4,8 +4,8 @@
 use serde::{Deserialize, Serialize};
 use shearband_core::material::Model;
 use shearband_core::{
-    After, Basis, Boundary, Collocation, Enforcement, Face, KernelParams, Material, SceneSpec,
-    Shape, Slot,
+    After, Basis, Boundary, Collocation, Enforcement, Face, KernelParams, Material, Refine,
+    SceneSpec, Shape, Slot,
 };
 
 /// A case file.
@@ -383,138 +383,107 @@ fn pick<T: Copy>(field: &str, v: &str, opts: &[(&str, T)]) -> Result<T, String> 
     })
 }
 
-impl CaseFile {
-    /// Convert to a spec (field-level errors; the physics checks come from
-    /// [`shearband_core::Scene::new_checked`]).
-    pub fn to_spec(&self) -> Result<SceneSpec, String> {
-        let mut refine = heapless::Vec::new();
-        for (i, r) in self.refine.iter().enumerate() {
-            refine
-                .push(shearband_core::Refine {
-                    lo: r.lo_mm.map(|v| v * MM),
-                    hi: r.hi_mm.map(|v| v * MM),
-                    factor: r.factor,
-                    factor_z: r.factor_z.unwrap_or(r.factor),
-                })
-                .map_err(|_| {
-                    format!(
-                        "refine[{i}]: at most {} refinement levels",
-                        shearband_core::scene::MAX_LEVELS
-                    )
-                })?;
-        }
-        let mut slots = heapless::Vec::new();
-        for (i, t) in self.slots.iter().enumerate() {
-            slots
-                .push(Slot {
-                    a: t.a_mm.map(|v| v * MM),
-                    b: t.b_mm.map(|v| v * MM),
-                    width: t.width_mm * MM,
-                })
-                .map_err(|_| {
-                    format!(
-                        "slots[{i}]: at most {} slots",
-                        shearband_core::scene::MAX_SLOTS
-                    )
-                })?;
-        }
-        let mut boundaries = heapless::Vec::new();
-        for (i, b) in self.boundaries.iter().enumerate() {
-            let face = pick(
-                &format!("boundaries[{i}].face"),
-                &b.face,
-                &[
-                    ("xmin", Face::XMin),
-                    ("xmax", Face::XMax),
-                    ("ymin", Face::YMin),
-                    ("ymax", Face::YMax),
-                    ("zmin", Face::ZMin),
-                    ("zmax", Face::ZMax),
-                ],
-            )?;
-            let component = pick(
-                &format!("boundaries[{i}].component"),
-                &b.component,
-                &[("x", 0u8), ("y", 1), ("z", 2)],
-            )?;
-            let shape = match b.shape.as_str() {
-                "ramp" => Shape::RampHold {
-                    ramp: b.time_us * US,
-                },
-                "sin2" => Shape::SinSquared {
-                    duration: b.time_us * US,
-                },
-                other => {
-                    return Err(format!(
-                        "boundaries[{i}].shape = {other:?}: allowed values are ramp, sin2"
-                    ))
-                }
-            };
-            let after = pick(
-                &format!("boundaries[{i}].after"),
-                &b.after,
-                &[("release", After::Release), ("clamp", After::Clamp)],
-            )?;
-            boundaries
-                .push(Boundary {
-                    face,
-                    range: b.range_mm.map(|v| v * MM),
-                    component,
-                    amplitude: b.velocity_m_s,
-                    shape,
-                    hold_until: b.hold_until_us * US,
-                    after,
-                })
-                .map_err(|_| {
-                    format!(
-                        "boundaries[{i}]: at most {} boundaries",
-                        shearband_core::scene::MAX_BOUNDARIES
-                    )
-                })?;
-        }
-        let m = &self.material;
+impl BoundaryFile {
+    /// The boundary in SI (`i`: its index, for the errors).
+    fn to_boundary(&self, i: usize) -> Result<Boundary, String> {
+        let face = pick(
+            &format!("boundaries[{i}].face"),
+            &self.face,
+            &[
+                ("xmin", Face::XMin),
+                ("xmax", Face::XMax),
+                ("ymin", Face::YMin),
+                ("ymax", Face::YMax),
+                ("zmin", Face::ZMin),
+                ("zmax", Face::ZMax),
+            ],
+        )?;
+        let component = pick(
+            &format!("boundaries[{i}].component"),
+            &self.component,
+            &[("x", 0u8), ("y", 1), ("z", 2)],
+        )?;
+        let shape = match self.shape.as_str() {
+            "ramp" => Shape::RampHold {
+                ramp: self.time_us * US,
+            },
+            "sin2" => Shape::SinSquared {
+                duration: self.time_us * US,
+            },
+            other => {
+                return Err(format!(
+                    "boundaries[{i}].shape = {other:?}: allowed values are ramp, sin2"
+                ))
+            }
+        };
+        let after = pick(
+            &format!("boundaries[{i}].after"),
+            &self.after,
+            &[("release", After::Release), ("clamp", After::Clamp)],
+        )?;
+        Ok(Boundary {
+            face,
+            range: self.range_mm.map(|v| v * MM),
+            component,
+            amplitude: self.velocity_m_s,
+            shape,
+            hold_until: self.hold_until_us * US,
+            after,
+        })
+    }
+}
+
+impl MaterialFile {
+    /// The material.
+    fn to_material(&self) -> Result<Material, String> {
         let model = pick(
             "material.model",
-            &m.model,
+            &self.model,
             &[
                 ("viscoplastic", Model::Viscoplastic),
                 ("elastic", Model::Elastic),
             ],
         )?;
-        let material = Material {
+        Ok(Material {
             model,
-            young: m.young,
-            poisson: m.poisson,
-            density: m.density,
-            specific_heat: m.specific_heat,
-            taylor_quinney: m.taylor_quinney,
-            expansion: m.expansion,
-            sigma0: m.sigma0,
-            eps0: m.eps0,
-            hardening: m.hardening,
-            rate_exponent: m.rate_exponent,
-            rate_ref: m.rate_ref,
-            softening: m.softening,
-            softening_temp: m.softening_temp,
-            t0: m.t0,
-            theta: m.theta,
-            backstress: m.backstress,
-            elastic_ratio: m.elastic_ratio,
-            substep_tol: m.substep_tol,
-            sigma_cr: m.sigma_cr,
-            band_damage: m.band_damage,
-            eps1: m.eps1,
-            eps2: m.eps2,
-            rate_r: m.rate_r,
-            gamma: m.gamma,
-            viscosity: m.viscosity,
-            fluid_ratio_cap: m.fluid_ratio_cap,
-        };
-        let kernel = KernelParams {
-            dilation: self.kernel.dilation,
+            young: self.young,
+            poisson: self.poisson,
+            density: self.density,
+            specific_heat: self.specific_heat,
+            taylor_quinney: self.taylor_quinney,
+            expansion: self.expansion,
+            sigma0: self.sigma0,
+            eps0: self.eps0,
+            hardening: self.hardening,
+            rate_exponent: self.rate_exponent,
+            rate_ref: self.rate_ref,
+            softening: self.softening,
+            softening_temp: self.softening_temp,
+            t0: self.t0,
+            theta: self.theta,
+            backstress: self.backstress,
+            elastic_ratio: self.elastic_ratio,
+            substep_tol: self.substep_tol,
+            sigma_cr: self.sigma_cr,
+            band_damage: self.band_damage,
+            eps1: self.eps1,
+            eps2: self.eps2,
+            rate_r: self.rate_r,
+            gamma: self.gamma,
+            viscosity: self.viscosity,
+            fluid_ratio_cap: self.fluid_ratio_cap,
+        })
+    }
+}
+
+impl KernelFile {
+    /// The kernel parameters.
+    fn to_params(&self) -> Result<KernelParams, String> {
+        Ok(KernelParams {
+            dilation: self.dilation,
             basis: pick(
                 "kernel.basis",
-                &self.kernel.basis,
+                &self.basis,
                 &[
                     ("linear", Basis::Linear),
                     ("multilinear", Basis::Multilinear),
@@ -522,7 +491,7 @@ impl CaseFile {
             )?,
             collocation: pick(
                 "kernel.collocation",
-                &self.kernel.collocation,
+                &self.collocation,
                 &[
                     ("face", Collocation::Face),
                     ("particles", Collocation::Particles),
@@ -530,13 +499,26 @@ impl CaseFile {
             )?,
             enforcement: pick(
                 "kernel.enforcement",
-                &self.kernel.enforcement,
+                &self.enforcement,
                 &[
                     ("projection", Enforcement::Projection),
                     ("boundary-rows", Enforcement::BoundaryRows),
                 ],
             )?,
-        };
+        })
+    }
+}
+
+impl CaseFile {
+    /// Convert to a spec (field-level errors; the physics checks come from
+    /// [`shearband_core::Scene::new_checked`]).
+    pub fn to_spec(&self) -> Result<SceneSpec, String> {
+        // (in this order: the first error reported is the first of these)
+        let refine = self.spec_refine()?;
+        let slots = self.spec_slots()?;
+        let boundaries = self.spec_boundaries()?;
+        let material = self.material.to_material()?;
+        let kernel = self.kernel.to_params()?;
         Ok(SceneSpec {
             dim: self.dim,
             origin: self.origin_mm.map(|v| v * MM),
@@ -555,6 +537,67 @@ impl CaseFile {
             bulk_viscosity: self.bulk_viscosity,
             output_interval: self.output_interval_us * US,
         })
+    }
+
+    /// The `[[refine]]` levels in SI.
+    fn spec_refine(
+        &self,
+    ) -> Result<heapless::Vec<Refine, { shearband_core::scene::MAX_LEVELS }>, String> {
+        let mut refine = heapless::Vec::new();
+        for (i, r) in self.refine.iter().enumerate() {
+            refine
+                .push(Refine {
+                    lo: r.lo_mm.map(|v| v * MM),
+                    hi: r.hi_mm.map(|v| v * MM),
+                    factor: r.factor,
+                    factor_z: r.factor_z.unwrap_or(r.factor),
+                })
+                .map_err(|_| {
+                    format!(
+                        "refine[{i}]: at most {} refinement levels",
+                        shearband_core::scene::MAX_LEVELS
+                    )
+                })?;
+        }
+        Ok(refine)
+    }
+
+    /// The `[[slots]]` in SI.
+    fn spec_slots(
+        &self,
+    ) -> Result<heapless::Vec<Slot, { shearband_core::scene::MAX_SLOTS }>, String> {
+        let mut slots = heapless::Vec::new();
+        for (i, t) in self.slots.iter().enumerate() {
+            slots
+                .push(Slot {
+                    a: t.a_mm.map(|v| v * MM),
+                    b: t.b_mm.map(|v| v * MM),
+                    width: t.width_mm * MM,
+                })
+                .map_err(|_| {
+                    format!(
+                        "slots[{i}]: at most {} slots",
+                        shearband_core::scene::MAX_SLOTS
+                    )
+                })?;
+        }
+        Ok(slots)
+    }
+
+    /// The `[[boundaries]]` in SI.
+    fn spec_boundaries(
+        &self,
+    ) -> Result<heapless::Vec<Boundary, { shearband_core::scene::MAX_BOUNDARIES }>, String> {
+        let mut boundaries = heapless::Vec::new();
+        for (i, b) in self.boundaries.iter().enumerate() {
+            boundaries.push(b.to_boundary(i)?).map_err(|_| {
+                format!(
+                    "boundaries[{i}]: at most {} boundaries",
+                    shearband_core::scene::MAX_BOUNDARIES
+                )
+            })?;
+        }
+        Ok(boundaries)
     }
 
     /// TOML text.
