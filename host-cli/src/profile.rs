@@ -146,33 +146,7 @@ pub fn profiles(
     if snaps.is_empty() {
         return Err("snapshots.pvd lists no snapshot (run with --vtu-every)".into());
     }
-    let chosen: Vec<(f64, String)> = if times.is_empty() {
-        let running: Vec<&(f64, String)> = snaps
-            .iter()
-            .filter(|(t, _)| interp(&hist, *t)[3] >= 200.0)
-            .collect();
-        if running.len() < 2 {
-            return Err(format!(
-                "the band runs (tip speed >= 200 m/s) in only {} snapshot(s); give --times or write snapshots more often",
-                running.len()
-            ));
-        }
-        let k = running.len();
-        let mut pick = vec![running[0], running[k / 2], running[k - 1]];
-        pick.dedup_by(|a, b| a.1 == b.1);
-        pick.into_iter().cloned().collect()
-    } else {
-        times
-            .iter()
-            .map(|&t| {
-                snaps
-                    .iter()
-                    .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
-                    .cloned()
-                    .unwrap()
-            })
-            .collect()
-    };
+    let chosen = choose(&snaps, &hist, times)?;
     let nbf = (2.0 * window / bin).round();
     if !(nbf.is_finite() && (2.0..=100_000.0).contains(&nbf)) {
         return Err(format!(
@@ -181,86 +155,143 @@ pub fn profiles(
     }
     let nb = nbf as usize;
     let xi: Vec<f64> = (0..nb).map(|i| -window + (i as f64 + 0.5) * bin).collect();
+    let bins = Bins {
+        half_width,
+        window,
+        bin,
+        count: nb,
+    };
     let mut out = Vec::new();
     for (t, file) in chosen {
         let text = rd(&file)?;
-        let (pos, rate) = read_vtu(&text, "strain_rate")?;
-        let dtemp = read_vtu_field(&text, "temperature_rise")?;
-        if dtemp.len() != rate.len() {
-            return Err(format!(
-                "{file}: temperature_rise and strain_rate differ in length"
-            ));
-        }
-        let h = interp(&hist, t);
-        let Some(tip) = (0..dtemp.len())
-            .filter(|&i| dtemp[i] >= 50.0)
-            .max_by(|&a, &b| pos[3 * a].total_cmp(&pos[3 * b]))
-        else {
-            return Err(format!("{file}: no particle is 50 K hotter: no band yet"));
-        };
-        let (tx, ty) = (pos[3 * tip], pos[3 * tip + 1]);
-        let mut sum = vec![0.0; nb];
-        let mut cnt = vec![0u32; nb];
-        for (i, r) in rate.iter().enumerate() {
-            let (x, y) = (pos[3 * i], pos[3 * i + 1]);
-            if (y - ty).abs() > half_width {
-                continue;
-            }
-            // (a point on a bin edge goes up, whatever the rounding of x − x_tip)
-            let b = ((x - tx + window) / bin + 1e-6).floor();
-            if b >= 0.0 && (b as usize) < nb {
-                sum[b as usize] += r;
-                cnt[b as usize] += 1;
-            }
-        }
-        out.push(Profile {
-            time: t,
-            tip: [tx, ty],
-            speed: h[3],
-            rate: (0..nb)
-                .map(|b| (cnt[b] > 0).then(|| sum[b] / cnt[b] as f64))
-                .collect(),
-        });
+        out.push(profile(&text, &file, interp(&hist, t), t, &bins)?);
     }
-    let spread_over = |keep: &dyn Fn(f64) -> bool| {
-        let common: Vec<usize> = (0..nb)
-            .filter(|&b| keep(xi[b]) && out.iter().all(|p| p.rate[b].is_some()))
-            .collect();
-        if common.is_empty() || out.len() < 2 {
-            return f64::NAN;
-        }
-        let mean: Vec<f64> = common
-            .iter()
-            .map(|&b| out.iter().map(|p| p.rate[b].unwrap()).sum::<f64>() / out.len() as f64)
-            .collect();
-        let norm = mean.iter().map(|v| v * v).sum::<f64>().sqrt();
-        out.iter()
-            .map(|p| {
-                common
-                    .iter()
-                    .zip(&mean)
-                    .map(|(&b, m)| (p.rate[b].unwrap() - m).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-                    / norm
-            })
-            // NaN (a non-finite rate) propagates: it must not read as a perfect collapse
-            .fold(0.0, |a: f64, b: f64| {
-                if a.is_nan() || b.is_nan() {
-                    f64::NAN
-                } else {
-                    a.max(b)
-                }
-            })
-    };
-    let spread = spread_over(&|_| true);
-    let spread_ahead = spread_over(&|x| x > 0.0);
+    let spread = spread_over(&out, &xi, &|_| true);
+    let spread_ahead = spread_over(&out, &xi, &|x| x > 0.0);
     Ok(Profiles {
         xi,
         profiles: out,
         spread,
         spread_ahead,
     })
+}
+
+/// The snapshots nearest to `times` or, when empty, three spread over those where the band
+/// runs at ≥ 200 m/s (by the history `hist`).
+fn choose(
+    snaps: &[(f64, String)],
+    hist: &[[f64; 4]],
+    times: &[f64],
+) -> Result<Vec<(f64, String)>, String> {
+    if !times.is_empty() {
+        return Ok(times
+            .iter()
+            .map(|&t| {
+                snaps
+                    .iter()
+                    .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+                    .cloned()
+                    .unwrap()
+            })
+            .collect());
+    }
+    let running: Vec<&(f64, String)> = snaps
+        .iter()
+        .filter(|(t, _)| interp(hist, *t)[3] >= 200.0)
+        .collect();
+    if running.len() < 2 {
+        return Err(format!(
+            "the band runs (tip speed >= 200 m/s) in only {} snapshot(s); give --times or write snapshots more often",
+            running.len()
+        ));
+    }
+    let k = running.len();
+    let mut pick = vec![running[0], running[k / 2], running[k - 1]];
+    pick.dedup_by(|a, b| a.1 == b.1);
+    Ok(pick.into_iter().cloned().collect())
+}
+
+/// The strip and bins a profile is measured over (m).
+struct Bins {
+    half_width: f64,
+    window: f64,
+    bin: f64,
+    count: usize,
+}
+
+/// The profile of the snapshot `text` (file `file`, time `t`, history row `h` there).
+fn profile(text: &str, file: &str, h: [f64; 4], t: f64, bins: &Bins) -> Result<Profile, String> {
+    let (pos, rate) = read_vtu(text, "strain_rate")?;
+    let dtemp = read_vtu_field(text, "temperature_rise")?;
+    if dtemp.len() != rate.len() {
+        return Err(format!(
+            "{file}: temperature_rise and strain_rate differ in length"
+        ));
+    }
+    let Some(tip) = (0..dtemp.len())
+        .filter(|&i| dtemp[i] >= 50.0)
+        .max_by(|&a, &b| pos[3 * a].total_cmp(&pos[3 * b]))
+    else {
+        return Err(format!("{file}: no particle is 50 K hotter: no band yet"));
+    };
+    let (tx, ty) = (pos[3 * tip], pos[3 * tip + 1]);
+    let nb = bins.count;
+    let mut sum = vec![0.0; nb];
+    let mut cnt = vec![0u32; nb];
+    for (i, r) in rate.iter().enumerate() {
+        let (x, y) = (pos[3 * i], pos[3 * i + 1]);
+        if (y - ty).abs() > bins.half_width {
+            continue;
+        }
+        // (a point on a bin edge goes up, whatever the rounding of x − x_tip)
+        let b = ((x - tx + bins.window) / bins.bin + 1e-6).floor();
+        if b >= 0.0 && (b as usize) < nb {
+            sum[b as usize] += r;
+            cnt[b as usize] += 1;
+        }
+    }
+    Ok(Profile {
+        time: t,
+        tip: [tx, ty],
+        speed: h[3],
+        rate: (0..nb)
+            .map(|b| (cnt[b] > 0).then(|| sum[b] / cnt[b] as f64))
+            .collect(),
+    })
+}
+
+/// The collapse spread `S` of the profiles `out` over the bins (centres `xi`) that `keep`
+/// keeps and every profile covers (NaN with fewer than two profiles or no common bin).
+fn spread_over(out: &[Profile], xi: &[f64], keep: &dyn Fn(f64) -> bool) -> f64 {
+    let common: Vec<usize> = (0..xi.len())
+        .filter(|&b| keep(xi[b]) && out.iter().all(|p| p.rate[b].is_some()))
+        .collect();
+    if common.is_empty() || out.len() < 2 {
+        return f64::NAN;
+    }
+    let mean: Vec<f64> = common
+        .iter()
+        .map(|&b| out.iter().map(|p| p.rate[b].unwrap()).sum::<f64>() / out.len() as f64)
+        .collect();
+    let norm = mean.iter().map(|v| v * v).sum::<f64>().sqrt();
+    out.iter()
+        .map(|p| {
+            common
+                .iter()
+                .zip(&mean)
+                .map(|(&b, m)| (p.rate[b].unwrap() - m).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / norm
+        })
+        // NaN (a non-finite rate) propagates: it must not read as a perfect collapse
+        .fold(0.0, |a: f64, b: f64| {
+            if a.is_nan() || b.is_nan() {
+                f64::NAN
+            } else {
+                a.max(b)
+            }
+        })
 }
 
 /// The profiles as CSV: `xi_mm` then one strain-rate column per snapshot.
