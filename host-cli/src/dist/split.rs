@@ -1,0 +1,526 @@
+//! A split run: every rank steps its part of the scene, rank 0 writes the histories and
+//! the summary, every rank its VTU pieces.
+
+use super::{agree, all_ok, digest, energy, events, exchange_field, halo, track, Comm, Halo};
+use crate::report::{DistInfo, FluidStats, Stop, Summary};
+use crate::run::RunOptions;
+use crate::Team;
+use shearband_core::{
+    BandTracker, Energy, Event, EventKind, Part, Plan, Quantity, Scene, SceneSpec, Sim, StepError,
+};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::time::Instant;
+
+/// Write this part's own particles as `snap_<k>_r<rank>.vtu`; rank 0 also writes the
+/// `snap_<k>.pvtu` index of all pieces (ParaView opens it as one data set).
+fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<String, String> {
+    let all = crate::fields::particle_fields(sim);
+    let own = sim.owned_particles();
+    let f = crate::fields::ParticleFields {
+        pos: all.pos[3 * own.start..3 * own.end].to_vec(),
+        dtemp: all.dtemp[own.clone()].to_vec(),
+        ebar: all.ebar[own.clone()].to_vec(),
+        rate: all.rate[own.clone()].to_vec(),
+        mises: all.mises[own.clone()].to_vec(),
+        sigma1: all.sigma1[own.clone()].to_vec(),
+        state: all.state[own].to_vec(),
+    };
+    let me = comm.rank();
+    let piece = format!("snap_{k:06}_r{me}.vtu");
+    let g = crate::guard::DiskGuard::none();
+    crate::output::write_vtu(&dir.join(&piece), &f, &g)
+        .map_err(|e| format!("{}: {e}", dir.join(&piece).display()))?;
+    let index = format!("snap_{k:06}.pvtu");
+    if me == 0 {
+        let mut x = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <PUnstructuredGrid GhostLevel=\"0\">\n    <PPointData Scalars=\"temperature_rise\">\n");
+        for n in [
+            "temperature_rise",
+            "eff_plastic_strain",
+            "strain_rate",
+            "von_mises",
+            "max_principal_stress",
+        ] {
+            x += &format!("      <PDataArray type=\"Float32\" Name=\"{n}\"/>\n");
+        }
+        x += "      <PDataArray type=\"UInt8\" Name=\"state\"/>\n    </PPointData>\n    <PPoints>\n      <PDataArray type=\"Float64\" NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+        for r in 0..comm.size() {
+            x += &format!("    <Piece Source=\"snap_{k:06}_r{r}.vtu\"/>\n");
+        }
+        x += "  </PUnstructuredGrid>\n</VTKFile>\n";
+        std::fs::write(dir.join(&index), x)
+            .map_err(|e| format!("{}: {e}", dir.join(&index).display()))?;
+    }
+    Ok(index)
+}
+
+/// Run `spec` split over `comm`'s ranks. Rank 0 writes `summary.json`, `history.csv` and
+/// `events.csv` into `dir` (when given) and returns the summary; the others return theirs
+/// with the same values. With `vtu_every`, every rank writes its own particles as a VTU piece
+/// at that interval and rank 0 the `.pvtu` indices and `snapshots.pvd`.
+pub fn run(
+    case: &str,
+    spec: SceneSpec,
+    opts: &RunOptions,
+    comm: &dyn Comm,
+    dir: Option<&Path>,
+    vtu_every: Option<f64>,
+) -> Result<Summary, String> {
+    let velocity = crate::run::impact_velocity(&spec);
+    let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
+    let t_setup = Instant::now();
+    let plan = plan_part(&scene, comm)?;
+    let bytes = plan.bytes();
+    let mut f64s = vec![0.0f64; plan.f64_words()];
+    let mut u32s = vec![0u32; plan.u32_words()];
+    let built = Sim::with_plan(scene, plan, &mut f64s, &mut u32s);
+    let mut sim = all_ok(built.map_err(|e| format!("set-up failed: {e}")), comm)?;
+    let mut h = halo(&sim, comm);
+    exchange_field(sim.masses_mut(), 1, &mut h, comm);
+    let setup_wall = t_setup.elapsed().as_secs_f64();
+    let info = dist_info(&sim, bytes, &h, comm);
+    let tracker = BandTracker::new(&sim, opts.track);
+    let ex = Team::new(opts.threads);
+    let out = SplitOutputs::open(dir, vtu_every, comm)?;
+    let e0 = energy(&sim, comm);
+    sim.start_energy_check(&e0);
+    let mut rank = Rank {
+        sim,
+        tracker,
+        halo: h,
+        ex,
+        out,
+        comm,
+        opts,
+        info,
+        setup_wall,
+        fluid: FluidStats::default(),
+        worst: 0.0,
+    };
+    let t0 = Instant::now();
+    let stop = rank.step_loop(t0)?;
+    rank.tracker.finish();
+    let wall = t0.elapsed().as_secs_f64();
+    rank.finish(case, velocity, stop, wall)
+}
+
+/// This rank's storage plan (collective: every rank learns whether every other could build
+/// its part). The parts on this machine share its memory: more than 90 % of it is refused.
+fn plan_part(scene: &Scene, comm: &dyn Comm) -> Result<Plan, String> {
+    let part = Part {
+        rank: comm.rank() as u32,
+        ranks: comm.size() as u32,
+    };
+    let plan = {
+        let mut scratch = vec![0u32; 2 * scene.sites() as usize];
+        Plan::new_part(scene, part, &mut scratch).map_err(|e| format!("set-up failed: {e}"))
+    };
+    let plan = plan.and_then(|p| {
+        let need = p.bytes() as u64 * comm.local_ranks() as u64;
+        match crate::run::available_memory() {
+            Some(avail) if need > avail / 10 * 9 => Err(format!(
+                "invalid case: the spacing is too fine for this machine: {} parts need {:.2} GiB here, {:.2} GiB are available (use more machines or a coarser spacing)",
+                comm.local_ranks(),
+                need as f64 / (1u64 << 30) as f64,
+                avail as f64 / (1u64 << 30) as f64
+            )),
+            _ => Ok(p),
+        }
+    });
+    all_ok(plan, comm)
+}
+
+/// Every rank's sizes and halo traffic (collective).
+fn dist_info(sim: &Sim<'_>, bytes: usize, h: &Halo, comm: &dyn Comm) -> DistInfo {
+    let mine = [
+        sim.particles() as f64,
+        sim.owned_particles().len() as f64,
+        sim.qpoints() as f64,
+        bytes as f64,
+        (h.words_sent(sim.dim()) * 8) as f64,
+    ];
+    DistInfo {
+        ranks: comm.size(),
+        per_rank: comm
+            .allgather(&mine)
+            .iter()
+            .map(|v| {
+                [
+                    v[0] as u64,
+                    v[1] as u64,
+                    v[2] as u64,
+                    v[3] as u64,
+                    v[4] as u64,
+                ]
+            })
+            .collect(),
+    }
+}
+
+/// What a split run writes: rank 0 the histories (`history.csv`, `events.csv`), the summary
+/// and `snapshots.pvd`, every rank its VTU pieces. Every rank-local I/O outcome is made
+/// collective (`all_ok`): a rank whose write fails must not leave the others waiting for it.
+struct SplitOutputs<'d> {
+    /// The output directory (`None`: nothing is written).
+    dir: Option<&'d Path>,
+    /// The snapshot interval (s).
+    vtu_every: Option<f64>,
+    /// The time of the next snapshot.
+    next_vtu: f64,
+    /// The snapshots written: time and `.pvtu` index.
+    snaps: Vec<(f64, String)>,
+    /// Rank 0's `history.csv` and `events.csv`.
+    files: Option<(BufWriter<File>, BufWriter<File>)>,
+}
+
+impl<'d> SplitOutputs<'d> {
+    /// Create the directory and, on rank 0, the histories with their headers (collective).
+    fn open(
+        dir: Option<&'d Path>,
+        vtu_every: Option<f64>,
+        comm: &dyn Comm,
+    ) -> Result<SplitOutputs<'d>, String> {
+        let made = match dir {
+            Some(d) => std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display())),
+            None => Ok(()),
+        };
+        all_ok(made, comm)?;
+        let opened = (|| -> Result<_, String> {
+            let (0, Some(d)) = (comm.rank(), dir) else {
+                return Ok(None);
+            };
+            let open = |n: &str| {
+                File::create(d.join(n))
+                    .map(BufWriter::new)
+                    .map_err(|e| format!("{}: {e}", d.join(n).display()))
+            };
+            let mut hist = open("history.csv")?;
+            let mut ev = open("events.csv")?;
+            writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome,fluid_capped_points,fluid_step_ratio").map_err(|e| e.to_string())?;
+            writeln!(ev, "time_us,point,kind,x_mm,y_mm,z_mm").map_err(|e| e.to_string())?;
+            Ok(Some((hist, ev)))
+        })();
+        Ok(SplitOutputs {
+            dir,
+            vtu_every,
+            next_vtu: 0.0,
+            snaps: Vec::new(),
+            files: all_ok(opened, comm)?,
+        })
+    }
+
+    /// One output step (rank-local; the caller makes the outcome collective): the VTU
+    /// pieces when a snapshot is due, and on rank 0 the rows of the histories, flushed.
+    /// `fluid` is the step's capped points (sum) and band-fluid ratio (max) over the ranks.
+    fn write(
+        &mut self,
+        sim: &Sim<'_>,
+        tracker: &BandTracker,
+        evs: &[Event],
+        e: &Energy,
+        fluid: (u64, f64),
+        comm: &dyn Comm,
+    ) -> Result<(), String> {
+        if let (Some(d), Some(every)) = (self.dir, self.vtu_every) {
+            if sim.time() + 0.5 * sim.dt() >= self.next_vtu {
+                let idx = write_pieces(sim, d, self.snaps.len(), comm)?;
+                self.snaps.push((sim.time(), idx));
+                self.next_vtu += every;
+            }
+        }
+        let Some((hist, ev)) = self.files.as_mut() else {
+            return Ok(());
+        };
+        let io = |r: std::io::Result<()>| r.map_err(|e| format!("output: {e}"));
+        io(writeln!(
+            hist,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:.4e}",
+            sim.time() * 1e6,
+            e.kinetic,
+            e.internal,
+            e.dissipated,
+            e.eroded,
+            e.external,
+            tracker.length * 1e3,
+            tracker.tip[0] * 1e3,
+            tracker.tip[1] * 1e3,
+            tracker.speed,
+            tracker.outcome.name(),
+            fluid.0,
+            fluid.1
+        ))?;
+        for x in evs {
+            io(writeln!(
+                ev,
+                "{},{},{},{},{},{}",
+                x.time * 1e6,
+                x.point,
+                match x.kind {
+                    EventKind::Cleavage => "cleavage",
+                    EventKind::BandOnset => "band-onset",
+                },
+                x.at[0] * 1e3,
+                x.at[1] * 1e3,
+                x.at[2] * 1e3
+            ))?;
+        }
+        // complete rows at every output step (readable while the run goes on, and after an
+        // interruption)
+        io(hist.flush())?;
+        io(ev.flush())
+    }
+
+    /// Flush and close the histories (collective).
+    fn close(&mut self, comm: &dyn Comm) -> Result<(), String> {
+        let flushed = match self.files.take() {
+            Some((mut hist, mut ev)) => hist
+                .flush()
+                .and_then(|()| ev.flush())
+                .map_err(|e| format!("output: {e}")),
+            None => Ok(()),
+        };
+        all_ok(flushed, comm)
+    }
+
+    /// On rank 0 (`me`), write `summary.json` and the snapshots' `snapshots.pvd`.
+    fn finish(&self, s: &Summary, me: usize) -> Result<(), String> {
+        let (0, Some(d)) = (me, self.dir) else {
+            return Ok(());
+        };
+        std::fs::write(d.join("summary.json"), crate::output::summary_json(s))
+            .map_err(|e| format!("{}: {e}", d.join("summary.json").display()))?;
+        if !self.snaps.is_empty() {
+            let mut x = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
+            for (t, name) in &self.snaps {
+                x += &format!(
+                    "    <DataSet timestep=\"{:.6}\" group=\"\" part=\"0\" file=\"{name}\"/>\n",
+                    t * 1e6
+                );
+            }
+            x += "  </Collection>\n</VTKFile>\n";
+            std::fs::write(d.join("snapshots.pvd"), x)
+                .map_err(|e| format!("{}: {e}", d.join("snapshots.pvd").display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// One rank's part of a split run while it steps. Every method is collective: all ranks
+/// call them in the same order.
+struct Rank<'r, 's> {
+    sim: Sim<'s>,
+    tracker: BandTracker,
+    halo: Halo,
+    ex: Team,
+    out: SplitOutputs<'r>,
+    comm: &'r dyn Comm,
+    opts: &'r RunOptions,
+    /// Every rank's sizes and halo traffic.
+    info: DistInfo,
+    /// Wall time of the set-up (s).
+    setup_wall: f64,
+    /// The band fluid's step ratio over the steps so far (this rank's).
+    fluid: FluidStats,
+    /// The largest |balance| / external work of the output steps so far.
+    worst: f64,
+}
+
+impl Rank<'_, '_> {
+    /// Step to the end time, with an output step at t = 0, every output interval and at the
+    /// end: how the run stopped. `t0` is when stepping started (for the progress line).
+    fn step_loop(&mut self, t0: Instant) -> Result<Stop, String> {
+        let me = self.comm.rank();
+        let end = self.sim.scene().spec().end_time;
+        let every = self.sim.scene().spec().output_interval;
+        let mut next_out = 0.0;
+        let mut last_print = Instant::now();
+        let stop = loop {
+            let (t, dt) = (self.sim.time(), self.sim.dt());
+            if t + 0.5 * dt >= next_out || t >= end - 0.5 * dt {
+                self.output_step()?;
+                next_out += every;
+                if self.opts.stop_when_decided && self.tracker.settled() {
+                    break Stop::Decided;
+                }
+            }
+            if self.sim.time() >= end - 0.5 * self.sim.dt() {
+                break Stop::Finished;
+            }
+            if self.interrupted() {
+                break Stop::Interrupted;
+            }
+            if let Err(e) = self.step() {
+                break Stop::Failed(e);
+            }
+            if self.opts.progress && me == 0 && last_print.elapsed().as_secs_f64() > 0.5 {
+                last_print = Instant::now();
+                eprint!(
+                    "\r  t = {:7.2} us / {:.1} us  {:6.0} steps/s  band {:5.1} mm  {:11}",
+                    self.sim.time() * 1e6,
+                    end * 1e6,
+                    self.sim.steps() as f64 / t0.elapsed().as_secs_f64(),
+                    self.tracker.length * 1e3,
+                    self.tracker.outcome.name()
+                );
+            }
+        };
+        if self.opts.progress && me == 0 {
+            eprintln!();
+        }
+        // (not after a failed step: its state holds the non-finite values it failed on, and
+        // the outputs end at the last output step before it; every part agrees on the stop)
+        if matches!(stop, Stop::Interrupted) {
+            self.output_step()?;
+        }
+        Ok(stop)
+    }
+
+    /// One output step: every part's events into the tracker, the band tracked, the energy
+    /// and band-fluid figures reduced, the outputs written; the worst balance updated.
+    fn output_step(&mut self) -> Result<(), String> {
+        let (sim, comm) = (&mut self.sim, self.comm);
+        let evs = events(sim, comm);
+        for e in &evs {
+            self.tracker.on_event(e);
+        }
+        track(sim, &mut self.tracker, comm);
+        let e = energy(sim, comm);
+        // the last step's band-fluid ratio (max) and capped points (sum) over the ranks
+        let fl = comm.allgather(&[sim.fluid_ratio(), sim.path_counts().fluid_capped as f64]);
+        let fl_ratio = fl.iter().map(|v| v[0]).fold(0.0, f64::max);
+        let fl_capped: u64 = fl.iter().map(|v| v[1] as u64).sum();
+        let w = self
+            .out
+            .write(sim, &self.tracker, &evs, &e, (fl_capped, fl_ratio), comm);
+        all_ok(w, comm)?;
+        let balance = if e.external.abs() > 0.0 {
+            e.balance().abs() / e.external.abs()
+        } else {
+            0.0
+        };
+        self.worst = self.worst.max(balance);
+        Ok(())
+    }
+
+    /// Whether any rank was interrupted: Ctrl-C reaches the ranks at different steps, so they
+    /// agree every 16 steps.
+    fn interrupted(&self) -> bool {
+        if !self.sim.steps().is_multiple_of(16) {
+            return false;
+        }
+        let mine = crate::run::INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed);
+        self.comm
+            .allgather(&[if mine { 1.0 } else { 0.0 }])
+            .iter()
+            .any(|v| v[0] != 0.0)
+    }
+
+    /// One step of every part (the first error in the single-process order stops all), the
+    /// ghosts' accelerations from their owners, and the energy check when it is due.
+    fn step(&mut self) -> Result<(), StepError> {
+        let comm = self.comm;
+        let r = self
+            .sim
+            .step_agreed(&self.ex, &mut |e: Option<StepError>| agree(e, comm));
+        self.fluid.add(&self.sim);
+        r?;
+        let dim = self.sim.dim();
+        exchange_field(self.sim.accelerations_mut(), dim, &mut self.halo, comm);
+        if self.sim.energy_check_due() {
+            self.check_energy()?;
+        }
+        Ok(())
+    }
+
+    /// The energy balance check over the whole scene: on failure, the error at the fastest
+    /// own particle over all ranks (ties: the lowest index).
+    fn check_energy(&mut self) -> Result<(), StepError> {
+        let (sim, comm) = (&mut self.sim, self.comm);
+        let e = energy(sim, comm);
+        let Some(rel) = sim.check_energy_with(&e) else {
+            return Ok(());
+        };
+        let (i, v2) = sim.fastest_particle();
+        let x = sim.reference_positions();
+        let all = comm.allgather(&[
+            v2,
+            sim.global_particle(i) as f64,
+            x[3 * i],
+            x[3 * i + 1],
+            x[3 * i + 2],
+        ]);
+        let global = sim.share().global_particles as f64;
+        let b = all
+            .iter()
+            .filter(|v| v[1] < global)
+            .max_by(|a, b| {
+                a[0].partial_cmp(&b[0])
+                    .unwrap_or(std::cmp::Ordering::Equal)
+                    .then(b[1].partial_cmp(&a[1]).unwrap_or(std::cmp::Ordering::Equal))
+            })
+            .cloned()
+            .unwrap_or(vec![0.0; 5]);
+        Err(StepError {
+            step: sim.steps(),
+            time: sim.time(),
+            quantity: Quantity::Energy,
+            index: b[1] as u32,
+            at: [b[2], b[3], b[4]],
+            value: rel,
+        })
+    }
+
+    /// End the run that stopped with `stop` after `wall` seconds of stepping: the summary,
+    /// the same on every rank (but the digest, on rank 0), from the events not yet drained,
+    /// the digest, the energy and the counts reduced over the ranks. The histories are
+    /// closed; rank 0 writes `summary.json` and `snapshots.pvd`.
+    fn finish(
+        mut self,
+        case: &str,
+        velocity: f64,
+        stop: Stop,
+        wall: f64,
+    ) -> Result<Summary, String> {
+        let (sim, comm) = (&mut self.sim, self.comm);
+        let pending = events(sim, comm);
+        let digest = digest(sim, &pending, comm);
+        let energy = energy(sim, comm);
+        self.out.close(comm)?;
+        let sh = *sim.share();
+        let s = Summary {
+            case: case.to_string(),
+            dim: sim.dim(),
+            velocity,
+            stop,
+            particles: sh.global_particles as usize,
+            qpoints: sh.global_qpoints as usize,
+            steps: sim.steps(),
+            dt: sim.dt(),
+            time: sim.time(),
+            wall,
+            setup_wall: self.setup_wall,
+            energy,
+            worst_balance: self.worst,
+            bytes: self.info.per_rank.iter().map(|r| r[3] as usize).sum(),
+            events_dropped: comm
+                .allgather(&[sim.events_dropped() as f64])
+                .iter()
+                .map(|v| v[0] as u64)
+                .sum(),
+            band: self.tracker,
+            digest: if comm.rank() == 0 { Some(digest) } else { None },
+            dist: Some(self.info),
+            fluid: {
+                let all =
+                    comm.allgather(&[self.fluid.peak_ratio, self.fluid.capped_updates as f64]);
+                FluidStats {
+                    peak_ratio: all.iter().map(|v| v[0]).fold(0.0, f64::max),
+                    capped_updates: all.iter().map(|v| v[1] as u64).sum(),
+                }
+            },
+        };
+        self.out.finish(&s, comm.rank())?;
+        Ok(s)
+    }
+}
