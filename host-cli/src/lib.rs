@@ -2,6 +2,18 @@
 //! Host-side helpers shared by the CLI, the tests and the benchmarks: owned storage for a
 //! scene, the executors (a spinning [`Team`] for runs, rayon for comparison), and the analysis
 //! of runs.
+//!
+//! The modules by role (the CLI itself, one module per command, is in `src/cmd/` of the
+//! `shearband` binary):
+//!
+//! - step loops: [`run`] (one process), [`dist`] (split into parts over a [`dist::Comm`]);
+//! - what they hand the outputs: [`report`] (the output step's [`report::Record`], how a run
+//!   stopped, its summary) and [`fields`] (per-particle snapshot fields);
+//! - outputs: [`output`] (CSV, VTU, JSON, plots), [`mcaplog`], [`plot`], [`guard`] (the disk
+//!   reserve). They read records and summaries and never name the step loops;
+//! - drivers and readers: [`sweep`], [`classify`], [`profile`], [`bench`](mod@bench), [`analysis`],
+//!   [`case`] (case files), [`table`], [`units`];
+//! - executors: [`team`], [`Rayon`].
 
 pub mod analysis;
 pub mod bench;
