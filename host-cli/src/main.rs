@@ -814,7 +814,10 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
             };
             let p = shearband_host::profile::profiles(&dir, &ts, hw, win, b)
                 .map_err(|e| Fail(2, format!("{}: {e}", dir.display())))?;
-            let title = format!("strain rate ahead of the band tip: {}", dir.display());
+            let title = format!(
+                "strain rate ahead of the band tip: {}",
+                shearband_host::plot::run_title(&dir)
+            );
             let write = |n: &str, text: String| {
                 std::fs::write(dir.join(n), text)
                     .map_err(|e| Fail(3, format!("{}: {e}", dir.join(n).display())))
@@ -945,7 +948,8 @@ fn real_main(cli: Cli) -> Result<u8, Fail> {
                 sur.push([f[0] * 1e-6, f[2] * 1e-3, f[6], 0.0]);
             }
             let out = dir.join("layers.svg");
-            std::fs::write(&out, shearband_host::plot::layers_svg(mid, sur))
+            let title = shearband_host::plot::run_title(&dir);
+            std::fs::write(&out, shearband_host::plot::layers_svg(&title, mid, sur))
                 .map_err(|e| Fail(3, format!("{}: {e}", out.display())))?;
             say!("wrote {}", out.display());
             Ok(0)

@@ -205,8 +205,8 @@ pub struct Outputs {
     series: Vec<[f64; 4]>,
     mcap: Option<McapLog>,
     files: Vec<PathBuf>,
-    last_png: Option<(Vec<u8>, u32, u32)>,
-    last_surface_png: Option<(Vec<u8>, u32, u32)>,
+    last_png: Option<crate::plot::FieldMap>,
+    last_surface_png: Option<crate::plot::FieldMap>,
     /// 3D: `[t, front x, ΔT ahead, 0]` per output step, mid-plane and surface.
     layer_series: (Vec<[f64; 4]>, Vec<[f64; 4]>),
     guard: DiskGuard,
@@ -428,11 +428,10 @@ impl Outputs {
                 m.record(r, &f)?;
             }
             if self.spec.plots {
-                let (img, w, h) = crate::plot::temperature_map(sim, &f);
-                self.last_png = Some((img, w, h));
+                self.last_png = Some(crate::plot::temperature_map(sim, &f, b));
                 if self.spec.dim3 {
                     self.last_surface_png =
-                        Some(crate::plot::temperature_map_at(sim, &f, Layer::Surface));
+                        Some(crate::plot::temperature_map_at(sim, &f, b, Layer::Surface));
                 }
             }
         }
@@ -469,19 +468,27 @@ impl Outputs {
         // plots are skipped once the disk is full: the reserve is for the log and summary
         if self.spec.plots && self.series.len() > 1 && !self.guard.tripped() {
             let p = self.spec.dir.join("band.svg");
-            let title = format!(
-                "{} at {:.1} m/s: {}",
-                s.case,
-                s.velocity,
-                s.band.outcome.name()
-            );
-            let svg = crate::plot::band_svg(&[(title, self.series.clone())]);
+            let label = crate::plot::RunLabel {
+                case: &s.case,
+                velocity: s.velocity,
+                outcome: s.band.outcome.name(),
+                stop: match s.stop {
+                    Stop::Interrupted => Some("interrupted"),
+                    Stop::Failed(_) => Some("step failed"),
+                    Stop::DiskFull => Some("disk full"),
+                    Stop::Finished | Stop::Decided => None,
+                },
+            };
+            let title = label.title(None);
+            let runs = [(String::new(), self.series.clone())];
+            let svg = crate::plot::band_svg(&title, &runs, Some(&s.band));
             if self.bulk(&p, svg.as_bytes())? {
                 self.files.push(p);
             }
             if self.spec.dim3 && self.layer_series.0.len() > 1 {
                 let p = self.spec.dir.join("layers.svg");
                 let svg = crate::plot::layers_svg(
+                    &title,
                     self.layer_series.0.clone(),
                     self.layer_series.1.clone(),
                 );
@@ -494,9 +501,9 @@ impl Outputs {
                 (&self.last_png, "temperature.png"),
                 (&self.last_surface_png, "temperature_surface.png"),
             ] {
-                if let Some((img, w, h)) = png {
+                if let Some(map) = png {
                     let p = self.spec.dir.join(name);
-                    let bytes = crate::plot::encode_png(img, *w, *h)?;
+                    let bytes = map.png(&label)?;
                     if self.bulk(&p, &bytes)? {
                         self.files.push(p);
                     }

@@ -285,92 +285,10 @@ pub fn csv(p: &Profiles) -> String {
     s
 }
 
-/// The profiles on one SVG chart (strain rate in 1/s against ξ in mm).
+/// The profiles on one SVG chart (strain rate in 1/s against ξ in mm), drawn by
+/// [`crate::plot::profile_svg`].
 pub fn svg(p: &Profiles, title: &str) -> String {
-    let (w, h) = (760.0, 420.0);
-    let (x0, x1, y0, y1) = (80.0, w - 180.0, h - 50.0, 40.0);
-    let xmin = p.xi.first().copied().unwrap_or(0.0) * 1e3;
-    let xmax = p.xi.last().copied().unwrap_or(1.0) * 1e3;
-    let vmax = p
-        .profiles
-        .iter()
-        .flat_map(|q| q.rate.iter().flatten())
-        .fold(1.0f64, |a, &b| a.max(b))
-        * 1.05;
-    let mut s = crate::plot::svg_begin(w, h);
-    let _ = writeln!(s, "<text x=\"{x0}\" y=\"20\">{title}</text>");
-    crate::plot::frame(&mut s, x0, x1, y0, y1);
-    let px = |x: f64| x0 + (x - xmin) / (xmax - xmin) * (x1 - x0);
-    let py = |v: f64| y0 - v / vmax * (y0 - y1);
-    for k in 0..=4 {
-        let f = k as f64 / 4.0;
-        let xv = xmin + f * (xmax - xmin);
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{xv:.1}</text>",
-            px(xv),
-            y0 + 15.0
-        );
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{:.2e}</text>",
-            x0 - 5.0,
-            py(f * vmax) + 4.0,
-            f * vmax
-        );
-    }
-    let _ = writeln!(
-        s,
-        "<line x1=\"{0}\" y1=\"{y0}\" x2=\"{0}\" y2=\"{y1}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>",
-        px(0.0)
-    );
-    let _ = writeln!(
-        s,
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">ξ = x − x_tip (mm)</text>",
-        0.5 * (x0 + x1),
-        y0 + 32.0
-    );
-    let _ = writeln!(s, "<text x=\"14\" y=\"{}\" transform=\"rotate(-90 14 {})\" text-anchor=\"middle\">plastic strain rate (1/s)</text>", 0.5 * (y0 + y1), 0.5 * (y0 + y1));
-    for (i, q) in p.profiles.iter().enumerate() {
-        let c = crate::plot::COLORS[i % crate::plot::COLORS.len()];
-        let mut d = String::new();
-        let mut pen = false;
-        for (b, x) in p.xi.iter().enumerate() {
-            match q.rate[b] {
-                Some(v) => {
-                    let _ = write!(
-                        d,
-                        "{}{:.1},{:.1} ",
-                        if pen { "L" } else { "M" },
-                        px(x * 1e3),
-                        py(v)
-                    );
-                    pen = true;
-                }
-                None => pen = false,
-            }
-        }
-        let _ = writeln!(s, "<path d=\"{d}\" fill=\"none\" stroke=\"{c}\"/>");
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{}\" fill=\"{c}\">t = {:.1} µs, tip x = {:.1} mm, {:.0} m/s</text>",
-            x1 + 8.0,
-            y1 + 16.0 + 18.0 * i as f64,
-            q.time * 1e6,
-            q.tip[0] * 1e3,
-            q.speed
-        );
-    }
-    let _ = writeln!(
-        s,
-        "<text x=\"{}\" y=\"{}\">spread S = {:.2} (ahead {:.2})</text>",
-        x1 + 8.0,
-        y1 + 16.0 + 18.0 * p.profiles.len() as f64 + 10.0,
-        p.spread,
-        p.spread_ahead
-    );
-    s.push_str("</svg>\n");
-    s
+    crate::plot::profile_svg(p, title)
 }
 
 /// How close two snapshots' fields are: for every particle of `b` (e.g. the 2D run) inside

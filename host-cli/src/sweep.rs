@@ -299,7 +299,12 @@ pub fn write(
             )
         })
         .collect();
-    std::fs::write(&files[2], crate::plot::band_svg(&runs))?;
+    let title = format!(
+        "sweep of {}: {} runs",
+        rows.first().map_or("", |r| r.summary.case.as_str()),
+        rows.len()
+    );
+    std::fs::write(&files[2], crate::plot::band_svg(&title, &runs, None))?;
     Ok(files)
 }
 

@@ -699,7 +699,7 @@ fn sweep_writes_table_json_and_figure() {
     assert!(
         std::fs::read_to_string(d.join("sweep.svg"))
             .unwrap()
-            .matches("<path")
+            .matches("<polyline")
             .count()
             >= 6
     );
