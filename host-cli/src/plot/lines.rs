@@ -134,7 +134,7 @@ where
     Ok(())
 }
 
-/// The legend box of a chart, if it has labelled lines.
+/// The legend box of a chart's labelled lines.
 fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
     at: Corner,
@@ -197,13 +197,15 @@ fn stacked(title: &str, subtitle: &str, xlabel: &str, x: (f64, f64), panels: &[P
     s
 }
 
-/// The largest time (µs) of `runs`' rows (`[t s, ...]`), at least 1 ns.
+/// The largest time (µs) of `runs`' rows (`[t s, ...]`), at least 1 ns, rounded up to a
+/// nanosecond (so that 100 µs, stored as 99.999…, keeps its tick).
 fn t_max_us(runs: &[&[[f64; 4]]]) -> f64 {
-    runs.iter()
+    let t = runs
+        .iter()
         .flat_map(|r| r.iter().map(|p| p[0]))
         .filter(|t| t.is_finite())
-        .fold(1e-9, f64::max)
-        * 1e6
+        .fold(1e-9, f64::max);
+    (t * 1e9 - 1e-6).ceil() / 1e3
 }
 
 /// Dashed vertical marks at the tracker's event times (µs), for the band charts.
@@ -360,7 +362,8 @@ pub fn layers_svg(title: &str, mid: Vec<[f64; 4]>, surface: Vec<[f64; 4]>) -> St
     )
 }
 
-/// Strain-rate profiles against ξ = x − x_tip (mm), one line per snapshot, the tip marked.
+/// Strain-rate profiles against ξ = x − x_tip (mm), one line (and a dot per bin) per
+/// snapshot, the tip marked.
 pub fn profile_svg(p: &Profiles, title: &str) -> String {
     let xmin = p.xi.first().copied().unwrap_or(0.0) * 1e3;
     let xmax = p.xi.last().copied().unwrap_or(1.0) * 1e3;
@@ -395,7 +398,8 @@ pub fn profile_svg(p: &Profiles, title: &str) -> String {
                 .map(|(x, r)| (x * 1e3, r.map_or(f64::NAN, |v| v / unit)))
                 .collect(),
             mark: false,
-            dots: false,
+            // dots: a bin of its own between empty ones still shows
+            dots: true,
         })
         .collect();
     lines.push(Line {
