@@ -299,9 +299,12 @@ pub fn write(
             )
         })
         .collect();
+    let v = rows.iter().map(|r| r.velocity);
     let title = format!(
-        "sweep of {}: {} runs",
+        "sweep of {}, v₀ = {}–{} m/s: {} runs",
         rows.first().map_or("", |r| r.summary.case.as_str()),
+        v.clone().fold(f64::INFINITY, f64::min),
+        v.fold(f64::NEG_INFINITY, f64::max),
         rows.len()
     );
     std::fs::write(&files[2], crate::plot::band_svg(&title, &runs, None))?;
