@@ -3,7 +3,8 @@
 //! maps must decode at a readable size with the colour map, the crack and impact colours in
 //! them; the SVG charts must parse and carry their title and axis labels as text.
 //!
-//! Set `SHEARBAND_FIGURES_DIR` to keep the figures there for a look.
+//! Set `SHEARBAND_FIGURES_DIR` to keep the figures there for a look
+//! (`SHEARBAND_FIGURES_DIR=/tmp/figs cargo test --release -p shearband-cli --test figures`).
 
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{BandTracker, Scene, Sim, TrackParams};
@@ -19,14 +20,12 @@ use std::process::Command;
 const CRACK: [u8; 3] = [230, 20, 60];
 const IMPACT: [u8; 3] = [255, 140, 0];
 
-fn out_dir() -> PathBuf {
-    let d = std::env::var_os("SHEARBAND_FIGURES_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            std::env::temp_dir().join(format!("shearband-figures-{}", std::process::id()))
-        });
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// Keep a figure in `SHEARBAND_FIGURES_DIR`, if set.
+fn keep(name: &str, bytes: &[u8]) {
+    if let Some(d) = std::env::var_os("SHEARBAND_FIGURES_DIR").map(PathBuf::from) {
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join(name), bytes).unwrap();
+    }
 }
 
 fn label() -> RunLabel<'static> {
@@ -51,7 +50,7 @@ fn decode(bytes: &[u8]) -> (Vec<u8>, u32, u32) {
 
 /// Checks a map PNG and returns its width.
 fn check_map(bytes: &[u8], name: &str, cracks: bool) -> u32 {
-    std::fs::write(out_dir().join(name), bytes).unwrap();
+    keep(name, bytes);
     let (px, w, h) = decode(bytes);
     assert!(w >= 1000 && h >= 700, "{name}: {w} × {h}");
     let pixels: Vec<[u8; 3]> = px.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
@@ -172,9 +171,27 @@ fn a_3d_plate_has_mid_plane_and_surface_maps() {
     check_map(&surface, "map-3d-surface.png", true);
 }
 
+#[test]
+fn every_preset_has_a_readable_map() {
+    for name in shearband_core::presets::NAMES {
+        let o = PresetOptions {
+            spacing: Some(1e-3),
+            ..Default::default()
+        };
+        let png = with_plate(name, o, |sim, f, t| {
+            plot::temperature_map(sim, &f, &t).png(&label()).unwrap()
+        });
+        keep(&format!("map-preset-{name}.png"), &png);
+        let (px, w, h) = decode(&png);
+        assert!(w >= 1000 && h >= 400, "{name}: {w} × {h}");
+        let distinct: HashSet<&[u8]> = px.chunks(3).collect();
+        assert!(distinct.len() > 100, "{name}: {} colours", distinct.len());
+    }
+}
+
 /// The text of every `<text>` of an SVG, which must parse, with its size.
 fn svg_text(svg: &str, name: &str) -> (Vec<String>, f64, f64) {
-    std::fs::write(out_dir().join(name), svg).unwrap();
+    keep(name, svg.as_bytes());
     let doc = roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("{name}: {e}"));
     let root = doc.root_element();
     assert_eq!(root.tag_name().name(), "svg");
@@ -218,6 +235,7 @@ fn band_charts_have_titles_axes_and_the_tracker_events() {
     t.initiation = Some(20e-6);
     t.arrest = Some((60e-6, 12e-3));
     t.first_cleavage = Some((70e-6, [62e-3, 50e-3, 0.0]));
+    t.deciding_crack = Some((72e-6, [62e-3, 48e-3, 0.0]));
     let title = label().title(None);
     let svg = plot::band_svg(&title, &[(String::new(), band_series(30.0))], Some(&t));
     let (texts, w, h) = svg_text(&svg, "band.svg");
@@ -232,6 +250,7 @@ fn band_charts_have_titles_axes_and_the_tracker_events() {
             "band initiation, 20.0 µs",
             "band arrest, 60.0 µs at 12.0 mm",
             "first cleavage, 70.0 µs at (62.0, 50.0) mm",
+            "deciding crack, 72.0 µs at (62.0, 48.0) mm",
         ],
         "band.svg",
     );
@@ -341,7 +360,7 @@ fn layers_profile_and_work_precision_charts_parse_with_their_labels() {
 /// with the case, velocity and outcome.
 #[test]
 fn a_run_writes_its_figures() {
-    let d = out_dir().join("smoke-run");
+    let d = std::env::temp_dir().join(format!("shearband-figures-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     let out = Command::new(env!("CARGO_BIN_EXE_shearband"))
         .args([
@@ -393,4 +412,5 @@ fn a_run_writes_its_figures() {
         texts.iter().any(|t| t.starts_with(&format!("{title} ["))),
         "{texts:?}"
     );
+    std::fs::remove_dir_all(&d).unwrap();
 }

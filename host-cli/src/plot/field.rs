@@ -13,8 +13,13 @@ use shearband_core::{BandTracker, Sim, Slot};
 /// The colour scale runs from 0 to the field's peak rounded up to 1, 2, 2.5 or 5 times a
 /// power of ten, and at least to this (K).
 const SCALE_MIN: f64 = 10.0;
-/// The long side of a panel's plot area (px).
+/// The long side of a panel's plot area (px); a long, thin plate's is stretched to give the
+/// short side at least `PANEL_SHORT`, up to `PANEL_LONG`.
 const PANEL: f64 = 800.0;
+const PANEL_SHORT: f64 = 300.0;
+const PANEL_LONG: f64 = 1600.0;
+/// Pixels per axis tick label (about).
+const PX_PER_TICK: u32 = 55;
 /// Eroded cells are drawn at least this many pixels wide (a fine cell is under a pixel of
 /// the whole-plate panel).
 const CRACK_PX: i64 = 3;
@@ -149,7 +154,7 @@ pub fn temperature_map_at(
             "free-surface layer (the z = {:.2} mm face) of the 3D plate",
             o[2] * 1e3
         ),
-        _ => "2D plate".to_string(),
+        _ => "2D plate (plane strain)".to_string(),
     };
     let peak = cells
         .iter()
@@ -251,7 +256,8 @@ fn outline(s: &Slot) -> Vec<(f64, f64)> {
     p
 }
 
-/// The zoom window (m, square), or `None` when the zoom would show most of the plate anyway.
+/// The zoom window (m, square), or `None` when there is nothing to zoom on (no band, no hot
+/// or eroded cell) or the zoom would show most of the plate anyway.
 fn zoom_window(m: &FieldMap) -> Option<[f64; 4]> {
     let mut bb = [
         f64::INFINITY,
@@ -267,10 +273,12 @@ fn zoom_window(m: &FieldMap) -> Option<[f64; 4]> {
         add(t[0], t[1]);
     }
     let hot = HOT.max(0.2 * m.peak);
+    let mut seen = m.tip.is_some();
     for c in m.cells.iter().filter(|c| c.eroded || c.value as f64 >= hot) {
         add(0.5 * (c.rect[0] + c.rect[1]), 0.5 * (c.rect[2] + c.rect[3]));
+        seen = true;
     }
-    if !(bb[0] <= bb[1] && bb[2] <= bb[3]) {
+    if !seen {
         return None;
     }
     let [x0, x1, y0, y1] = m.plate;
@@ -345,14 +353,18 @@ impl FieldMap {
         font();
         let top = self.scale_top();
         let [x0, x1, y0, y1] = self.plate;
-        let s = PANEL / (x1 - x0).max(y1 - y0);
+        let (long, short) = ((x1 - x0).max(y1 - y0), (x1 - x0).min(y1 - y0));
+        let s = (PANEL / long)
+            .max(PANEL_SHORT / short)
+            .min(PANEL_LONG / long);
         let a = (
             ((x1 - x0) * s).round().max(1.0) as u32,
             ((y1 - y0) * s).round().max(1.0) as u32,
         );
         let zoom = zoom_window(self);
         let b = (PANEL as u32, PANEL as u32);
-        let ph = if zoom.is_some() { a.1.max(b.1) } else { a.1 };
+        // (the colour bar needs some height even beside a thin plate)
+        let ph = if zoom.is_some() { a.1.max(b.1) } else { a.1 }.max(PANEL_SHORT as u32);
         let head = (80.0 * HEADER) as u32;
         let caption = 44;
         let mut w = 30 + Y_LABELS + a.0 + GAP + BAR_LABELS + BAR + 40;
@@ -432,6 +444,8 @@ impl FieldMap {
             chart
                 .configure_mesh()
                 .disable_mesh()
+                .x_labels((size.0 / PX_PER_TICK).clamp(2, 11) as usize)
+                .y_labels((size.1 / PX_PER_TICK).clamp(2, 11) as usize)
                 .x_desc("x (mm)")
                 .y_desc("y (mm)")
                 .x_label_formatter(&tick)
@@ -511,13 +525,19 @@ impl FieldMap {
     /// The legend entries: cracks, notch, band tip, impact, zoom window.
     fn legend_items(&self, zoom: bool) -> Vec<(Swatch, String)> {
         let eroded = self.cells.iter().filter(|c| c.eroded).count();
-        let mut items: Vec<(Swatch, String)> = vec![
-            (
-                Swatch::Fill(CRACK),
-                format!("cleaved (eroded) cells: {eroded}"),
-            ),
-            (Swatch::Line(NOTCH, 2), "notch outline".into()),
-        ];
+        let mut items: Vec<(Swatch, String)> = vec![(
+            Swatch::Fill(CRACK),
+            format!("cleaved (eroded) cells: {eroded}"),
+        )];
+        if !self.slots.is_empty() {
+            let sharp = self.slots.iter().any(|s| s.width <= 0.0);
+            let what = if sharp {
+                "notch outline, pre-crack"
+            } else {
+                "notch outline"
+            };
+            items.push((Swatch::Line(NOTCH, 2), what.into()));
+        }
         if let Some(t) = self.tip {
             items.push((
                 Swatch::Tip,
@@ -637,6 +657,7 @@ fn colour_bar<DB: DrawingBackend>(
             .disable_mesh()
             .disable_x_axis()
             .x_labels(0)
+            .y_labels((height / PX_PER_TICK).clamp(2, 11) as usize)
             .y_desc("temperature rise ΔT (K)")
             .y_label_formatter(&tick)
             .label_style((FONT, LABEL))

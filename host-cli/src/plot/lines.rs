@@ -208,7 +208,8 @@ fn t_max_us(runs: &[&[[f64; 4]]]) -> f64 {
     (t * 1e9 - 1e-6).ceil() / 1e3
 }
 
-/// Dashed vertical marks at the tracker's event times (µs), for the band charts.
+/// Dashed vertical marks at the tracker's event times (µs), for the band charts: band
+/// initiation and arrest, first cleavage, the crack that decided, the decision.
 fn band_marks(b: &BandTracker) -> Vec<Line> {
     let mut m = Vec::new();
     let mut mark = |label: String, t: f64, color: RGBColor| {
@@ -246,6 +247,18 @@ fn band_marks(b: &BandTracker) -> Vec<Line> {
             RGBColor(214, 39, 40),
         );
     }
+    if let Some((t, at)) = b.deciding_crack {
+        mark(
+            format!(
+                "deciding crack, {:.1} µs at ({:.1}, {:.1}) mm",
+                t * 1e6,
+                at[0] * 1e3,
+                at[1] * 1e3
+            ),
+            t,
+            RGBColor(255, 127, 14),
+        );
+    }
     if let Some(t) = b.decided_at {
         mark(
             format!("decided: {}, {:.1} µs", b.outcome.name(), t * 1e6),
@@ -259,7 +272,7 @@ fn band_marks(b: &BandTracker) -> Vec<Line> {
 /// Band length (mm, top) and tip speed (m/s, bottom) against time (µs), one line per run
 /// (`runs` rows are `[t, length, speed, peak T]` in SI, labelled by the legend text; an empty
 /// label for a single run leaves it out). With `band` (a single run) the tracker's event
-/// times are marked: initiation, arrest, first cleavage, decision.
+/// times are marked: initiation, arrest, first cleavage, the deciding crack, the decision.
 pub fn band_svg(
     title: &str,
     runs: &[(String, Vec<[f64; 4]>)],
