@@ -50,7 +50,10 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     };
     let p = shearband_host::profile::profiles(&dir, &ts, hw, win, b)
         .map_err(|e| Fail::input(format!("{}: {e}", dir.display())))?;
-    let title = format!("strain rate ahead of the band tip: {}", dir.display());
+    let title = format!(
+        "strain rate ahead of the band tip: {}",
+        shearband_host::plot::run_title(&dir)
+    );
     let write = |n: &str, text: String| {
         std::fs::write(dir.join(n), text)
             .map_err(|e| Fail::output(format!("{}: {e}", dir.join(n).display())))
