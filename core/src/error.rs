@@ -45,6 +45,12 @@ pub enum BuildError {
         /// Group index in the spec.
         group: u32,
     },
+    /// The projectile's contact face (boundary group `group`) shares particles with another
+    /// group of the same velocity component.
+    ContactCoupled {
+        /// Group index in the spec.
+        group: u32,
+    },
     /// A distributed run asked for more parts than the scene has particle chunks (or for an
     /// invalid rank).
     Partition {
@@ -76,6 +82,10 @@ impl core::fmt::Display for BuildError {
             BuildError::Boundary { group } => {
                 write!(f, "boundaries[{group}]: transformation matrix is singular")
             }
+            BuildError::ContactCoupled { group } => write!(
+                f,
+                "boundaries[{group}]: the projectile's contact face shares particles with another boundary of the same component (make their ranges apart by two kernel supports)"
+            ),
             BuildError::Partition { ranks, chunks } => write!(
                 f,
                 "cannot split the scene into {ranks} parts: a part owns whole blocks of {} particles and this scene has {chunks} blocks (use at most {chunks} parts)",

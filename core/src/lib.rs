@@ -51,9 +51,10 @@ pub use exec::{Executor, Serial};
 pub use material::{Material, Model, Phase};
 pub use part::{Part, Share};
 pub use plan::Plan;
+pub use projectile::{Projectile, Rod};
 pub use rk::Basis;
 pub use scene::{
     After, Boundary, Collocation, Enforcement, Face, KernelParams, Refine, Scene, SceneSpec, Shape,
     Slot, SpecError,
 };
-pub use sim::{Energy, PathCounts, Sim};
+pub use sim::{ContactState, Energy, PathCounts, Sim};

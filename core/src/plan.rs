@@ -36,6 +36,10 @@ pub struct Plan {
     pub bc_dense: u64,
     /// Whether the backstress is stored.
     pub backstress: bool,
+    /// Nodes of the projectile's rod (0 without one).
+    pub rod_nodes: u32,
+    /// Collocation rows of the projectile's contact face (0 without one).
+    pub contact_rows: u32,
     /// What this part owns ([`Part::WHOLE`] for a single-process run). `particles`,
     /// `qpoints`, `cells`, `width` and `pairs` above count the part's own and halo entries.
     pub share: Share,
@@ -125,6 +129,8 @@ impl Plan {
             bc_dense += rows as u64 * (2 * band as u64 + 1);
         }
         let width = width.max(1);
+        let rod_nodes = scene.rod().map_or(0, |r| r.nodes() as u32);
+        let contact_rows = scene.contact_group().map_or(0, |g| bc_rows[g]);
         Plan {
             dim: dim as u32,
             sites,
@@ -138,6 +144,8 @@ impl Plan {
             bc_band,
             bc_dense,
             backstress: scene.spec().material.backstress != 0.0,
+            rod_nodes,
+            contact_rows,
             share,
         }
     }
@@ -182,6 +190,8 @@ impl Plan {
             + self.bc_entries as usize
             + self.bc_dense as usize
             + self.bc_max() as usize
+            + 2 * self.rod_nodes as usize // rod displacements and velocities
+            + self.contact_rows as usize // the contact face's S⁻¹ 1
     }
 
     /// `u32` words of indices and flags.

@@ -100,6 +100,7 @@ fn base(dim: u8, size: [f64; 3], spacing: f64, material: Material, end: f64) -> 
         dt_safety: 0.5,
         bulk_viscosity: 0.0,
         output_interval: 1.0 * US,
+        projectile: None,
     }
 }
 

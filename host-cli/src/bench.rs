@@ -124,7 +124,7 @@ fn build_and_run_with(
         .find(|b| b.amplitude != 0.0)
         .map_or((0.0, 0.0), |b| match b.shape {
             Shape::RampHold { ramp } => (b.amplitude, ramp),
-            Shape::SinSquared { .. } => (b.amplitude, 0.0),
+            Shape::SinSquared { .. } | Shape::Contact => (b.amplitude, 0.0),
         });
     // the plateau against the model's exact finite-strain value (0.043 % below the linear
     // −ρ c_d V in magnitude at 10 m/s), the front against the linear front c_d (t − rise/2),

@@ -354,6 +354,7 @@ impl From<&SceneSpec> for CaseFile {
                     let (shape, time) = match b.shape {
                         Shape::RampHold { ramp } => ("ramp", ramp),
                         Shape::SinSquared { duration } => ("sin2", duration),
+                        Shape::Contact => ("contact", 0.0),
                     };
                     BoundaryFile {
                         face: face_name(b.face).into(),
@@ -410,9 +411,10 @@ impl BoundaryFile {
             "sin2" => Shape::SinSquared {
                 duration: self.time_us * US,
             },
+            "contact" => Shape::Contact,
             other => {
                 return Err(format!(
-                    "boundaries[{i}].shape = {other:?}: allowed values are ramp, sin2"
+                    "boundaries[{i}].shape = {other:?}: allowed values are ramp, sin2, contact"
                 ))
             }
         };
@@ -536,6 +538,7 @@ impl CaseFile {
             dt_safety: self.dt_safety,
             bulk_viscosity: self.bulk_viscosity,
             output_interval: self.output_interval_us * US,
+            projectile: None,
         })
     }
 

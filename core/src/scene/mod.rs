@@ -18,6 +18,7 @@ mod lattice;
 mod slots;
 mod spec;
 
+use crate::projectile::Rod;
 pub use lattice::hash_unit;
 pub use spec::{
     After, Boundary, Collocation, Enforcement, Face, KernelParams, Refine, SceneSpec, Shape, Slot,
@@ -378,12 +379,83 @@ impl Scene {
         if !(dt > 0.0 && dt.is_finite() && steps <= MAX_STEPS) {
             return Err(SpecError::Steps(steps, dt));
         }
+        scene.check_projectile()?;
         Ok(scene)
     }
 
     /// The validated spec.
     pub fn spec(&self) -> &SceneSpec {
         &self.spec
+    }
+
+    /// The projectile's fields, its one contact face, and the rod's length against the step.
+    fn check_projectile(&self) -> Result<(), SpecError> {
+        let contacts = self
+            .spec
+            .boundaries
+            .iter()
+            .filter(|b| b.shape == Shape::Contact)
+            .count();
+        let Some(p) = self.spec.projectile else {
+            return if contacts == 0 {
+                Ok(())
+            } else {
+                Err(SpecError::Contact(contacts))
+            };
+        };
+        let g = self.contact_group().ok_or(SpecError::Contact(contacts))?;
+        let b = self.spec.boundaries[g];
+        if contacts != 1 || b.component as usize != b.face.normal_axis() {
+            return Err(SpecError::Contact(contacts));
+        }
+        if self.spec.kernel.enforcement != Enforcement::Projection {
+            return Err(SpecError::ContactEnforcement);
+        }
+        for (name, v) in [
+            ("projectile.length", p.length),
+            ("projectile.diameter", p.diameter),
+            ("projectile.density", p.density),
+            ("projectile.young", p.young),
+            (
+                "size[2] (the plate thickness, for the contact area)",
+                self.spec.size[2],
+            ),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(SpecError::NotPositive(name, v));
+            }
+        }
+        if !p.velocity.is_finite() {
+            return Err(SpecError::NotFinite("projectile.velocity"));
+        }
+        if p.elements(self.dt()).is_none() {
+            let min = crate::projectile::MIN_ELEMENTS as f64 * p.bar_speed() * self.dt();
+            return Err(SpecError::ProjectileShort(p.length, min));
+        }
+        Ok(())
+    }
+
+    /// Index of the boundary group of shape [`Shape::Contact`] (the first), if any.
+    pub fn contact_group(&self) -> Option<usize> {
+        self.spec
+            .boundaries
+            .iter()
+            .position(|b| b.shape == Shape::Contact)
+    }
+
+    /// The projectile's rod for this scene's step, with its modelled area: the rod's cross
+    /// section in 3D, that per unit of the plate's thickness `size[2]` in 2D (the 2D plate
+    /// is a slice of unit thickness of a plate `size[2]` thick). `None` without a projectile.
+    pub fn rod(&self) -> Option<Rod> {
+        let p = self.spec.projectile?;
+        let b = self.spec.boundaries[self.contact_group()?];
+        let area = if self.dim() == 3 {
+            p.area()
+        } else {
+            p.area() / self.spec.size[2]
+        };
+        let sign = if b.face.is_max() { -1.0 } else { 1.0 };
+        Rod::new(&p, self.dt(), area, sign)
     }
 
     /// Spatial dimension (2 or 3).

@@ -5,6 +5,7 @@
 use super::MAX_STEPS;
 use crate::material::Material;
 use crate::rk::Basis;
+use crate::projectile::Projectile;
 
 /// Maximum number of slots (notches and pre-cracks) in a scene.
 pub const MAX_SLOTS: usize = 4;
@@ -88,6 +89,11 @@ pub enum Shape {
         /// Pulse length (s).
         duration: f64,
     },
+    /// The face of the scene's [`SceneSpec::projectile`]: unconstrained until the rod's front
+    /// touches it, then moving with the front while the rod pushes (the velocity comes from
+    /// the contact solve, `crate::projectile`); `amplitude`, `hold_until` and `after` are not
+    /// read.
+    Contact,
 }
 
 /// What a boundary group does after its hold time.
@@ -130,8 +136,12 @@ pub enum Collocation {
 }
 
 impl Boundary {
-    /// The prescribed velocity at time `t`, or `None` when the constraint is released.
+    /// The prescribed velocity at time `t`, or `None` when the constraint is released (and
+    /// always for a [`Shape::Contact`] face, whose velocity the contact solve sets).
     pub fn velocity(&self, t: f64) -> Option<f64> {
+        if self.shape == Shape::Contact {
+            return None;
+        }
         if t >= self.hold_until {
             return match self.after {
                 After::Release => None,
@@ -154,6 +164,7 @@ impl Boundary {
                     0.0
                 }
             }
+            Shape::Contact => 0.0,
         };
         Some(self.amplitude * s)
     }
@@ -281,6 +292,11 @@ pub struct SceneSpec {
     pub bulk_viscosity: f64,
     /// Interval between output steps (s).
     pub output_interval: f64,
+    /// A projectile (an elastic rod) hitting the face of the one boundary whose shape is
+    /// [`Shape::Contact`]; `None` for prescribed-velocity loading only. The plate's thickness
+    /// `size[2]` sets the face patch (segment × thickness) the rod's area is spread over,
+    /// in 2D as in 3D.
+    pub projectile: Option<Projectile>,
 }
 
 /// A field of a [`SceneSpec`] that failed validation, with what is allowed.
@@ -317,6 +333,15 @@ pub enum SpecError {
     Refine(usize),
     /// Refinement level 0 covers particles constrained by boundary `i`.
     RefineBoundary(usize),
+    /// A projectile needs exactly one boundary of shape `contact` whose component is its
+    /// face's normal, and such a boundary needs a projectile (the count of contact faces).
+    Contact(usize),
+    /// The projectile is too short for the time step: its rod needs
+    /// [`crate::projectile::MIN_ELEMENTS`] elements of at least `c₀ Δt` (`length`, the
+    /// shortest allowed, m).
+    ProjectileShort(f64, f64),
+    /// A projectile needs the projection enforcement (`kernel.enforcement = projection`).
+    ContactEnforcement,
 }
 
 impl core::fmt::Display for SpecError {
@@ -371,6 +396,21 @@ impl core::fmt::Display for SpecError {
             SpecError::RefineBoundary(i) => {
                 write!(f, "refine[0]: the rectangle must not cover the particles constrained by boundaries[{i}]")
             }
+            SpecError::Contact(n) => write!(
+                f,
+                "projectile: needs exactly one boundary with shape = \"contact\" whose component is its face's normal axis (found {n}), and a contact boundary needs a [projectile]"
+            ),
+            SpecError::ProjectileShort(l, min) => write!(
+                f,
+                "projectile.length = {:.4} mm: too short for the time step; allowed is at least {:.4} mm ({} rod elements of c0 dt)",
+                l * 1e3,
+                min * 1e3,
+                crate::projectile::MIN_ELEMENTS
+            ),
+            SpecError::ContactEnforcement => write!(
+                f,
+                "projectile: the contact needs kernel.enforcement = projection (boundary-rows cannot couple the rod)"
+            ),
         }
     }
 }

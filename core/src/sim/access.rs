@@ -30,9 +30,14 @@ impl Sim<'_> {
     pub fn dt(&self) -> f64 {
         self.dt
     }
-    /// Override the time step (s); for stability studies. Must be positive and finite.
+    /// Override the time step (s); for stability studies. Must be positive and finite, and
+    /// with a projectile at most the rod's stable step `Δx / c₀` (else refused).
     pub fn set_dt(&mut self, dt: f64) -> bool {
-        if dt.is_finite() && dt > 0.0 {
+        let rod_ok = match (self.rod, self.scene.spec().projectile) {
+            (Some(r), Some(p)) => dt * p.bar_speed() <= r.dx,
+            _ => true,
+        };
+        if dt.is_finite() && dt > 0.0 && rod_ok {
             self.dt = dt;
             true
         } else {

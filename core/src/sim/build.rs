@@ -154,6 +154,11 @@ impl<'a> Sim<'a> {
             skip_quiescent: true,
             t_limit: T_LIMIT,
             mass_fallbacks: 0,
+            rod: scene.rod(),
+            rod_u: cf.take(plan.rod_nodes as usize),
+            rod_v: cf.take(plan.rod_nodes as usize),
+            contact_a: cf.take(plan.contact_rows as usize),
+            contact: Default::default(),
             plan,
             scene,
         };

@@ -62,6 +62,15 @@ impl Sim<'_> {
         self.bc_group_row[ng] = row as u32;
         self.bc_group_lu[ng] = lu_off;
         self.bc_shared = self.boundaries_coupled();
+        if let Some(g) = self.contact_g() {
+            let c = groups[g].component;
+            let same = groups.iter().filter(|b| b.component == c).count();
+            // a contact face is solved once a step: no other group of its component may
+            // share its particles (conservatively: none at all once any groups are coupled)
+            if self.bc_shared && same > 1 {
+                return Err(BuildError::ContactCoupled { group: g as u32 });
+            }
+        }
         // a part's ghost masses are partial sums until the host writes them (`masses_mut`)
         if project && whole {
             self.factor_projection()

@@ -10,6 +10,7 @@ impl Sim<'_> {
         h.u64(self.step);
         h.f64(self.time);
         h.f64(self.w_ext);
+        self.digest_rod(&mut h);
         let phase = self.digest_slices(|v| h.f64s(v));
         h.u32s(phase);
         for e in self.events.iter() {
@@ -18,6 +19,19 @@ impl Sim<'_> {
             h.u32(e.kind as u32);
         }
         (h.count(), h.finish())
+    }
+
+    /// The projectile's state (nothing without one): hashed after the external work, once
+    /// (every part of a split run holds the same rod; its host hashes rank 0's).
+    pub fn digest_rod(&self, h: &mut crate::digest::Fnv) {
+        if self.rod.is_none() {
+            return;
+        }
+        h.f64s(self.rod_u);
+        h.f64s(self.rod_v);
+        h.u32(self.contact.on as u32);
+        h.f64(self.contact.impulse);
+        h.f64(self.contact.work);
     }
 
     /// The own state arrays in the order [`Sim::digest`] hashes them: `f64s` gets ten

@@ -18,8 +18,14 @@ pub struct Energy {
     pub dissipated: f64,
     /// Of it, held by eroded points when they were eroded (lost with them).
     pub eroded: f64,
-    /// Work done by the prescribed velocities.
+    /// Work done by the prescribed velocities and the projectile's contact.
     pub external: f64,
+    /// The projectile's kinetic plus strain energy (0 without one).
+    pub projectile: f64,
+    /// The projectile's energy before the first step.
+    pub projectile0: f64,
+    /// Of `external`, the work the projectile's contact did on the plate.
+    pub contact_work: f64,
 }
 
 impl Energy {
@@ -48,6 +54,16 @@ impl Energy {
     pub fn balance(&self) -> f64 {
         self.kinetic + self.internal - self.external
     }
+
+    /// The balance of plate and projectile together, `K + W_int + E_rod − E_rod,0 −
+    /// (W_ext − W_contact)`: what the contact took from the rod and did not give the plate (a
+    /// discrete loss where the rod's front and the face meet at different velocities, at the
+    /// first touch). Equal to [`Energy::balance`] without a projectile.
+    pub fn system_balance(&self) -> f64 {
+        self.kinetic + self.internal + self.projectile
+            - self.projectile0
+            - (self.external - self.contact_work)
+    }
 }
 
 impl Sim<'_> {
@@ -75,6 +91,9 @@ impl Sim<'_> {
             dissipated: w[1],
             eroded: w[2],
             external: self.w_ext,
+            projectile: self.rod_energy(),
+            projectile0: self.contact.energy0,
+            contact_work: self.contact.work,
         }
     }
 

@@ -13,6 +13,7 @@ impl Sim<'_> {
         let dt = self.dt;
         let dim = self.dim;
         advance(exec, dim, self.vel, self.acc, dt, &mut []);
+        self.rod_kick();
         let mut bad_v = self.apply_boundaries(self.time + 0.5 * dt, dt).err();
         for i in 0..self.vel.len() {
             if bad_v.is_some() {
@@ -36,6 +37,7 @@ impl Sim<'_> {
     /// The drift `d^{n+1} = d^n + Δt v^{n+½}`, marking the particles at rest (`still`).
     pub(super) fn drift<E: Executor>(&mut self, exec: &E) {
         advance(exec, self.dim, self.disp, self.vel, self.dt, self.still);
+        self.rod_drift();
     }
 }
 

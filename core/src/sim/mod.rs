@@ -51,12 +51,14 @@ use crate::event::{Event, EVENT_LOG};
 use crate::exec::{MAX_CHUNKS, MAX_GROUPS};
 use crate::material::Material;
 use crate::plan::Plan;
+use crate::projectile::Rod;
 use crate::scene::{Scene, MAX_BOUNDARIES};
 
 mod access;
 mod build;
 mod chunks;
 mod constraints;
+mod contact;
 mod digest;
 mod energy;
 mod forces;
@@ -69,6 +71,7 @@ mod update;
 
 use chunks::QP_CHUNKS;
 
+pub use contact::{ContactState, CONTACT_LOG};
 pub use energy::{Energy, ENERGY_EVERY, ENERGY_GRACE, ENERGY_TOL};
 pub use points::PathCounts;
 pub use projection::MAX_PROJECTION_SWEEPS;
@@ -197,4 +200,13 @@ pub struct Sim<'a> {
     /// See [`T_LIMIT`].
     t_limit: f64,
     pub(crate) mass_fallbacks: u32,
+    // the projectile (the slices empty without one)
+    /// The rod of the scene's projectile.
+    pub(crate) rod: Option<Rod>,
+    /// Rod node displacements and (half-step) velocities along the rod, front first.
+    pub(crate) rod_u: &'a mut [f64],
+    pub(crate) rod_v: &'a mut [f64],
+    /// `S⁻¹ 1` over the contact face's rows (see `crate::projectile`).
+    pub(crate) contact_a: &'a mut [f64],
+    pub(crate) contact: contact::Contact,
 }

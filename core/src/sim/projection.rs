@@ -83,6 +83,9 @@ impl Sim<'_> {
             }
         }
         self.dv.fill(f64::NAN);
+        if bad.is_none() {
+            self.factor_contact();
+        }
         bad.map_or(Ok(()), Err)
     }
 
@@ -93,11 +96,20 @@ impl Sim<'_> {
         // sweep starts every group already satisfied: two x groups side by side on one face
         // converge by ~0.45 a sweep, so a fixed 4 sweeps left up to half of v̄ unmet there.
         let mut scale = 0.0f64;
+        let contact = self.contact_g();
         for sweep in 0..sweeps {
             let mut worst = 0.0f64;
             for g in 0..ng {
                 let b = self.scene.spec().boundaries[g];
-                let Some(vbar) = b.velocity(t) else { continue };
+                let is_contact = contact == Some(g);
+                // the contact face moves with the rod's front while it pushes (decided once a
+                // step: a contact face is never coupled, so it has one sweep)
+                let vbar = if is_contact {
+                    self.contact_velocity(g, t)
+                } else {
+                    b.velocity(t)
+                };
+                let Some(vbar) = vbar else { continue };
                 let c = b.component as usize;
                 let (r0, r1) = (
                     self.bc_group_row[g] as usize,
@@ -143,7 +155,11 @@ impl Sim<'_> {
                     let old = self.vel[i];
                     let new = old + dv;
                     let before_kick = old - dt * self.acc[i];
-                    self.w_ext += self.mass[p] * (new - old) * 0.5 * (new + before_kick);
+                    let dw = self.mass[p] * (new - old) * 0.5 * (new + before_kick);
+                    self.w_ext += dw;
+                    if is_contact {
+                        self.contact.work += dw;
+                    }
                     self.vel[i] = new;
                     self.dv[p] = f64::NAN;
                 }

@@ -79,6 +79,7 @@ impl Sim<'_> {
         self.floor_masses()?;
         self.gather_lists(np, qi, off);
         self.initial_state();
+        self.init_rod();
         self.set_boundaries(whole)?;
         self.set_chunks(qi);
         Ok(())
