@@ -9,6 +9,7 @@
 //! | `smoke` | a 10 × 10 mm notched corner hit at 60 m/s for 3 µs: every code path, in well under a second | — |
 
 use crate::material::Material;
+use crate::projectile::Projectile;
 use crate::scene::{
     After, Boundary, Face, KernelParams, Refine, SceneSpec, Shape, Slot, MAX_LEVELS,
 };
@@ -43,6 +44,32 @@ pub struct PresetOptions {
     /// confirmed). The top and bottom edges send the notch tip's shear wave back at
     /// 8.5 µs + height / c_s (docs/validation.md, "plate height").
     pub height: Option<f64>,
+    /// How the impact face of `zrr`/`zrr-fatigue`/`kalthoff` is loaded after the contact
+    /// time (or throughout, for a projectile). `None` keeps the preset's (the clamp for the
+    /// zrr family, physics.md §3; kalthoff holds V to the end).
+    pub loading: Option<Loading>,
+    /// Plate width across the impacted edge of `zrr`/`zrr-fatigue` (m): the 50 mm notch and
+    /// the impact stay, the ligament is `width − 50 mm` and the refined strip runs to the far
+    /// edge. `None`: 100 mm, physics.md §10's estimate (§5.2: "≈ 200 × 100 mm", not
+    /// confirmed).
+    pub width: Option<f64>,
+    /// Length of the projectile (m) for [`Loading::Projectile`]; `None`:
+    /// [`Projectile::DEFAULT_LENGTH`] (an estimate).
+    pub projectile_length: Option<f64>,
+    /// Diameter of the projectile (m); `None`: [`Projectile::DEFAULT_DIAMETER`] (an estimate).
+    pub projectile_diameter: Option<f64>,
+}
+
+/// The loading of a notched preset's impact face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Loading {
+    /// V (0.5 µs ramp) to 47 µs, then held at zero velocity: Li's code (physics.md §3).
+    Clamp,
+    /// V (0.5 µs ramp) to 47 µs, then traction-free.
+    Release,
+    /// A steel rod of the plate's material hits the face at V and stays in unilateral
+    /// contact while its own waves reverberate (physics.md §6.1).
+    Projectile,
 }
 
 impl Default for PresetOptions {
@@ -55,6 +82,10 @@ impl Default for PresetOptions {
             refine: None,
             layers: None,
             height: None,
+            loading: None,
+            width: None,
+            projectile_length: None,
+            projectile_diameter: None,
         }
     }
 }
@@ -152,7 +183,11 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
             let dx = o.spacing.unwrap_or(0.5 * MM);
             let mut s = base(
                 o.dim,
-                [100.0 * MM, o.height.unwrap_or(100.0 * MM), 6.0 * MM],
+                [
+                    o.width.unwrap_or(100.0 * MM),
+                    o.height.unwrap_or(100.0 * MM),
+                    6.0 * MM,
+                ],
                 dx,
                 Material::c300(),
                 100.0 * US,
@@ -178,7 +213,7 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
             let _ = s.boundaries.push(imp);
             if let Some(f) = o.refine {
                 s.refine =
-                    strip_levels(f, [45.0 * MM, 42.0 * MM + up], [100.0 * MM, 57.0 * MM + up]);
+                    strip_levels(f, [45.0 * MM, 42.0 * MM + up], [s.size[0], 57.0 * MM + up]);
             }
             s
         }
@@ -238,6 +273,11 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
         }
         _ => return None,
     };
+    if let Some(l) = o.loading {
+        if matches!(name, "zrr" | "zrr-fatigue" | "kalthoff") {
+            apply_loading(&mut s, l, &o);
+        }
+    }
     if let Some(e) = o.end_time {
         s.end_time = e;
     }
@@ -245,6 +285,35 @@ pub fn preset(name: &str, o: PresetOptions) -> Option<SceneSpec> {
         s.layers = l;
     }
     Some(s)
+}
+
+/// Set the loading of a notched preset's impact face (its first boundary, on x = 0).
+fn apply_loading(s: &mut SceneSpec, l: Loading, o: &PresetOptions) {
+    let b = &mut s.boundaries[0];
+    match l {
+        Loading::Clamp | Loading::Release => {
+            b.shape = Shape::RampHold { ramp: 0.5 * US };
+            b.hold_until = 47.0 * US;
+            b.after = if l == Loading::Clamp {
+                After::Clamp
+            } else {
+                After::Release
+            };
+            s.projectile = None;
+        }
+        Loading::Projectile => {
+            let mut p = Projectile::of(&s.material, b.amplitude);
+            if let Some(len) = o.projectile_length {
+                p.length = len;
+            }
+            if let Some(d) = o.projectile_diameter {
+                p.diameter = d;
+            }
+            b.shape = Shape::Contact;
+            b.hold_until = f64::INFINITY;
+            s.projectile = Some(p);
+        }
+    }
 }
 
 /// Nested refinement levels of total factor `f` whose innermost rectangle is `lo`-`hi`

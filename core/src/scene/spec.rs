@@ -4,8 +4,8 @@
 
 use super::MAX_STEPS;
 use crate::material::Material;
-use crate::rk::Basis;
 use crate::projectile::Projectile;
+use crate::rk::Basis;
 
 /// Maximum number of slots (notches and pre-cracks) in a scene.
 pub const MAX_SLOTS: usize = 4;

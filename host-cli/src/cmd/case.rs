@@ -1,7 +1,7 @@
 //! The case options shared by `run`, `sweep`, `preset` and `check`, and the scene they load.
 
 use crate::exit::Fail;
-use shearband_core::presets::{self, PresetOptions};
+use shearband_core::presets::{self, Loading, PresetOptions};
 use shearband_core::SceneSpec;
 use shearband_host::case::CaseFile;
 use shearband_host::units::{parse, Unit};
@@ -35,6 +35,22 @@ pub struct CaseArgs {
     /// the notch stays at mid-height, the impact on the 50 mm below it).
     #[arg(long)]
     height: Option<String>,
+    /// Plate width across the impacted edge of the zrr presets (the ligament is width − 50
+    /// mm), e.g. 150mm (default 100 mm, an estimate; physics.md §5.2).
+    #[arg(long)]
+    width: Option<String>,
+    /// The loading of the notched presets' impact face: `clamp` (V to 47 µs, then held at
+    /// zero velocity: the paper's code, the zrr default), `release` (V to 47 µs, then
+    /// traction-free) or `projectile` (a steel rod hits the face at V and stays in unilateral
+    /// contact while its own waves reverberate).
+    #[arg(long, value_parser = ["clamp", "release", "projectile"], conflicts_with_all = ["clamp", "release"])]
+    loading: Option<String>,
+    /// Length of the projectile, e.g. 119mm (default 119 mm, an estimate: 2 L / c0 = 47 µs).
+    #[arg(long)]
+    projectile_length: Option<String>,
+    /// Diameter of the projectile, e.g. 50mm (default 50 mm, an estimate).
+    #[arg(long)]
+    projectile_diameter: Option<String>,
     /// Prescribe V/2 on the impact face (the elastic equal-impedance estimate, physics.md §6)
     /// instead of V.
     #[arg(long)]
@@ -74,6 +90,9 @@ struct Quantities {
     spacing: Option<f64>,
     end: Option<f64>,
     height: Option<f64>,
+    width: Option<f64>,
+    projectile_length: Option<f64>,
+    projectile_diameter: Option<f64>,
 }
 
 /// The case `c` names with its options applied, and its name (the preset's, or the case
@@ -85,7 +104,7 @@ pub fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
     } else {
         (c.case.clone(), from_preset(c, &q)?)
     };
-    apply(c, &q, &mut spec);
+    apply(c, &q, &mut spec)?;
     shearband_core::Scene::new_checked(spec.clone())
         .map_err(|e| Fail::input(format!("{}: {e}", c.case)))?;
     Ok((name, spec))
@@ -105,7 +124,41 @@ fn quantities(c: &CaseArgs) -> Result<Quantities, Fail> {
         spacing: num(&c.spacing, Unit::Length, "spacing")?,
         end: num(&c.end, Unit::Time, "end")?,
         height: num(&c.height, Unit::Length, "height")?,
+        width: num(&c.width, Unit::Length, "width")?,
+        projectile_length: num(&c.projectile_length, Unit::Length, "projectile-length")?,
+        projectile_diameter: num(&c.projectile_diameter, Unit::Length, "projectile-diameter")?,
     };
+    if let Some(w) = q.width {
+        if !(60e-3..=1.0).contains(&w) {
+            return Err(Fail::input(format!(
+                "--width {}: allowed are 60 mm to 1 m (the 50 mm notch must leave a ligament)",
+                c.width.as_deref().unwrap_or_default()
+            )));
+        }
+    }
+    let notched = matches!(c.case.as_str(), "zrr" | "zrr-fatigue");
+    if q.width.is_some() && !notched {
+        return Err(Fail::input(format!(
+            "--width is an option of the zrr and zrr-fatigue presets, not of `{}`",
+            c.case
+        )));
+    }
+    if c.loading.is_some() && !(notched || c.case == "kalthoff") {
+        return Err(Fail::input(format!(
+            "--loading is an option of the zrr, zrr-fatigue and kalthoff presets, not of `{}` (a case file sets its boundaries and [projectile] itself)",
+            c.case
+        )));
+    }
+    for (name, v) in [
+        ("projectile-length", q.projectile_length),
+        ("projectile-diameter", q.projectile_diameter),
+    ] {
+        if v.is_some_and(|v| !(v > 0.0 && v <= 10.0)) {
+            return Err(Fail::input(format!(
+                "--{name}: allowed is above 0 and at most 10 m"
+            )));
+        }
+    }
     if let Some(h) = q.height {
         if !(60e-3..=1.0).contains(&h) {
             return Err(Fail::input(format!(
@@ -174,6 +227,14 @@ fn from_preset(c: &CaseArgs, q: &Quantities) -> Result<SceneSpec, Fail> {
             refine: c.refine,
             layers: c.layers,
             height: q.height,
+            width: q.width,
+            loading: c.loading.as_deref().map(|l| match l {
+                "release" => Loading::Release,
+                "projectile" => Loading::Projectile,
+                _ => Loading::Clamp,
+            }),
+            projectile_length: q.projectile_length,
+            projectile_diameter: q.projectile_diameter,
         },
     )
     .ok_or_else(|| {
@@ -186,11 +247,31 @@ fn from_preset(c: &CaseArgs, q: &Quantities) -> Result<SceneSpec, Fail> {
 }
 
 /// Apply the options that override a case's values (a case file's too).
-fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) {
+fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail> {
     if let Some(v) = q.velocity {
         for b in spec.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
             b.amplitude = v;
         }
+        if let Some(p) = spec.projectile.as_mut() {
+            p.velocity = v;
+        }
+    }
+    if let Some(p) = spec.projectile.as_mut() {
+        if c.half_velocity || c.clamp || c.release {
+            return Err(Fail::input(
+                "--half-velocity, --clamp and --release shape a prescribed velocity; this case is loaded by a projectile (use --loading clamp or release instead)".to_string(),
+            ));
+        }
+        if let Some(l) = q.projectile_length {
+            p.length = l;
+        }
+        if let Some(d) = q.projectile_diameter {
+            p.diameter = d;
+        }
+    } else if q.projectile_length.is_some() || q.projectile_diameter.is_some() {
+        return Err(Fail::input(
+            "--projectile-length and --projectile-diameter need a projectile (--loading projectile, or a [projectile] table in the case file)".to_string(),
+        ));
     }
     if let Some(s) = q.spacing {
         spec.spacing = s;
@@ -222,4 +303,5 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) {
         Some(_) => spec.kernel.enforcement = shearband_core::Enforcement::Projection,
         None => {}
     }
+    Ok(())
 }
