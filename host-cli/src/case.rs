@@ -58,6 +58,28 @@ pub struct CaseFile {
     /// Material constants (SI).
     #[serde(default)]
     pub material: MaterialFile,
+    /// A projectile hitting the boundary of shape `contact` (`[projectile]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub projectile: Option<ProjectileFile>,
+}
+
+/// A projectile: an elastic rod (physics.md §6.1). Its material defaults to the plate's
+/// density and Young's modulus (the same steel).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ProjectileFile {
+    /// Length (mm). Estimate: 119 mm (2 L / c₀ = 47 µs, physics.md §5.2).
+    pub length_mm: f64,
+    /// Diameter (mm). Estimate: 50 mm (physics.md §5.1/§5.2).
+    pub diameter_mm: f64,
+    /// Impact velocity (m/s) toward the contact face.
+    pub velocity_m_s: f64,
+    /// Density (kg/m³); default the plate's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
+    /// Young's modulus (Pa); default the plate's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub young: Option<f64>,
 }
 
 fn one() -> u32 {
@@ -373,6 +395,13 @@ impl From<&SceneSpec> for CaseFile {
                 })
                 .collect(),
             material: MaterialFile::from(&s.material),
+            projectile: s.projectile.map(|p| ProjectileFile {
+                length_mm: p.length / MM,
+                diameter_mm: p.diameter / MM,
+                velocity_m_s: p.velocity,
+                density: (p.density != s.material.density).then_some(p.density),
+                young: (p.young != s.material.young).then_some(p.young),
+            }),
         }
     }
 }
@@ -538,7 +567,16 @@ impl CaseFile {
             dt_safety: self.dt_safety,
             bulk_viscosity: self.bulk_viscosity,
             output_interval: self.output_interval_us * US,
-            projectile: None,
+            projectile: self
+                .projectile
+                .as_ref()
+                .map(|p| shearband_core::Projectile {
+                    length: p.length_mm * MM,
+                    diameter: p.diameter_mm * MM,
+                    velocity: p.velocity_m_s,
+                    density: p.density.unwrap_or(material.density),
+                    young: p.young.unwrap_or(material.young),
+                }),
         })
     }
 

@@ -9,6 +9,7 @@
 //! | `/log` | `foxglove.Log` | solver messages and failure events |
 //! | `/energy` | `shearband.Energy` (JSON schema) | energy budget |
 //! | `/band` | `shearband.BandTip` (JSON schema) | band tip, length, speed, outcome |
+//! | `/projectile` | `shearband.Projectile` (JSON schema) | contact force, face and rod-front velocity, contact flag, rod energy (only runs loaded by a projectile write it) |
 //!
 //! Log time maps 1 µs of simulated time to 1 s; every payload also carries the true
 //! simulated time in `sim_time_s`. A metadata record holds version, case and sizes; the case
@@ -34,6 +35,8 @@ const SCENE: &str = include_str!("../schemas/foxglove.SceneUpdate.json");
 const ENERGY_SCHEMA: &str = r#"{"title":"shearband.Energy","type":"object","properties":{"sim_time_s":{"type":"number"},"kinetic_J":{"type":"number"},"internal_J":{"type":"number"},"dissipated_J":{"type":"number"},"eroded_J":{"type":"number"},"external_J":{"type":"number"},"balance_rel":{"type":"number"}},"required":["sim_time_s","kinetic_J","internal_J","external_J"]}"#;
 const BAND_SCHEMA: &str = r#"{"title":"shearband.BandTip","type":"object","properties":{"sim_time_s":{"type":"number"},"tip_m":{"type":"array","items":{"type":"number"}},"length_m":{"type":"number"},"speed_m_s":{"type":"number"},"cells":{"type":"integer"},"peak_temperature_K":{"type":"number"},"outcome":{"type":"string"}},"required":["sim_time_s","length_m","speed_m_s","outcome"]}"#;
 
+const PROJECTILE_SCHEMA: &str = r#"{"title":"shearband.Projectile","type":"object","properties":{"sim_time_s":{"type":"number"},"contact_force_N":{"type":"number"},"face_velocity_m_s":{"type":"number"},"rod_front_velocity_m_s":{"type":"number"},"in_contact":{"type":"boolean"},"rod_energy_J":{"type":"number"},"contact_work_J":{"type":"number"}},"required":["sim_time_s","contact_force_N","face_velocity_m_s","rod_front_velocity_m_s","in_contact"]}"#;
+
 fn mcap_err(e: mcap::McapError) -> std::io::Error {
     std::io::Error::other(format!("mcap: {e}"))
 }
@@ -46,6 +49,7 @@ pub struct McapLog {
     ch_log: u16,
     ch_energy: u16,
     ch_band: u16,
+    ch_projectile: u16,
     seq: u32,
     finished: bool,
 }
@@ -77,7 +81,17 @@ impl McapLog {
         let s_bd = w
             .add_schema("shearband.BandTip", "jsonschema", BAND_SCHEMA.as_bytes())
             .map_err(mcap_err)?;
+        let s_pj = w
+            .add_schema(
+                "shearband.Projectile",
+                "jsonschema",
+                PROJECTILE_SCHEMA.as_bytes(),
+            )
+            .map_err(mcap_err)?;
         Ok(McapLog {
+            ch_projectile: w
+                .add_channel(s_pj, "/projectile", "json", &none)
+                .map_err(mcap_err)?,
             ch_points: w
                 .add_channel(s_pc, "/particles", "json", &none)
                 .map_err(mcap_err)?,
@@ -230,6 +244,10 @@ impl McapLog {
         let b = r.band;
         let bv = json!({"sim_time_s": t, "tip_m": [b.tip[0], b.tip[1]], "length_m": b.length, "speed_m_s": b.speed, "cells": b.cells, "peak_temperature_K": b.peak_temperature, "outcome": b.outcome.name()});
         self.put(self.ch_band, t, &bv)?;
+        if let Some(c) = r.sim.projectile_state() {
+            let pv = json!({"sim_time_s": t, "contact_force_N": c.force, "face_velocity_m_s": c.face_velocity, "rod_front_velocity_m_s": c.front_velocity, "in_contact": c.in_contact, "rod_energy_J": c.energy, "contact_work_J": c.work});
+            self.put(self.ch_projectile, t, &pv)?;
+        }
         for ev in r.events {
             let what = match ev.kind {
                 shearband_core::EventKind::BandOnset => "band onset",

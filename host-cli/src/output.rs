@@ -134,10 +134,19 @@ impl Outputs {
     /// Headers and static content.
     pub fn begin(&mut self, case: &str, sim: &Sim<'_>) -> std::io::Result<()> {
         if let Some(h) = &mut self.history {
-            writeln!(
+            write!(
                 h,
                 "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,balance_rel,band_cells,band_length_mm,tip_x_mm,tip_y_mm,tip_speed_m_s,peak_temperature_K,elastic_points,viscoplastic_points,fluid_points,eroded_points,quiescent_points,fluid_capped_points,fluid_step_ratio"
             )?;
+            // a projectile's columns (energies per unit thickness in 2D, as the others; the
+            // force is the rod's whole force)
+            if sim.projectile_state().is_some() {
+                write!(
+                    h,
+                    ",contact_force_N,face_velocity_m_s,rod_front_velocity_m_s,in_contact,rod_energy_J,contact_work_J,system_balance_rel"
+                )?;
+            }
+            writeln!(h)?;
         }
         if let Some(e) = &mut self.events {
             writeln!(e, "time_us,kind,point,x_mm,y_mm,z_mm")?;
@@ -191,7 +200,7 @@ impl Outputs {
             } else {
                 0.0
             };
-            writeln!(
+            write!(
                 h,
                 "{:.6},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.3e},{},{:.4},{:.4},{:.4},{:.2},{:.2},{},{},{},{},{},{},{:.4e}",
                 t * 1e6,
@@ -215,6 +224,25 @@ impl Outputs {
                 pc.fluid_capped,
                 sim.fluid_ratio()
             )?;
+            if let Some(c) = sim.projectile_state() {
+                let sys = if e.projectile0 != 0.0 {
+                    e.system_balance() / e.projectile0
+                } else {
+                    0.0
+                };
+                write!(
+                    h,
+                    ",{:.6e},{:.6},{:.6},{},{:.6e},{:.6e},{:.3e}",
+                    c.force,
+                    c.face_velocity,
+                    c.front_velocity,
+                    c.in_contact as u8,
+                    c.energy,
+                    c.work,
+                    sys
+                )?;
+            }
+            writeln!(h)?;
         }
         // flushed at every output step: a crash or a kill loses nothing already computed
         if let Some(h) = &mut self.history {
@@ -493,6 +521,37 @@ pub fn summary_json(s: &Summary) -> String {
             None => String::new(),
         }
     );
+    if let Some(c) = &s.contact {
+        if let Some(body) = j.strip_suffix("\n}\n") {
+            let mut k = body.to_string();
+            let us = |on: bool| {
+                c.changes
+                    .iter()
+                    .filter(|x| x.1 == on)
+                    .map(|x| format!("{}", x.0 * 1e6))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let p = c.projectile;
+            let _ = write!(
+                k,
+                ",\n  \"projectile\": {{\"length_mm\": {}, \"diameter_mm\": {}, \"velocity_m_s\": {}, \"density_kg_m3\": {}, \"young_Pa\": {}, \"rod_elements\": {}, \"contact_starts_us\": [{}], \"contact_ends_us\": [{}], \"changes_dropped\": {}, \"energy0_J\": {}, \"energy_end_J\": {}, \"contact_work_J\": {}}}\n}}\n",
+                p.map_or(f64::NAN, |p| p.length * 1e3),
+                p.map_or(f64::NAN, |p| p.diameter * 1e3),
+                p.map_or(f64::NAN, |p| p.velocity),
+                p.map_or(f64::NAN, |p| p.density),
+                p.map_or(f64::NAN, |p| p.young),
+                c.elements,
+                us(true),
+                us(false),
+                c.dropped,
+                c.energy0,
+                c.energy_end,
+                c.work
+            );
+            j = k;
+        }
+    }
     json_nulls(&j)
 }
 

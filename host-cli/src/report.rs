@@ -76,6 +76,45 @@ pub struct Summary {
     pub dist: Option<DistInfo>,
     /// The band fluid's viscous step ratio over the run.
     pub fluid: FluidStats,
+    /// The projectile's contact, for a run loaded by one.
+    pub contact: Option<ContactSummary>,
+}
+
+/// What a run loaded by a projectile adds to the summary.
+#[derive(Clone, Debug, Default)]
+pub struct ContactSummary {
+    /// The projectile (length, diameter, velocity, material).
+    pub projectile: Option<shearband_core::Projectile>,
+    /// Rod elements.
+    pub elements: u32,
+    /// Times (s) of the contact's changes, with the state it changed to (`true`: touching).
+    pub changes: Vec<(f64, bool)>,
+    /// Changes the core's log could not keep.
+    pub dropped: u32,
+    /// The rod's energy at the start and at the end, and the work the contact did on the
+    /// plate (J; per unit thickness in 2D).
+    pub energy0: f64,
+    /// See `energy0`.
+    pub energy_end: f64,
+    /// See `energy0`.
+    pub work: f64,
+}
+
+impl ContactSummary {
+    /// The contact of `sim`, `None` without a projectile.
+    pub fn of(sim: &Sim<'_>) -> Option<ContactSummary> {
+        let c = sim.projectile_state()?;
+        let (changes, dropped) = sim.contact_changes();
+        Some(ContactSummary {
+            projectile: sim.scene().spec().projectile,
+            elements: c.elements,
+            changes: changes.to_vec(),
+            dropped,
+            energy0: c.energy0,
+            energy_end: c.energy,
+            work: c.work,
+        })
+    }
 }
 
 /// The band fluid's viscous step ratio over a run ([`Sim::fluid_ratio`]).

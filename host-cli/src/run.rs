@@ -90,6 +90,7 @@ pub fn run(
         digest: Some(digest),
         dist: None,
         fluid,
+        contact: crate::report::ContactSummary::of(&sim),
     };
     out.finish(&s).map_err(|e| format!("output: {e}"))?;
     Ok(s)

@@ -324,3 +324,28 @@ fn bare_metal_under_qemu_matches() {
         "Cortex-M4F digest differs from native"
     );
 }
+
+/// The projectile's contact (a serial solve in the constraint stage) gives the same bits for
+/// any thread count, and its rod is part of the digest: a different rod, a different digest.
+#[test]
+fn projectile_runs_are_thread_count_independent() {
+    use shearband_core::presets::{preset, Loading, PresetOptions};
+    let o = PresetOptions {
+        spacing: Some(2e-3),
+        velocity: Some(33.0),
+        loading: Some(Loading::Projectile),
+        ..Default::default()
+    };
+    let spec = preset("zrr", o).unwrap();
+    let d0 = digest_after(spec.clone(), 150, 0);
+    for t in [1, 2, 4] {
+        assert_eq!(digest_after(spec.clone(), 150, t), d0, "{t} threads");
+    }
+    let mut longer = spec.clone();
+    longer.projectile.as_mut().unwrap().length *= 1.5;
+    assert_ne!(
+        digest_after(longer, 150, 0),
+        d0,
+        "the rod's length shows in the digest"
+    );
+}

@@ -351,3 +351,35 @@ fn energy_covers_every_block_of_a_large_plate() {
     // summation order differs (per block vs one pass): n ε ≈ 3e-11 over 312 500 terms
     assert!((k / want - 1.0).abs() < 1e-9, "{k} vs {want}");
 }
+
+/// A plate loaded by the projectile: every part holds the whole contact face and the same
+/// rod, so the split run gives the single-process bits (the rod hashed once), in 2D and 3D,
+/// through the first touch and the contact's steps.
+#[test]
+fn projectile_split_matches_the_single_process_run() {
+    use shearband_core::presets::Loading;
+    for (dim, spacing, steps) in [(2u8, 1e-3, 120u64), (3, 4e-3, 40)] {
+        let z = preset(
+            "zrr",
+            PresetOptions {
+                spacing: Some(spacing),
+                dim,
+                velocity: Some(33.0),
+                loading: Some(Loading::Projectile),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(chunks(&z) >= 2);
+        let (want, _) = serial(z.clone(), steps);
+        for n in [2, 3] {
+            if chunks(&z) >= n as u32 {
+                assert_eq!(
+                    split(z.clone(), steps, n),
+                    want,
+                    "{dim}D zrr with a projectile in {n} parts"
+                );
+            }
+        }
+    }
+}

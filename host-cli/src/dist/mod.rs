@@ -335,6 +335,8 @@ pub fn digest(sim: &Sim<'_>, pending: &[Event], comm: &dyn Comm) -> (u64, u64) {
     h.u64(sim.steps());
     h.f64(sim.time());
     h.f64(sim.external_work());
+    // every part holds the same rod (it solves the whole contact face): rank 0's is hashed
+    sim.digest_rod(&mut h);
     let pass = |h: shearband_core::digest::Fnv, from: Option<usize>, to: Option<usize>| {
         let (a, b) = h.state();
         let out = [f64::from_bits(a), f64::from_bits(b)];

@@ -511,6 +511,7 @@ impl Rank<'_, '_> {
             band: self.tracker,
             digest: if comm.rank() == 0 { Some(digest) } else { None },
             dist: Some(self.info),
+            contact: crate::report::ContactSummary::of(sim),
             fluid: {
                 let all =
                     comm.allgather(&[self.fluid.peak_ratio, self.fluid.capped_updates as f64]);
