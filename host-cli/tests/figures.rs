@@ -8,7 +8,7 @@
 
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{BandTracker, Scene, Sim, TrackParams};
-use shearband_host::output::{particle_fields, Layer, ParticleFields};
+use shearband_host::fields::{particle_fields, Layer, ParticleFields};
 use shearband_host::plot::{self, RunLabel};
 use shearband_host::profile::{Profile, Profiles};
 use shearband_host::Buffers;

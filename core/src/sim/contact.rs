@@ -142,10 +142,8 @@ impl Sim<'_> {
         let closed = self.contact.on || self.rod_u[0] >= face_d;
         let (w, p) = contact_velocity(0.5 * rod.m, self.rod_v[0], a, b);
         let on = closed && p > 0.0;
-        if on != self.contact.on {
-            if self.contact.log.push((t, on)).is_err() {
-                self.contact.log_dropped += 1;
-            }
+        if on != self.contact.on && self.contact.log.push((t, on)).is_err() {
+            self.contact.log_dropped += 1;
         }
         self.contact.on = on;
         if !on {
