@@ -921,3 +921,81 @@ fn ctrl_c_stops_a_split_run_cleanly() {
     let last = last_history_time(&d);
     assert!((last - t).abs() < 1e-6, "{last} vs {t}");
 }
+
+/// A run loaded by a projectile writes the contact's columns, its summary entry and its log
+/// channel: the face moves with the rod's front while in contact (the contact solve sets both
+/// to one velocity), at a fraction of V between the equal-impedance V/2 and V (physics.md
+/// §6.1: ≈ 0.85 V for the default rod on the zrr face).
+#[test]
+fn projectile_run_writes_the_contact() {
+    let d = tmp("projectile");
+    ok(&bin()
+        .args([
+            "run",
+            "zrr",
+            "--spacing",
+            "2mm",
+            "--velocity",
+            "30",
+            "--loading",
+            "projectile",
+            "--end",
+            "6us",
+            "-q",
+            "--vtu-every",
+            "0",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap());
+    let h = std::fs::read_to_string(d.join("history.csv")).unwrap();
+    let mut lines = h.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| {
+        head.iter()
+            .position(|c| *c == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let (cf, cv, cr, on) = (
+        col("contact_force_N"),
+        col("face_velocity_m_s"),
+        col("rod_front_velocity_m_s"),
+        col("in_contact"),
+    );
+    let last: Vec<f64> = lines
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(last[on], 1.0, "in contact at 6 µs");
+    assert!(last[cf] > 0.0, "compressive contact force {}", last[cf]);
+    assert!(
+        (last[cv] - last[cr]).abs() < 1e-6 * 30.0,
+        "{} vs {}",
+        last[cv],
+        last[cr]
+    );
+    assert!(
+        last[cv] > 15.0 && last[cv] < 30.0,
+        "face at {} m/s",
+        last[cv]
+    );
+    let s = json(&d.join("summary.json"));
+    let p = &s["projectile"];
+    assert_eq!(p["length_mm"].as_f64(), Some(119.0));
+    assert_eq!(p["contact_starts_us"].as_array().unwrap().len(), 1);
+    assert!(p["contact_ends_us"].as_array().unwrap().is_empty());
+    let o = Command::new(python())
+        .args([
+            "-c",
+            "import sys\nfrom mcap.reader import make_reader\nr = make_reader(open(sys.argv[1], 'rb'))\nprint(sum(1 for _, c, _ in r.iter_messages() if c.topic == '/projectile'))",
+        ])
+        .arg(d.join("run.mcap"))
+        .output()
+        .expect("python with the `mcap` package (scripts/test-all.sh makes .venv)");
+    let n: usize = ok(&o).trim().parse().unwrap();
+    assert!(n >= 6, "{n} /projectile messages");
+    check_mcap(&d);
+}
