@@ -204,6 +204,13 @@ impl Sim<'_> {
         e
     }
 
+    /// The rod's energy now and before the first step, and the work the contact did on the
+    /// plate (J; per unit thickness in 2D): the projectile's terms of [`crate::Energy`]
+    /// (zeros without a projectile).
+    pub fn projectile_energies(&self) -> (f64, f64, f64) {
+        (self.rod_energy(), self.contact.energy0, self.contact.work)
+    }
+
     /// The times the contact changed (`true`: touching from then on), and how many changes
     /// did not fit in the log.
     pub fn contact_changes(&self) -> (&[(f64, bool)], u32) {

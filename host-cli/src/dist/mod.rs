@@ -184,7 +184,10 @@ pub fn energy(sim: &Sim<'_>, comm: &dyn Comm) -> Energy {
             w.push([c[0], c[1], c[2]]);
         }
     }
-    Energy::from_parts(sim.external_work(), kin, w)
+    let mut e = Energy::from_parts(sim.external_work(), kin, w);
+    // every part holds the same rod
+    (e.projectile, e.projectile0, e.contact_work) = sim.projectile_energies();
+    e
 }
 
 fn quantity_code(q: Quantity) -> f64 {

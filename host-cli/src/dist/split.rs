@@ -82,7 +82,7 @@ pub fn run(
     let info = dist_info(&sim, bytes, &h, comm);
     let tracker = BandTracker::new(&sim, opts.track);
     let ex = Team::new(opts.threads);
-    let out = SplitOutputs::open(dir, vtu_every, comm)?;
+    let out = SplitOutputs::open(dir, vtu_every, sim.projectile_state().is_some(), comm)?;
     let e0 = energy(&sim, comm);
     sim.start_energy_check(&e0);
     let mut rank = Rank {
@@ -179,6 +179,7 @@ impl<'d> SplitOutputs<'d> {
     fn open(
         dir: Option<&'d Path>,
         vtu_every: Option<f64>,
+        projectile: bool,
         comm: &dyn Comm,
     ) -> Result<SplitOutputs<'d>, String> {
         let made = match dir {
@@ -197,7 +198,12 @@ impl<'d> SplitOutputs<'d> {
             };
             let mut hist = open("history.csv")?;
             let mut ev = open("events.csv")?;
-            writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome,fluid_capped_points,fluid_step_ratio").map_err(|e| e.to_string())?;
+            let extra = if projectile {
+                ",contact_force_N,face_velocity_m_s,rod_front_velocity_m_s,in_contact,rod_energy_J,contact_work_J"
+            } else {
+                ""
+            };
+            writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome,fluid_capped_points,fluid_step_ratio{extra}").map_err(|e| e.to_string())?;
             writeln!(ev, "time_us,point,kind,x_mm,y_mm,z_mm").map_err(|e| e.to_string())?;
             Ok(Some((hist, ev)))
         })();
@@ -233,7 +239,7 @@ impl<'d> SplitOutputs<'d> {
             return Ok(());
         };
         let io = |r: std::io::Result<()>| r.map_err(|e| format!("output: {e}"));
-        io(writeln!(
+        io(write!(
             hist,
             "{},{},{},{},{},{},{},{},{},{},{},{},{:.4e}",
             sim.time() * 1e6,
@@ -250,6 +256,15 @@ impl<'d> SplitOutputs<'d> {
             fluid.0,
             fluid.1
         ))?;
+        // (every part holds the same rod and contact face: rank 0's values are the run's)
+        if let Some(c) = sim.projectile_state() {
+            io(write!(
+                hist,
+                ",{},{},{},{},{},{}",
+                c.force, c.face_velocity, c.front_velocity, c.in_contact as u8, c.energy, c.work
+            ))?;
+        }
+        io(writeln!(hist))?;
         for x in evs {
             io(writeln!(
                 ev,
