@@ -154,21 +154,27 @@ impl Rod {
         self.m * self.n as f64
     }
 
-    /// Kick: `v += dt f(u) / m` from the elements' axial forces at `u`.
-    pub fn kick(&self, u: &[f64], v: &mut [f64], dt: f64) {
+    /// Each node's axial force at `u`, in node order: `f(i, f_i)`, from its two elements
+    /// (front element first).
+    #[inline]
+    pub fn forces(&self, u: &[f64], mut f: impl FnMut(usize, f64)) {
         let n = self.n as usize;
         let k = self.ea / self.dx;
-        // each node's force from its two elements, in node order (front element first)
         let mut back = 0.0; // force on node i from element i−1
         for i in 0..=n {
-            let mut f = back;
+            let mut fi = back;
             if i < n {
                 let ne = k * (u[i] - u[i + 1]); // E A ε of element i
-                f -= ne;
+                fi -= ne;
                 back = ne;
             }
-            v[i] += dt * f / self.mass(i);
+            f(i, fi);
         }
+    }
+
+    /// Kick: `v += dt f(u) / m` from the elements' axial forces at `u`.
+    pub fn kick(&self, u: &[f64], v: &mut [f64], dt: f64) {
+        self.forces(u, |i, f| v[i] += dt * f / self.mass(i));
     }
 
     /// Drift: `u += dt v`.

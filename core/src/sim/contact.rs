@@ -187,20 +187,11 @@ impl Sim<'_> {
     /// plus its strain energy.
     pub(super) fn rod_energy(&self) -> f64 {
         let Some(rod) = self.rod else { return 0.0 };
-        let n = rod.n as usize;
-        let k = rod.ea / rod.dx;
         let mut e = rod.strain(self.rod_u);
-        let mut back = 0.0;
-        for i in 0..=n {
-            let mut f = back;
-            if i < n {
-                let ne = k * (self.rod_u[i] - self.rod_u[i + 1]);
-                f -= ne;
-                back = ne;
-            }
+        rod.forces(self.rod_u, |i, f| {
             let v = self.rod_v[i] + 0.5 * self.dt * f / rod.mass(i);
             e += 0.5 * rod.mass(i) * v * v;
-        }
+        });
         e
     }
 

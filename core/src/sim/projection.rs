@@ -97,15 +97,17 @@ impl Sim<'_> {
         // converge by ~0.45 a sweep, so a fixed 4 sweeps left up to half of v̄ unmet there.
         let mut scale = 0.0f64;
         let contact = self.contact_g();
+        // the contact is decided once a step, before the sweeps: a later sweep would see the
+        // face already moving with the front and read no push
+        let contact_vbar = contact.and_then(|g| self.contact_velocity(g, t));
         for sweep in 0..sweeps {
             let mut worst = 0.0f64;
             for g in 0..ng {
                 let b = self.scene.spec().boundaries[g];
                 let is_contact = contact == Some(g);
-                // the contact face moves with the rod's front while it pushes (decided once a
-                // step: a contact face is never coupled, so it has one sweep)
+                // the contact face moves with the rod's front while it pushes
                 let vbar = if is_contact {
-                    self.contact_velocity(g, t)
+                    contact_vbar
                 } else {
                     b.velocity(t)
                 };
