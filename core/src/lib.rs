@@ -57,6 +57,6 @@ pub use projectile::{Projectile, Rod};
 pub use rk::Basis;
 pub use scene::{
     After, Boundary, Collocation, Disc, Enforcement, Face, KernelParams, Refine, Scene, SceneSpec,
-    Shape, Slot, SpecError,
+    Shape, Slot, SpecError, TimeStepping,
 };
 pub use sim::{ContactState, Energy, PathCounts, Sim};

@@ -40,6 +40,11 @@ pub struct Plan {
     pub rod_nodes: u32,
     /// Collocation rows of the projectile's contact face (0 without one).
     pub contact_rows: u32,
+    /// Whether the points step at their own rates ([`TimeStepping::Multi`]): each stores its
+    /// step ratio and the in-plane displacement gradient it last saw.
+    ///
+    /// [`TimeStepping::Multi`]: crate::scene::TimeStepping::Multi
+    pub multi_rate: bool,
     /// What this part owns ([`Part::WHOLE`] for a single-process run). `particles`,
     /// `qpoints`, `cells`, `width` and `pairs` above count the part's own and halo entries.
     pub share: Share,
@@ -146,6 +151,7 @@ impl Plan {
             backstress: scene.spec().material.backstress != 0.0,
             rod_nodes,
             contact_rows,
+            multi_rate: scene.spec().time_stepping == crate::scene::TimeStepping::Multi,
             share,
         }
     }
@@ -192,6 +198,7 @@ impl Plan {
             + self.bc_max() as usize
             + 2 * self.rod_nodes as usize // rod displacements and velocities
             + self.contact_rows as usize // the contact face's S⁻¹ 1
+            + if self.multi_rate { d * d * q } else { 0 } // the last displacement gradients
     }
 
     /// `u32` words of indices and flags.
@@ -212,6 +219,7 @@ impl Plan {
             + (bt + 1)
             + if self.has_maps() { n + q } else { 0 }
             + n // still
+            + if self.multi_rate { q } else { 0 } // step ratios
     }
 
     /// Total bytes of the two arenas.

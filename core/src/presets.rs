@@ -139,6 +139,7 @@ fn base(dim: u8, size: [f64; 3], spacing: f64, material: Material, end: f64) -> 
         bulk_viscosity: 0.0,
         output_interval: 1.0 * US,
         projectile: None,
+        time_stepping: crate::scene::TimeStepping::Single,
     }
 }
 

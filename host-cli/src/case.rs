@@ -46,6 +46,9 @@ pub struct CaseFile {
     /// Output interval (µs).
     #[serde(default = "one_f")]
     pub output_interval_us: f64,
+    /// `"single"` (default, not written) or `"multi"` (`TimeStepping`).
+    #[serde(default, skip_serializing_if = "is_single")]
+    pub time_stepping: TimeSteppingFile,
     /// Kernel.
     #[serde(default)]
     pub kernel: KernelFile,
@@ -61,6 +64,21 @@ pub struct CaseFile {
     /// A projectile hitting the boundary of shape `contact` (`[projectile]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub projectile: Option<ProjectileFile>,
+}
+
+/// The case file's `time_stepping`.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum TimeSteppingFile {
+    /// Every point at the finest cells' step.
+    #[default]
+    Single,
+    /// Each point at its neighbours' spacing's step.
+    Multi,
+}
+
+fn is_single(t: &TimeSteppingFile) -> bool {
+    *t == TimeSteppingFile::Single
 }
 
 /// A projectile: an elastic rod (physics.md §6.1). Its material defaults to the plate's
@@ -446,6 +464,10 @@ impl From<&SceneSpec> for CaseFile {
                 density: (p.density != s.material.density).then_some(p.density),
                 young: (p.young != s.material.young).then_some(p.young),
             }),
+            time_stepping: match s.time_stepping {
+                shearband_core::TimeStepping::Single => TimeSteppingFile::Single,
+                shearband_core::TimeStepping::Multi => TimeSteppingFile::Multi,
+            },
         }
     }
 }
@@ -622,6 +644,10 @@ impl CaseFile {
                     density: p.density.unwrap_or(material.density),
                     young: p.young.unwrap_or(material.young),
                 }),
+            time_stepping: match self.time_stepping {
+                TimeSteppingFile::Single => shearband_core::TimeStepping::Single,
+                TimeSteppingFile::Multi => shearband_core::TimeStepping::Multi,
+            },
         })
     }
 

@@ -84,6 +84,11 @@ pub struct Summary {
     pub contact: Option<ContactSummary>,
     /// The material's band width `w_b` (m; 0: the paper's local band criterion).
     pub band_width: f64,
+    /// The largest step ratio of multi-rate stepping (1: single-rate,
+    /// [`Sim::sync_steps`]).
+    pub step_ratio: u64,
+    /// Whether the scene asked for multi-rate stepping (`TimeStepping::Multi`).
+    pub multi_rate: bool,
 }
 
 /// What a run loaded by a projectile adds to the summary.

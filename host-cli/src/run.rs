@@ -261,6 +261,8 @@ fn summary(
         fluid,
         contact: crate::report::ContactSummary::of(sim),
         band_width: sim.material().band_width,
+        step_ratio: sim.sync_steps(),
+        multi_rate: sim.scene().spec().time_stepping == shearband_core::TimeStepping::Multi,
     }
 }
 
@@ -287,8 +289,10 @@ fn step_loop(
     let ck = opts.checkpoint.as_ref();
     let stop = loop {
         let half = 0.5 * sim.dt();
-        // output at t = 0, every `every`, and at the end
-        if sim.time() + half >= st.next_out || sim.time() >= end - half {
+        // output at t = 0, every `every`, and at the end, at the first step where every point
+        // is up to date (multi-rate; every step under single-rate stepping)
+        let synced = sim.synced();
+        if synced && (sim.time() + half >= st.next_out || sim.time() >= end - half) {
             match output_step(sim, tracker, out, events) {
                 Ok(w) => st.worst = st.worst.max(w),
                 // a write that failed after the disk filled up: stop and close what can be
@@ -313,7 +317,7 @@ fn step_loop(
                 checkpoint(c, &st, sim, tracker, out, opts.progress);
             }
         }
-        if sim.time() >= end - half {
+        if synced && sim.time() >= end - half {
             break Stop::Finished;
         }
         let halt = ck

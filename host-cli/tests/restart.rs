@@ -547,3 +547,41 @@ fn same_outputs_kept(reference: &Path, resumed: &Path, what: &str) {
     same_outputs(reference, resumed, what);
     std::fs::write(&ck, kept).unwrap();
 }
+
+/// A multi-rate run (a graded plate whose coarse points step every 4th step) stopped between
+/// two of its synchronised steps, mid-way through a coarse point's interval, and resumed,
+/// ends with the uninterrupted run's outputs: the points' last displacement gradients are
+/// in the checkpoint.
+#[test]
+fn resumed_multi_rate_run_ends_with_the_uninterrupted_bits() {
+    let case = [
+        "run",
+        "zrr",
+        "--spacing",
+        "2mm",
+        "--refine",
+        "4",
+        "--velocity",
+        "37",
+        "--end",
+        "36us",
+        "--time-stepping",
+        "multi",
+        "-q",
+        "--vtu-every",
+        "10us",
+        "--no-mcap",
+    ];
+    let reference = tmp("ref-multi");
+    assert_eq!(code(&run(&with(&case, &["--threads", "1"]), &reference)), 0);
+    let s = summary(&reference);
+    assert_eq!(s["time_stepping"], "multi", "{s}");
+    assert!(s["band_initiation_us"].as_f64().is_some(), "{s}");
+    let d = tmp("multi-stopped");
+    // (13.4 µs: step 314 of 0.0426 µs, not a multiple of 4)
+    let o = run(&with(&case, &["--threads", "2", "--stop-at", "13.4us"]), &d);
+    assert_eq!(code(&o), 130, "{}", stderr(&o));
+    let o = resume(&d, &["--threads", "1"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    same_outputs(&reference, &d, "multi-rate, stopped at 13.4 µs");
+}

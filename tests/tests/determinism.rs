@@ -420,3 +420,34 @@ fn band_width_runs_track_the_fluid() {
     assert!(fluid > 0, "no fluid: the case does not test the flag");
     assert!(with.cells > hot_only.cells);
 }
+
+/// Multi-rate stepping keeps every digest property: the same bits for any thread count and on
+/// a work-stealing pool, through the band and the cleavage of a graded zrr plate whose three
+/// levels step at ratios 4, 2 and 1, and the bits differ from the single-rate run's (the
+/// coarse points do step less often).
+#[test]
+fn multi_rate_runs_are_thread_count_independent() {
+    use shearband_core::presets::{preset, PresetOptions};
+    let o = PresetOptions {
+        spacing: Some(2e-3),
+        velocity: Some(37.0),
+        refine: Some(4),
+        ..Default::default()
+    };
+    let single = preset("zrr", o).unwrap();
+    let mut multi = single.clone();
+    multi.time_stepping = shearband_core::TimeStepping::Multi;
+    let scene = Scene::new_checked(multi.clone()).unwrap();
+    assert_eq!(scene.max_step_ratio(), 4);
+    // (400 steps reach 34 µs at 0.5 mm: past the band's onset and the first cleavage)
+    let d0 = digest_after(multi.clone(), 400, 0);
+    assert_ne!(
+        d0,
+        digest_after(single, 400, 0),
+        "multi-rate changes the bits"
+    );
+    for t in [1, 2, 3] {
+        assert_eq!(digest_after(multi.clone(), 400, t), d0, "{t} threads");
+    }
+    assert_eq!(digest_after_rayon(multi, 400, 2), d0, "rayon, 2 threads");
+}

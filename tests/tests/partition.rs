@@ -383,3 +383,34 @@ fn projectile_split_matches_the_single_process_run() {
         }
     }
 }
+
+/// Multi-rate stepping in split runs: every part steps its points at the same ratios (they
+/// come from the global lattice) and outputs at the same synchronised steps, so 2 and 3 parts
+/// give the single-process bits, in 2D and 3D.
+#[test]
+fn multi_rate_split_matches_the_single_process_run() {
+    for (dim, spacing, steps) in [(2u8, 2e-3, 200u64), (3, 4e-3, 40)] {
+        let mut z = preset(
+            "zrr",
+            PresetOptions {
+                spacing: Some(spacing),
+                dim,
+                velocity: Some(37.0),
+                refine: Some(4),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        z.time_stepping = shearband_core::TimeStepping::Multi;
+        let (want, _) = serial(z.clone(), steps);
+        for n in [2, 3] {
+            if chunks(&z) >= n as u32 {
+                assert_eq!(
+                    split(z.clone(), steps, n),
+                    want,
+                    "{dim}D multi-rate zrr in {n} parts"
+                );
+            }
+        }
+    }
+}

@@ -22,7 +22,7 @@ use crate::projectile::Rod;
 pub use lattice::hash_unit;
 pub use spec::{
     After, Boundary, Collocation, Disc, Enforcement, Face, KernelParams, Refine, SceneSpec, Shape,
-    Slot, SpecError, MAX_BOUNDARIES, MAX_LEVELS, MAX_SLOTS,
+    Slot, SpecError, TimeStepping, MAX_BOUNDARIES, MAX_LEVELS, MAX_SLOTS,
 };
 
 /// A validated scene: the spec plus the derived lattice.
@@ -434,6 +434,35 @@ impl Scene {
             .iter()
             .map(|b| b.h[0].min(b.h[1]))
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Step ratio of the particles of block `b` under [`TimeStepping::Multi`]: the largest
+    /// power of two at most `h_b / h_min`, with `h_b` the block's smallest cell size over the
+    /// axes [`Scene::h_min`] takes (so `r Δt` is the single-rate step of a plate of the block's
+    /// spacing); 1 for every block under [`TimeStepping::Single`].
+    pub fn step_ratio(&self, b: usize) -> u32 {
+        if self.spec.time_stepping == TimeStepping::Single {
+            return 1;
+        }
+        let dim = self.dim();
+        let blk = &self.blocks[b];
+        let hb = (0..dim).map(|d| blk.h[d]).fold(f64::INFINITY, f64::min);
+        // (the ratios of nested levels are products of integer factors: the margin keeps an
+        // exact 4 from rounding to 3.999…)
+        let ratio = hb / self.h_min() * (1.0 + 1e-9);
+        let mut r = 1u32;
+        while r < (1 << 20) && (2 * r) as f64 <= ratio {
+            r *= 2;
+        }
+        r
+    }
+
+    /// The largest [`Scene::step_ratio`] of the blocks (1 under single-rate stepping).
+    pub fn max_step_ratio(&self) -> u32 {
+        (0..self.blocks.len())
+            .map(|b| self.step_ratio(b))
+            .max()
+            .unwrap_or(1)
     }
 
     /// The time step: `dt_safety · h_min / c_d` (physics.md §8.4, §10), times

@@ -191,6 +191,27 @@ pub enum Enforcement {
     BoundaryRows,
 }
 
+/// How the explicit step advances the Gauss points.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TimeStepping {
+    /// Every point at the scene's step [`Scene::dt`](super::Scene::dt), set by the finest
+    /// cells (default; the paper's scheme).
+    #[default]
+    Single,
+    /// Asynchronous levels (the asynchronous variational integrator of Lew, Marsden, Ortiz and
+    /// West, *Int. J. Numer. Meth. Engng* 60 (2004) 153, with power-of-two steps): a Gauss
+    /// point steps at `r Δt`, `r` the largest power of two at most the ratio of the finest
+    /// cell size among its neighbours' blocks to the scene's finest (so each point keeps the
+    /// stable step of a single-rate run at its neighbours' spacing). The particles drift and
+    /// take impulses every `Δt`: a point of ratio `r` is updated at the steps `n` with
+    /// `n ≡ 0 (mod r)` over the interval `[t − rΔt, t]` (its `Ḟ` from the deformation gradient
+    /// it last saw, so it needs no velocity history) and gives its neighbours the impulse of
+    /// `rΔt` of its force at once; in between it adds nothing. Every impulse reaches every
+    /// neighbour of the point in the same step, so the momentum balance holds as in a
+    /// single-rate step.
+    Multi,
+}
+
 /// Discretisation parameters of the reproducing kernel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KernelParams {
@@ -333,6 +354,8 @@ pub struct SceneSpec {
     /// `size[2]` sets the face patch (segment × thickness) the rod's area is spread over,
     /// in 2D as in 3D.
     pub projectile: Option<Projectile>,
+    /// Single-rate or multi-rate stepping (default [`TimeStepping::Single`]).
+    pub time_stepping: TimeStepping,
 }
 
 /// A field of a [`SceneSpec`] that failed validation, with what is allowed.

@@ -30,6 +30,19 @@ impl Sim<'_> {
     pub fn dt(&self) -> f64 {
         self.dt
     }
+    /// Steps between the states where every Gauss point has just been updated: 1 under
+    /// single-rate stepping, the largest step ratio of the scene under multi-rate
+    /// ([`Scene::max_step_ratio`](crate::Scene::max_step_ratio)). Every part of a split run
+    /// has the same. Hosts take their output steps (and the energy check its checks) at
+    /// multiples of it, where the internal work and the stresses of every point are up to
+    /// the current time.
+    pub fn sync_steps(&self) -> u64 {
+        self.scene.max_step_ratio() as u64
+    }
+    /// Whether this step number is one of [`Sim::sync_steps`]'s.
+    pub fn synced(&self) -> bool {
+        self.step.is_multiple_of(self.sync_steps())
+    }
     /// Override the time step (s); for stability studies. Must be positive and finite, and
     /// with a projectile at most the rod's stable step `Δx / c₀` (else refused).
     pub fn set_dt(&mut self, dt: f64) -> bool {

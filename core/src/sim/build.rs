@@ -158,6 +158,8 @@ impl<'a> Sim<'a> {
             rod_u: cf.take(plan.rod_nodes as usize),
             rod_v: cf.take(plan.rod_nodes as usize),
             contact_a: cf.take(plan.contact_rows as usize),
+            h_last: cf.take(if plan.multi_rate { dim * dim * q } else { 0 }),
+            q_ratio: cu.take(if plan.multi_rate { q } else { 0 }),
             contact: Default::default(),
             plan,
             scene,

@@ -202,8 +202,13 @@ impl Sim<'_> {
         if self.energy_tol <= 0.0 {
             return false;
         }
-        let periodic = self.step >= ENERGY_GRACE && self.step.is_multiple_of(ENERGY_EVERY);
-        let last = self.time >= self.scene.spec().end_time - 0.5 * self.dt;
+        // (multi-rate: only where every point has just been updated, so the internal work
+        // of each is up to the same time as the kinetic energy)
+        let sync = self.sync_steps();
+        let periodic =
+            self.step >= ENERGY_GRACE && self.step.is_multiple_of(ENERGY_EVERY.max(sync));
+        let last = self.time >= self.scene.spec().end_time - 0.5 * self.dt
+            && self.step.is_multiple_of(sync);
         periodic || (last && (ENERGY_EVERY..ENERGY_GRACE).contains(&self.step))
     }
 

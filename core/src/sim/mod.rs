@@ -210,4 +210,11 @@ pub struct Sim<'a> {
     /// `S⁻¹ 1` over the contact face's rows (see `crate::projectile`).
     pub(crate) contact_a: &'a mut [f64],
     pub(crate) contact: contact::Contact,
+    // multi-rate stepping (both empty under single-rate stepping)
+    /// Each Gauss point's in-plane displacement gradient `H = F − 1` (`dim × dim`, row-major)
+    /// at its last update: its `Ḟ = (H − H_last) / (r Δt)` over its own interval.
+    pub(crate) h_last: &'a mut [f64],
+    /// Each Gauss point's step ratio `r` (a power of two; see
+    /// [`TimeStepping::Multi`](crate::scene::TimeStepping::Multi)).
+    pub(crate) q_ratio: &'a mut [u32],
 }

@@ -30,6 +30,9 @@ pub struct PathCounts {
     /// Of the band-fluid points, those whose viscosity was capped at the stable step ratio
     /// (`Material::fluid_ratio_cap`).
     pub fluid_capped: u64,
+    /// Waiting (skipped): under multi-rate stepping, not due this step (its ratio does not
+    /// divide the step number).
+    pub waiting: u64,
     /// Rate-tangent sub-steps of the viscoplastic updates (at least `viscoplastic`).
     pub substeps: u64,
     /// Flow-stress evaluations (a `pow` and an `exp` each) of the solid updates.
@@ -46,7 +49,12 @@ impl PathCounts {
     /// constants are in [`crate::balance`]). Deterministic: [`Sim`] places its fusion
     /// borders by it.
     pub fn cost(&self) -> u64 {
-        let points = self.elastic + self.viscoplastic + self.fluid + self.eroded + self.quiescent;
+        let points = self.elastic
+            + self.viscoplastic
+            + self.fluid
+            + self.eroded
+            + self.quiescent
+            + self.waiting;
         let updated = self.elastic + self.viscoplastic + self.fluid;
         COST_POINT * points
             + COST_QUIESCENT * self.quiescent
@@ -81,6 +89,11 @@ pub(super) struct QpCtx<'s> {
     pub(super) still: &'s [u32],
     /// `ρ₀ b₁ c_d` of the bulk viscosity (0: off; see [`crate::SceneSpec::bulk_viscosity`]).
     pub(super) bulk: f64,
+    /// The points' step ratios (empty: single-rate stepping).
+    pub(super) ratio: &'s [u32],
+    /// The number of the step being taken (1 for the first): a point of ratio `r` is due
+    /// when `r` divides it.
+    pub(super) step: u64,
 }
 
 /// One chunk of Gauss points: the slices it owns and what it reports.
@@ -97,6 +110,8 @@ pub(super) struct QpChunk<'s> {
     pub(super) phase: &'s mut [u32],
     /// The points' flow-stress caches (see `Sim::gflow`).
     pub(super) gflow: &'s mut [f64],
+    /// The points' last displacement gradients (multi-rate; see `Sim::h_last`).
+    pub(super) h_last: &'s mut [f64],
     pub(super) events: heapless::Vec<Event, CHUNK_EVENTS>,
     pub(super) dropped: u32,
     pub(super) error: Option<(Quantity, u32, f64)>,
@@ -175,6 +190,7 @@ struct PointArrays<'s> {
     pw: &'s mut [f64],
     phase: &'s mut [u32],
     gflow: &'s mut [f64],
+    h_last: &'s mut [f64],
     /// Whether the points have back stresses (`alpha` is empty without).
     has_alpha: bool,
     dim: usize,
@@ -205,6 +221,13 @@ impl<'s> PointArrays<'s> {
         self.phase = phr;
         let (gf, gfr) = core::mem::take(&mut self.gflow).split_at_mut(m);
         self.gflow = gfr;
+        let hm = if self.h_last.is_empty() {
+            0
+        } else {
+            dim * dim * m
+        };
+        let (hl, hlr) = core::mem::take(&mut self.h_last).split_at_mut(hm);
+        self.h_last = hlr;
         QpChunk {
             start,
             tau: a,
@@ -217,6 +240,7 @@ impl<'s> PointArrays<'s> {
             pw: p,
             phase: ph,
             gflow: gf,
+            h_last: hl,
             events: heapless::Vec::new(),
             dropped: 0,
             error: None,
@@ -273,6 +297,7 @@ fn reduce(
         r.paths.fluid += c.paths.fluid;
         r.paths.eroded += c.paths.eroded;
         r.paths.quiescent += c.paths.quiescent;
+        r.paths.waiting += c.paths.waiting;
         r.paths.fluid_capped += c.paths.fluid_capped;
         r.paths.substeps += c.paths.substeps;
         r.paths.flows += c.paths.flows;
@@ -321,6 +346,8 @@ impl Sim<'_> {
             bulk: self.mat.density
                 * self.scene.spec().bulk_viscosity
                 * self.mat.dilatational_speed(),
+            ratio: self.q_ratio,
+            step: self.step + 1,
         };
         let has_alpha = !self.alpha.is_empty();
         let mut rest = PointArrays {
@@ -334,6 +361,7 @@ impl Sim<'_> {
             pw: &mut *self.pw,
             phase: &mut *self.phase,
             gflow: &mut *self.gflow,
+            h_last: &mut *self.h_last,
             has_alpha,
             dim,
         };

@@ -271,5 +271,30 @@ impl Sim<'_> {
         self.pw.fill(0.0);
         self.gflow.fill(f64::NAN);
         self.dv.fill(f64::NAN);
+        self.h_last.fill(0.0);
+        self.step_ratios();
+    }
+
+    /// Each Gauss point's step ratio under multi-rate stepping: the smallest
+    /// [`Scene::step_ratio`](crate::Scene::step_ratio) of its neighbours' blocks, so a point
+    /// that reaches a particle of a finer level steps at that level's rate (its stiffness
+    /// acts on that particle's smaller mass).
+    fn step_ratios(&mut self) {
+        if self.q_ratio.is_empty() {
+            return;
+        }
+        let mut ratio: heapless::Vec<u32, { crate::scene::MAX_LEVELS + 1 }> = heapless::Vec::new();
+        for b in 0..self.scene.blocks().len() {
+            let _ = ratio.push(self.scene.step_ratio(b));
+        }
+        for q in 0..self.q_ratio.len() {
+            let (a, b) = (self.qoff[q] as usize, self.qoff[q + 1] as usize);
+            let mut r = u32::MAX;
+            for &p in &self.nbr[a..b] {
+                let site = self.particle_site[p as usize];
+                r = r.min(ratio[self.scene.locate(site).0]);
+            }
+            self.q_ratio[q] = if r == u32::MAX { 1 } else { r };
+        }
     }
 }

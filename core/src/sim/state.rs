@@ -40,6 +40,9 @@ impl Field for PathCounts {
             fluid: r.get()?,
             eroded: r.get()?,
             quiescent: r.get()?,
+            // (not written, so checkpoints of single-rate runs keep their format: a count of
+            // the last step, read by nothing the next step computes)
+            waiting: 0,
             fluid_capped: r.get()?,
             substeps: r.get()?,
             flows: r.get()?,
@@ -71,6 +74,9 @@ impl Sim<'_> {
         w.f64s(b"PWRK", self.pw);
         w.f64s(b"GFLO", self.gflow);
         w.u32s(b"PHAS", self.phase);
+        if !self.h_last.is_empty() {
+            w.f64s(b"HLST", self.h_last);
+        }
         w.section(b"EVNT");
         w.put(&self.events);
         w.put(&self.events_dropped);
@@ -134,6 +140,9 @@ impl Sim<'_> {
         r.f64s_into(b"PWRK", self.pw)?;
         r.f64s_into(b"GFLO", self.gflow)?;
         r.u32s_into(b"PHAS", self.phase)?;
+        if !self.h_last.is_empty() {
+            r.f64s_into(b"HLST", self.h_last)?;
+        }
         r.section(b"EVNT")?;
         let events = r.get()?;
         let events_dropped = r.get()?;

@@ -95,6 +95,14 @@ fn quiescent(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize) -> bool {
     if !c.alpha.is_empty() && c.alpha[6 * l..6 * l + 6].iter().any(|t| t.to_bits() != 0) {
         return false;
     }
+    let dd = ctx.dim * ctx.dim;
+    if !c.h_last.is_empty()
+        && c.h_last[l * dd..(l + 1) * dd]
+            .iter()
+            .any(|t| t.to_bits() != 0)
+    {
+        return false;
+    }
     let q = c.start + l;
     // (one word a neighbour: reading their displacements and velocities cost about as much
     // as the update the test saves)
@@ -120,17 +128,26 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
         c.paths.eroded += 1;
         return None;
     }
+    // (multi-rate: a point not due adds no force this step; a due one steps over its own
+    // interval `r Δt`)
+    let r = ctx.ratio.get(q).copied().unwrap_or(1);
+    if r > 1 && !ctx.step.is_multiple_of(r as u64) {
+        let dd = ctx.dim * ctx.dim;
+        c.pw[l * dd..(l + 1) * dd].fill(0.0);
+        c.paths.waiting += 1;
+        return None;
+    }
     if ctx.skip && quiescent(ctx, c, l) {
         c.paths.quiescent += 1;
         return None;
     }
-    let k = kinematics(ctx, c, q)?;
-    let dt = ctx.dt;
+    let dt = if r > 1 { ctx.dt * r as f64 } else { ctx.dt };
+    let k = kinematics(ctx, c, l, dt)?;
     let d = k.d;
     let mut s = load(c, l);
     let tau_old = s.tau;
     let t_old = s.temp;
-    let tr = material_update(ctx, c, l, &k, &mut s);
+    let tr = material_update(ctx, c, l, &k, &mut s, dt);
     let wq = ctx.wq[q];
     let mut tmid = [0.0; 6];
     for i in 0..6 {
@@ -151,20 +168,41 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
         return None;
     }
     store(c, l, &s);
-    nominal_stress(ctx, c, l, wq, &s, &k);
+    nominal_stress(ctx, c, l, wq, &s, &k, dt);
+    if r > 1 {
+        // the impulse of the whole interval at once (`r` is a power of two: exact)
+        let dd = ctx.dim * ctx.dim;
+        for v in c.pw[l * dd..(l + 1) * dd].iter_mut() {
+            *v *= r as f64;
+        }
+    }
     log_event(ctx, c, q, tr)
 }
 
-/// The kinematics of point `q` from the current displacements and velocities: `None`, with
-/// the chunk's error set, if `F` or `F^{n+½}` is singular.
+/// The kinematics of point `l` over the step `dt` from the current displacements and
+/// velocities: `None`, with the chunk's error set, if `F` or `F^{n+½}` is singular. Under
+/// multi-rate stepping `Ḟ = (H − H_last) / dt` from the displacement gradient the point last
+/// saw (its interval spans several particle steps, so the current velocities are not its
+/// mean rate), and `H` is kept for its next update.
 #[inline(always)]
-fn kinematics(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, q: usize) -> Option<Kinematics> {
-    let (f, fd) = if ctx.dim == 2 {
+fn kinematics(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize, dt: f64) -> Option<Kinematics> {
+    let q = c.start + l;
+    let (f, mut fd) = if ctx.dim == 2 {
         gather_f::<2>(ctx, q)
     } else {
         gather_f::<3>(ctx, q)
     };
-    let dt = ctx.dt;
+    if !c.h_last.is_empty() {
+        let dim = ctx.dim;
+        let hl = &mut c.h_last[l * dim * dim..(l + 1) * dim * dim];
+        for a in 0..dim {
+            for b in 0..dim {
+                let h = f[a][b] - if a == b { 1.0 } else { 0.0 };
+                fd[a][b] = (h - hl[a * dim + b]) / dt;
+                hl[a * dim + b] = h;
+            }
+        }
+    }
     let mut fmid = f;
     for a in 0..3 {
         for b in 0..3 {
@@ -193,10 +231,10 @@ fn material_update(
     l: usize,
     k: &Kinematics,
     s: &mut PointState,
+    dt: f64,
 ) -> Transition {
     let q = c.start + l;
     let dim = ctx.dim;
-    let dt = ctx.dt;
     let (finv, jac, d, w) = (&k.finv, k.jac, &k.d, &k.w);
     // the cell sizes of the point's block: read by the band fluid's step ratio and by the
     // band width (nothing else needs them)
@@ -252,10 +290,10 @@ fn nominal_stress(
     wq: f64,
     s: &PointState,
     k: &Kinematics,
+    dt: f64,
 ) {
     let q = c.start + l;
     let dim = ctx.dim;
-    let dt = ctx.dt;
     let (finv, d) = (&k.finv, &k.d);
     let mut tm = crate::linalg::sym_to_m3(&s.tau);
     if ctx.bulk > 0.0 {

@@ -108,6 +108,12 @@ pub struct CaseArgs {
     /// (docs/validation.md).
     #[arg(long)]
     band_width: Option<String>,
+    /// `single` (every point at the finest cells' step, the default) or `multi` (each
+    /// Gauss point at the step of its neighbours' spacing, in powers of two: a graded plate
+    /// updates its coarse levels 2, 4, ... times less often). Changes the bits, not the
+    /// physics (docs/validation.md, "Multi-rate stepping").
+    #[arg(long, value_parser = ["single", "multi"])]
+    time_stepping: Option<String>,
 }
 
 /// Largest case file read (bytes): the presets' files are ~3 kB.
@@ -355,6 +361,11 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
             spec.kernel.enforcement = shearband_core::Enforcement::BoundaryRows
         }
         Some(_) => spec.kernel.enforcement = shearband_core::Enforcement::Projection,
+        None => {}
+    }
+    match c.time_stepping.as_deref() {
+        Some("multi") => spec.time_stepping = shearband_core::TimeStepping::Multi,
+        Some(_) => spec.time_stepping = shearband_core::TimeStepping::Single,
         None => {}
     }
     Ok(())

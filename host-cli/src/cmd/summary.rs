@@ -21,6 +21,12 @@ pub fn print_summary(s: &Summary) {
     } else if s.band.params.fluid {
         say!("criteria    the paper's; the band counts fluid points whatever their temperature");
     }
+    if s.multi_rate {
+        say!(
+            "stepping    multi-rate: the coarsest points step every {} steps (outputs at those steps)",
+            s.step_ratio
+        );
+    }
     say!(
         "energy      external {:.3e} J = kinetic {:.3e} + internal {:.3e} (dissipated {:.3e}, eroded {:.3e}); balance {:.2e} (worst {:.2e})",
         e.external,

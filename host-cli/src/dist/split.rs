@@ -496,7 +496,10 @@ impl Rank<'_, '_> {
         let stop = loop {
             let (t, dt) = (self.sim.time(), self.sim.dt());
             let half = 0.5 * dt;
-            if t + half >= next_out || t >= end - half {
+            // (multi-rate: at the steps where every point is up to date, the same on every
+            // part)
+            let synced = self.sim.synced();
+            if synced && (t + half >= next_out || t >= end - half) {
                 self.output_step()?;
                 next_out += every;
                 if self.opts.stop_when_decided && self.tracker.settled() {
@@ -509,7 +512,7 @@ impl Rank<'_, '_> {
                     self.checkpoint(c, next_out, next_ck)?;
                 }
             }
-            if self.sim.time() >= end - half {
+            if synced && self.sim.time() >= end - half {
                 break Stop::Finished;
             }
             let halt = ck
@@ -724,6 +727,8 @@ impl Rank<'_, '_> {
             dist: Some(self.info),
             contact: crate::report::ContactSummary::of(sim),
             band_width: sim.material().band_width,
+            step_ratio: sim.sync_steps(),
+            multi_rate: sim.scene().spec().time_stepping == shearband_core::TimeStepping::Multi,
             fluid: {
                 let all =
                     comm.allgather(&[self.fluid.peak_ratio, self.fluid.capped_updates as f64]);

@@ -1,0 +1,172 @@
+//! Multi-rate stepping (`TimeStepping::Multi`) against the single-rate step and 1D wave theory.
+//!
+//! * A plane wave (the uniaxial-strain strip, 10 m/s piston) crossing a level interface at
+//!   X = 40 mm into cells 2 and 4 times finer: the wave reflected back into the coarse cells
+//!   and the plateau transmitted into the fine ones. An interface between equal materials
+//!   reflects nothing in the continuum; what it reflects here is the discretisation's, and
+//!   the issue asks for below 1 % of the incident wave, a transmitted plateau within 0.5 % of
+//!   `ρ c_d V`, and multi-rate within the single-rate run's own error of it.
+//! * The strip hit by a rod (the projectile test's `Z_p / Z_t = 0.86` case) under multi-rate:
+//!   rod plus plate x-momentum conserved to round-off, as in a single-rate step (every point
+//!   gives all its neighbours its impulse in the same step, and the impulses of one point sum
+//!   to zero by the reproducing conditions).
+
+use shearband_core::presets::{preset, PresetOptions};
+use shearband_core::{Projectile, Refine, Scene, SceneSpec, Shape, Sim, TimeStepping};
+use shearband_host::Buffers;
+
+const MM: f64 = 1e-3;
+
+/// The 2D strip at 1 mm, its cells from X = 20 mm on finer by `levels` (each entry a level's
+/// factor over the previous: `[2]` is one 1:2 jump, `[4]` one 1:4 jump, `[2, 2]` a graded
+/// 1:4 with the second level from X = 30 mm), to 12 µs. A level stops 3 mm (the second
+/// 5 mm) short of each roller face: a refinement level must not hold constrained particles.
+/// The piston ramps up over 2 µs (12 mm of travel) so that the plateau behind the front
+/// settles within the strip's 100 mm.
+fn strip(levels: &[u32], ts: TimeStepping) -> SceneSpec {
+    let mut s = preset(
+        "plane-wave",
+        PresetOptions {
+            dim: 2,
+            spacing: Some(1.0 * MM),
+            end_time: Some(12e-6),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for (k, &f) in levels.iter().enumerate() {
+        let (x0, y0) = if k == 0 { (20.0, 3.0) } else { (30.0, 5.0) };
+        let _ = s.refine.push(Refine::new(
+            [x0 * MM, y0 * MM],
+            [100.0 * MM, (20.0 - y0) * MM],
+            f,
+        ));
+    }
+    s.boundaries[0].shape = Shape::RampHold { ramp: 2e-6 };
+    s.time_stepping = ts;
+    s
+}
+
+/// Mean `σ_xx` of the Gauss points in `[x0, x1] × [6, 14] mm` (the middle of the strip).
+fn window(sim: &Sim<'_>, x0: f64, x1: f64) -> f64 {
+    let (xq, t) = (sim.qp_positions(), sim.stress());
+    let (mut s, mut n) = (0.0, 0usize);
+    for q in 0..sim.qpoints() {
+        let (x, y) = (xq[3 * q], xq[3 * q + 1]);
+        if (x0..=x1).contains(&x) && (6.0 * MM..=14.0 * MM).contains(&y) {
+            s += t[6 * q];
+            n += 1;
+        }
+    }
+    s / n as f64
+}
+
+/// Mean `σ_xx` over the coarse cells behind the interface (4-16 mm; the reflection from it
+/// has crossed them, and come back from the piston) and over the finest ones behind the front
+/// (35-50 mm), in the middle of the strip, at 12 µs; `ρ c_d V`; and the updates of points
+/// done.
+fn plateaus(spec: SceneSpec) -> (f64, f64, f64, u64) {
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let m = *sim.material();
+    let exact = -m.density * m.dilatational_speed() * 10.0;
+    let end = sim.scene().spec().end_time;
+    let mut updates = 0u64;
+    while sim.time() < end - 0.5 * sim.dt() || !sim.synced() {
+        sim.step().unwrap();
+        let p = sim.path_counts();
+        updates += p.elastic + p.viscoplastic + p.fluid;
+    }
+    let coarse = window(&sim, 4.0 * MM, 16.0 * MM);
+    let fine = window(&sim, 35.0 * MM, 50.0 * MM);
+    let e = sim.energy();
+    assert!(
+        e.balance().abs() < 0.01 * e.external,
+        "energy balance {:.3e} of {:.3e}",
+        e.balance(),
+        e.external
+    );
+    (coarse, fine, exact, updates)
+}
+
+#[test]
+fn plane_wave_crosses_a_level_interface() {
+    let (uniform, uf, exact, _) = plateaus(strip(&[], TimeStepping::Single));
+    eprintln!(
+        "uniform 1 mm: coarse window {:+.4} %, fine window {:+.4} %",
+        100.0 * (uniform / exact - 1.0),
+        100.0 * (uf / exact - 1.0)
+    );
+    for levels in [&[2u32][..], &[2, 2], &[4]] {
+        let (c_s, f_s, _, n_s) = plateaus(strip(levels, TimeStepping::Single));
+        let (c_m, f_m, _, n_m) = plateaus(strip(levels, TimeStepping::Multi));
+        // the reflection: the coarse plateau's change from the strip without the interface
+        let refl_s = (c_s - uniform) / exact;
+        let refl_m = (c_m - uniform) / exact;
+        let trans_s = f_s / exact - 1.0;
+        let trans_m = f_m / exact - 1.0;
+        eprintln!(
+            "levels {levels:?}: reflected {:+.4} % single, {:+.4} % multi; transmitted {:+.4} % single, {:+.4} % multi; point updates {n_s} single, {n_m} multi ({:.2}x fewer)",
+            100.0 * refl_s,
+            100.0 * refl_m,
+            100.0 * trans_s,
+            100.0 * trans_m,
+            n_s as f64 / n_m as f64
+        );
+        // multi against single: within the single-rate run's own error of the exact plateau
+        // (at least 0.05 %: the window means' scatter between two resolutions)
+        let own = trans_s.abs().max(5e-4);
+        assert!(
+            (f_m - f_s).abs() <= own * exact.abs(),
+            "{levels:?}: transmitted multi {f_m} vs single {f_s} (own error {own})"
+        );
+        let own_c = (c_s / exact - 1.0).abs().max(5e-4);
+        assert!(
+            (c_m - c_s).abs() <= own_c * exact.abs(),
+            "{levels:?}: coarse plateau multi {c_m} vs single {c_s} (own error {own_c})"
+        );
+        // and the coarse cells did step less often
+        assert!(n_m < n_s, "{levels:?}: {n_m} updates, single {n_s}");
+        // the issue's bounds, on the graded layouts the presets use (a single 1:4 jump
+        // reflects about 1 % and overshoots by 0.7 % in single-rate stepping too: a
+        // property of the spacing jump, which is why the presets grade by factors of 2)
+        if levels != [4] {
+            assert!(refl_m.abs() < 0.01, "{levels:?}: reflected {refl_m}");
+            assert!(trans_m.abs() < 0.005, "{levels:?}: transmitted {trans_m}");
+        }
+    }
+}
+
+#[test]
+fn rod_and_plate_momentum_is_conserved_under_multi_rate() {
+    let mut s = strip(&[2, 2], TimeStepping::Multi);
+    s.end_time = 10e-6;
+    s.boundaries[0].shape = Shape::Contact;
+    let face = s.size[1] * s.size[2];
+    let mut p = Projectile::of(&s.material, 10.0);
+    p.length = 40.0 * MM;
+    p.diameter = (4.0 * 0.862 * face / core::f64::consts::PI).sqrt();
+    s.projectile = Some(p);
+    let scene = Scene::new_checked(s).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let p0 = sim.projectile_state().unwrap().momentum;
+    let mut worst = 0.0f64;
+    while sim.time() < sim.scene().spec().end_time {
+        sim.step().unwrap();
+        let (m, v) = (sim.masses(), sim.velocities());
+        let mut plate = 0.0;
+        for i in 0..m.len() {
+            plate += m[i] * v[2 * i];
+        }
+        let total = sim.projectile_state().unwrap().momentum + plate;
+        worst = worst.max((total - p0).abs());
+    }
+    eprintln!(
+        "rod + plate momentum drift {:.2e} of the rod's {:.3e}",
+        worst / p0,
+        p0
+    );
+    assert!(worst <= 1e-9 * p0.abs(), "drift {worst} of {p0}");
+}
