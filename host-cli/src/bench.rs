@@ -443,3 +443,81 @@ pub fn mean_neighbours(name: &str, dim: u8, dx: f64) -> f64 {
     let plan = shearband_core::Plan::new(&Scene::new_checked(spec).unwrap());
     plan.pairs as f64 / plan.qpoints as f64
 }
+
+/// One run of [`stepping_pair`].
+#[derive(Clone, Copy, Debug)]
+pub struct SteppingRun {
+    /// Step-loop wall time (s).
+    pub wall: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Gauss-point updates done (elastic, viscoplastic and fluid; not the skipped ones).
+    pub updates: u64,
+    /// Energy balance at the end over the external work.
+    pub balance: f64,
+    /// Band cells (the default tracker's) at the end.
+    pub band_cells: u32,
+}
+
+/// `spec` to its end time under single-rate and then multi-rate stepping on `threads`
+/// threads, the particle count and each run's figures (the multi-rate run steps on to its
+/// next synchronised step).
+pub fn stepping_pair(
+    spec: &SceneSpec,
+    threads: usize,
+) -> Result<(usize, [SteppingRun; 2]), String> {
+    let mut out = [SteppingRun {
+        wall: 0.0,
+        steps: 0,
+        updates: 0,
+        balance: 0.0,
+        band_cells: 0,
+    }; 2];
+    let mut parts = 0;
+    for (k, ts) in [
+        shearband_core::TimeStepping::Single,
+        shearband_core::TimeStepping::Multi,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut s = spec.clone();
+        s.time_stepping = ts;
+        let scene = Scene::new_checked(s).map_err(|e| format!("bench case: {e}"))?;
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim =
+            Sim::new(scene, &mut b.f64s, &mut b.u32s).map_err(|e| format!("bench set-up: {e}"))?;
+        let ex = Team::new(threads);
+        let end = sim.scene().spec().end_time;
+        let t0 = Instant::now();
+        let (mut n, mut updates) = (0u64, 0u64);
+        while sim.time() < end - 0.5 * sim.dt() || !sim.synced() {
+            sim.step_with(&ex)
+                .map_err(|e| format!("bench run stopped: {e}"))?;
+            n += 1;
+            let pc = sim.path_counts();
+            updates += pc.elastic + pc.viscoplastic + pc.fluid;
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let e = sim.energy();
+        let mut tracker = shearband_core::band::BandTracker::for_scene(
+            sim.scene(),
+            sim.material().t0,
+            shearband_core::band::TrackParams::default(),
+        );
+        sim.track_band(&mut tracker);
+        parts = sim.particles();
+        out[k] = SteppingRun {
+            wall,
+            steps: n,
+            updates,
+            balance: if e.external != 0.0 {
+                e.balance() / e.external
+            } else {
+                0.0
+            },
+            band_cells: tracker.cells,
+        };
+    }
+    Ok((parts, out))
+}

@@ -170,3 +170,70 @@ fn rod_and_plate_momentum_is_conserved_under_multi_rate() {
     );
     assert!(worst <= 1e-9 * p0.abs(), "drift {worst} of {p0}");
 }
+
+/// A graded zrr plate (2 mm, strip refined 4×: ratios 4, 2, 1) at 37 m/s to 40 µs, through
+/// the band's onset (23 µs) and the first cleavage at the notch root (38 µs), under both
+/// steppings with the full driver. Multi-rate must keep the energy balance the single-rate
+/// check holds a run to (`ENERGY_TOL`; the run would stop otherwise), within 1 % of the
+/// external work from 5 µs on (the plane-wave test's bound; before that the external work is
+/// small and the coarse points' `4Δt` step errs as a single-rate run at 2 mm does: 1.6 % at
+/// 1 µs at 1 mm, docs/validation.md), and the band's onset and the first cleavage within one
+/// output interval (1 µs) of the single-rate run's.
+#[test]
+fn zrr_keeps_its_balance_band_and_cleavage_under_multi_rate() {
+    use shearband_host::run::{self, RunOptions};
+    let mut spec = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(2.0 * MM),
+            refine: Some(4),
+            velocity: Some(37.0),
+            end_time: Some(40e-6),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("sb-multirate-{}", std::process::id()));
+    let mut res = Vec::new();
+    for ts in [TimeStepping::Single, TimeStepping::Multi] {
+        spec.time_stepping = ts;
+        let d = dir.join(format!("{ts:?}"));
+        let mut out = shearband_host::output::Outputs::new(shearband_host::output::OutputSpec {
+            dir: d.clone(),
+            csv: true,
+            vtu_every: None,
+            plots: false,
+            mcap: None,
+            summary_json: None,
+            case_toml: String::new(),
+            dim3: false,
+        })
+        .unwrap();
+        let s = run::run("zrr", spec.clone(), &RunOptions::default(), &mut out).unwrap();
+        assert_eq!(s.stop, run::Stop::Finished, "{ts:?}");
+        let hist = std::fs::read_to_string(d.join("history.csv")).unwrap();
+        let mut worst = 0.0f64;
+        for line in hist.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let (t, bal): (f64, f64) = (f[0].parse().unwrap(), f[6].parse().unwrap());
+            if t >= 5.0 {
+                worst = worst.max(bal.abs());
+            }
+        }
+        eprintln!(
+            "{ts:?}: {} steps, band from {:?} s, first cleavage {:?}, worst balance from 5 us {worst:.2e}, at the end {:.2e}",
+            s.steps,
+            s.band.initiation,
+            s.band.first_cleavage.map(|c| c.0),
+            s.energy.balance() / s.energy.external
+        );
+        assert!(worst < 0.01, "{ts:?}: balance {worst}");
+        res.push(s);
+    }
+    let (a, b) = (&res[0], &res[1]);
+    let onset = |s: &run::Summary| s.band.initiation.expect("the band starts");
+    let cleave = |s: &run::Summary| s.band.first_cleavage.expect("a point cleaves").0;
+    assert!((onset(a) - onset(b)).abs() <= 1.01e-6, "band onsets");
+    assert!((cleave(a) - cleave(b)).abs() <= 1.01e-6, "first cleavages");
+    let _ = std::fs::remove_dir_all(&dir);
+}

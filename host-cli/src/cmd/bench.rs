@@ -42,6 +42,18 @@ pub struct Args {
     /// run (default the preset's 0.5), above 0 and at most 2.
     #[arg(long)]
     dt_safety: Option<f64>,
+    /// Only the multi-rate table: the graded zrr layouts (`--refine 4`, `--refine 8`,
+    /// `--refine 4 --refine-tip 4`) at 37 m/s to `--multi-end`, single-rate then multi-rate
+    /// on each thread count.
+    #[arg(long)]
+    multi_rate: bool,
+    /// End time of the multi-rate table's runs, e.g. 20us.
+    #[arg(long, default_value = "20us")]
+    multi_end: String,
+    /// Layouts of the multi-rate table, comma-separated among `r4`, `r8`, `r4t4` (default
+    /// all three).
+    #[arg(long, default_value = "r4,r8,r4t4")]
+    multi_cases: String,
 }
 
 /// Check the options, then print the one `--peer-case` line or every table.
@@ -83,6 +95,25 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
             })
         })
         .collect::<Result<_, _>>()?;
+    if args.multi_rate {
+        let end = parse(&args.multi_end, Unit::Time)
+            .map_err(|e| Fail::input(format!("--multi-end {e}")))?;
+        let mut cases = Vec::new();
+        for c in args.multi_cases.split(',').map(str::trim) {
+            cases.push(match c {
+                "r4" => (c, 4, None),
+                "r8" => (c, 8, None),
+                "r4t4" => (c, 4, Some(4)),
+                _ => {
+                    return Err(Fail::input(format!(
+                        "--multi-cases {c}: allowed are r4, r8 and r4t4"
+                    )))
+                }
+            });
+        }
+        multi_rate_table(&ts, end, &cases).map_err(Fail::output)?;
+        return Ok(Exit::Done);
+    }
     tables(
         &ts,
         args.quick,
@@ -364,6 +395,58 @@ fn zrr_table(threads: &[usize], repeat: usize) -> Result<(), String> {
                 r.len(),
                 list.join(", "),
                 r[r.len() / 2]
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Single- against multi-rate stepping on the graded zrr layouts `cases` (name, strip
+/// factor, tip-disc factor) at 37 m/s to `end`, each on every thread count.
+fn multi_rate_table(
+    threads: &[usize],
+    end: f64,
+    cases: &[(&str, u32, Option<u32>)],
+) -> Result<(), String> {
+    use shearband_core::presets::{preset, PresetOptions};
+    say!(
+        "\nmulti-rate stepping: zrr at 37 m/s to {:.1} us, single-rate then multi-rate (the same case); updates = Gauss-point updates done",
+        end * 1e6
+    );
+    say!("| layout | threads | particles | steps | single wall s | multi wall s | speed-up | single M updates/s | multi M updates/s | fewer updates | balance single / multi | band cells single / multi |");
+    say!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for &(name, refine, tip) in cases {
+        let spec = preset(
+            "zrr",
+            PresetOptions {
+                velocity: Some(37.0),
+                refine: Some(refine),
+                refine_tip: tip,
+                end_time: Some(end),
+                ..Default::default()
+            },
+        )
+        .ok_or("zrr preset")?;
+        let label = match tip {
+            Some(t) => format!("--refine {refine} --refine-tip {t}"),
+            None => format!("--refine {refine}"),
+        };
+        let _ = name;
+        for &t in threads {
+            let (parts, [s, m]) = bench::stepping_pair(&spec, t)?;
+            say!(
+                "| `{label}` | {t} | {parts} | {} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1e} / {:.1e} | {} / {} |",
+                s.steps,
+                s.wall,
+                m.wall,
+                s.wall / m.wall,
+                s.updates as f64 / s.wall / 1e6,
+                m.updates as f64 / m.wall / 1e6,
+                s.updates as f64 / m.updates as f64,
+                s.balance,
+                m.balance,
+                s.band_cells,
+                m.band_cells
             );
         }
     }
