@@ -8,11 +8,11 @@ use cortex_m as _;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hprintln};
 use shearband_core::presets::{preset, PresetOptions};
-use shearband_core::{Plan, Scene, Sim};
+use shearband_core::{Plan, Refine, Scene, Sim, TimeStepping};
 
-/// Storage for the tiny case (checked against the plan at run time).
-const F64_WORDS: usize = 60_000;
-const U32_WORDS: usize = 40_000;
+/// Storage for the two tiny cases (checked against the plan at run time).
+const F64_WORDS: usize = 64_000;
+const U32_WORDS: usize = 64_000;
 static mut F64S: [f64; F64_WORDS] = [0.0; F64_WORDS];
 static mut U32S: [u32; U32_WORDS] = [0; U32_WORDS];
 
@@ -31,7 +31,8 @@ fn main() -> ! {
     };
     let plan = Plan::new(&scene);
     hprintln!("plan f64 {} u32 {}", plan.f64_words(), plan.u32_words());
-    // The statics are taken exactly once, here, before anything else runs.
+    // The statics are taken here and again for the second case, after the first solver
+    // that borrowed them is gone.
     #[allow(static_mut_refs)]
     let (f, u) = unsafe { (&mut F64S[..], &mut U32S[..]) };
     let mut sim = match Sim::new(scene, f, u) {
@@ -45,6 +46,38 @@ fn main() -> ! {
     }
     let (n, d) = sim.digest();
     hprintln!("digest {} {:016x}", n, d);
+    drop(sim);
+    // The same strip with its middle row of cells from X = 48 mm refined 2× under multi-rate
+    // stepping
+    // (`shearband_tests::cases::tiny_multi`).
+    let mut spec = match preset("plane-wave", PresetOptions { spacing: Some(4e-3), ..PresetOptions::default() }) {
+        Some(s) => s,
+        None => exit(2),
+    };
+    let _ = spec.refine.push(Refine::new([48e-3, 8e-3], [100e-3, 12e-3], 2));
+    spec.time_stepping = TimeStepping::Multi;
+    let scene = match Scene::new_checked(spec) {
+        Ok(s) => s,
+        Err(_) => exit(6),
+    };
+    let plan = Plan::new(&scene);
+    hprintln!("plan f64 {} u32 {}", plan.f64_words(), plan.u32_words());
+    #[allow(static_mut_refs)]
+    let (f, u) = unsafe { (&mut F64S[..], &mut U32S[..]) };
+    let mut sim = match Sim::new(scene, f, u) {
+        Ok(s) => s,
+        Err(e) => {
+            hprintln!("set-up: {}", e);
+            exit(7)
+        }
+    };
+    for _ in 0..STEPS {
+        if sim.step().is_err() {
+            exit(8);
+        }
+    }
+    let (n, d) = sim.digest();
+    hprintln!("digest-multi {} {:016x}", n, d);
     exit(0)
 }
 

@@ -78,4 +78,19 @@ pub mod cases {
         )
         .unwrap()
     }
+
+    /// [`tiny`] with its middle row of cells from X = 48 mm on refined 2× (a level next to the
+    /// roller faces leaves their collocation points too few visible particles at 4 mm), under
+    /// multi-rate stepping (ratios 2 and 1): the bare-metal program's second case
+    /// (`baremetal/src/main.rs` builds the same).
+    pub fn tiny_multi() -> SceneSpec {
+        let mut s = tiny();
+        let _ = s.refine.push(shearband_core::Refine::new(
+            [48e-3, 8e-3],
+            [100e-3, 12e-3],
+            2,
+        ));
+        s.time_stepping = shearband_core::TimeStepping::Multi;
+        s
+    }
 }

@@ -323,6 +323,21 @@ fn bare_metal_under_qemu_matches() {
         TINY_PLANE_WAVE,
         "Cortex-M4F digest differs from native"
     );
+    // the second case: multi-rate stepping, against the same case natively
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("digest-multi "))
+        .expect("digest-multi line");
+    let mut it = line.split_whitespace().skip(1);
+    let n: u64 = it.next().unwrap().parse().unwrap();
+    let d = u64::from_str_radix(it.next().unwrap(), 16).unwrap();
+    let native = digest_after(tiny_multi(), 20, 0);
+    assert_ne!(native, digest_after(tiny(), 20, 0));
+    assert_eq!(
+        (n, d),
+        native,
+        "Cortex-M4F multi-rate digest differs from native"
+    );
 }
 
 /// The projectile's contact (a serial solve in the constraint stage) gives the same bits for

@@ -75,6 +75,42 @@ fn wasm_under_node_gives_the_native_bits() {
     }
 }
 
+/// Multi-rate stepping gives the native bits in wasm32 too: the graded zrr plate of
+/// `tests/determinism.rs` (ratios 4, 2, 1) through its band onset and first cleavage, against
+/// the same case run natively through the wasm crate (and unlike its single-rate bits).
+#[test]
+fn wasm_under_node_gives_the_native_multi_rate_bits() {
+    build();
+    let js_case = |multi: bool| {
+        let pkg = ws().join("target/wasm-pkg/node/shearband_wasm.js");
+        let js = format!(
+            "const m = require({:?}); process.stdout.write(m.digestAfterStepping('zrr', 37, 2, 400, 4, {multi}));",
+            pkg.display().to_string()
+        );
+        let o = Command::new("node")
+            .args(["-e", &js])
+            .output()
+            .expect("node");
+        assert!(
+            o.status.success(),
+            "node: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let native = |multi: bool| {
+        let _g = arena_lock();
+        shearband_wasm::digestAfterStepping("zrr", 37.0, 2.0, 400, 4, multi).unwrap()
+    };
+    let (n_multi, n_single) = (native(true), native(false));
+    assert_ne!(n_multi, n_single, "multi-rate changes the bits");
+    assert_eq!(
+        js_case(true),
+        n_multi,
+        "wasm32 under node vs native, multi-rate"
+    );
+}
+
 /// Run a case to its end the way the page does (batches of 10 steps, tracking after each).
 fn native_outcome(preset: &str, v: f64, dx: f64) -> String {
     let _g = arena_lock();

@@ -291,6 +291,36 @@ pub fn digestAfter(
     digestAfterWith(name, velocity, spacingMm, steps, 0.0, 2)
 }
 
+/// [`digestAfter`] of a notched preset with its band-path strip refined `refine` times
+/// (graded; 0 or 1: none), under multi-rate stepping when `multi`: the cross-target check of
+/// the multi-rate step.
+#[wasm_bindgen]
+pub fn digestAfterStepping(
+    name: &str,
+    velocity: f64,
+    spacingMm: f64,
+    steps: u32,
+    refine: u32,
+    multi: bool,
+) -> Result<String, String> {
+    let o = PresetOptions {
+        velocity: Some(velocity),
+        spacing: Some(spacingMm * 1e-3),
+        refine: (refine > 1).then_some(refine),
+        ..Default::default()
+    };
+    let mut spec = preset(name, o).ok_or_else(|| format!("unknown preset `{name}`"))?;
+    if multi {
+        spec.time_stepping = shearband_core::TimeStepping::Multi;
+    }
+    let mut s = Simulation::from_spec(name, velocity, spec)?;
+    let sim = s.sim.as_mut().ok_or("freed")?;
+    for _ in 0..steps {
+        sim.step().map_err(|e| e.to_string())?;
+    }
+    Ok(s.digest())
+}
+
 /// [`digestAfter`] with a cleavage stress override (Pa; 0 keeps the preset's) and the
 /// dimension (2 or 3), for the canonical determinism cases.
 #[wasm_bindgen]
