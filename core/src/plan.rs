@@ -40,8 +40,9 @@ pub struct Plan {
     pub rod_nodes: u32,
     /// Collocation rows of the projectile's contact face (0 without one).
     pub contact_rows: u32,
-    /// Whether the points step at their own rates ([`TimeStepping::Multi`]): each stores its
-    /// step ratio and the in-plane displacement gradient it last saw.
+    /// Whether the points step at their own rates ([`TimeStepping::Multi`] on a plate with
+    /// more than one step ratio): each stores its step ratio and the in-plane displacement
+    /// gradient it last saw.
     ///
     /// [`TimeStepping::Multi`]: crate::scene::TimeStepping::Multi
     pub multi_rate: bool,
@@ -151,7 +152,9 @@ impl Plan {
             backstress: scene.spec().material.backstress != 0.0,
             rod_nodes,
             contact_rows,
-            multi_rate: scene.spec().time_stepping == crate::scene::TimeStepping::Multi,
+            // (a plate of one spacing steps every point every step either way: it keeps the
+            // single-rate arrays and bits)
+            multi_rate: scene.max_step_ratio() > 1,
             share,
         }
     }

@@ -237,3 +237,77 @@ fn zrr_keeps_its_balance_band_and_cleavage_under_multi_rate() {
     assert!((cleave(a) - cleave(b)).abs() <= 1.01e-6, "first cleavages");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The step ratios: set from the geometry (a point reaching a finer level's particle takes
+/// that level's ratio), 1 for a point once it is band fluid, and no ratio arrays at all for a
+/// plate of one spacing (whose multi-rate bits are the single-rate ones).
+#[test]
+fn step_ratios_follow_the_levels_and_the_band_fluid() {
+    let mut spec = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(2.0 * MM),
+            refine: Some(4),
+            velocity: Some(37.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    spec.time_stepping = TimeStepping::Multi;
+    // a critical strain reached under the impact face (coarse cells) within a few µs
+    spec.material.eps1 = 0.002;
+    spec.material.eps2 = 0.002;
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let count = |sim: &Sim<'_>, r: u32| sim.step_ratios().iter().filter(|&&x| x == r).count();
+    let (r1, r2, r4) = (count(&sim, 1), count(&sim, 2), count(&sim, 4));
+    assert_eq!(r1 + r2 + r4, sim.qpoints(), "ratios 1, 2 and 4 only");
+    assert!(r1 > 0 && r2 > 0 && r4 > 0, "{r1} {r2} {r4}");
+    let band = shearband_core::Phase::Band as u32;
+    let mut coarse_fluid = 0;
+    while sim.time() < 20e-6 {
+        let before: Vec<u32> = sim.step_ratios().to_vec();
+        sim.step().unwrap();
+        for (q, (&p, &r)) in sim.phases().iter().zip(sim.step_ratios()).enumerate() {
+            if p == band && before[q] > 1 && sim.synced() {
+                coarse_fluid += 1;
+            }
+            // a fluid point is at ratio 1 once it has been updated as fluid
+            if p == band && r > 1 {
+                assert!(
+                    !sim.synced(),
+                    "point {q}: fluid at ratio {r} after a synchronised step"
+                );
+            }
+        }
+    }
+    assert!(coarse_fluid > 0, "no coarse point turned fluid");
+    // one spacing: no ratio arrays, the single-rate bits
+    let mut one = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(2.0 * MM),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let single = {
+        let scene = Scene::new_checked(one.clone()).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        for _ in 0..50 {
+            sim.step().unwrap();
+        }
+        sim.digest()
+    };
+    one.time_stepping = TimeStepping::Multi;
+    let scene = Scene::new_checked(one).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    assert!(sim.step_ratios().is_empty());
+    for _ in 0..50 {
+        sim.step().unwrap();
+    }
+    assert_eq!(sim.digest(), single);
+}

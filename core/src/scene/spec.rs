@@ -208,7 +208,8 @@ pub enum TimeStepping {
     /// it last saw, so it needs no velocity history) and gives its neighbours the impulse of
     /// `rΔt` of its force at once; in between it adds nothing. Every impulse reaches every
     /// neighbour of the point in the same step, so the momentum balance holds as in a
-    /// single-rate step.
+    /// single-rate step. A point that turns band fluid steps at the finest rate from its
+    /// next update on. On a plate of one spacing it is the single-rate step, bit for bit.
     Multi,
 }
 

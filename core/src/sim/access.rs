@@ -202,6 +202,11 @@ impl Sim<'_> {
     pub fn phases(&self) -> &[u32] {
         self.phase
     }
+    /// Each Gauss point's step ratio under multi-rate stepping (empty under single-rate
+    /// stepping, and for a plate of one spacing).
+    pub fn step_ratios(&self) -> &[u32] {
+        self.q_ratio
+    }
     /// Von Mises stress of point `q` (Pa).
     pub fn von_mises(&self, q: usize) -> f64 {
         let t: Sym = self.tau[6 * q..6 * q + 6].try_into().unwrap_or([0.0; 6]);

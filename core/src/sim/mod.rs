@@ -215,6 +215,7 @@ pub struct Sim<'a> {
     /// at its last update: its `Ḟ = (H − H_last) / (r Δt)` over its own interval.
     pub(crate) h_last: &'a mut [f64],
     /// Each Gauss point's step ratio `r` (a power of two; see
-    /// [`TimeStepping::Multi`](crate::scene::TimeStepping::Multi)).
+    /// [`TimeStepping::Multi`](crate::scene::TimeStepping::Multi)): set from the geometry,
+    /// then 1 for a point once it is band fluid (state: checkpointed).
     pub(crate) q_ratio: &'a mut [u32],
 }

@@ -89,8 +89,6 @@ pub(super) struct QpCtx<'s> {
     pub(super) still: &'s [u32],
     /// `ρ₀ b₁ c_d` of the bulk viscosity (0: off; see [`crate::SceneSpec::bulk_viscosity`]).
     pub(super) bulk: f64,
-    /// The points' step ratios (empty: single-rate stepping).
-    pub(super) ratio: &'s [u32],
     /// The number of the step being taken (1 for the first): a point of ratio `r` is due
     /// when `r` divides it.
     pub(super) step: u64,
@@ -112,6 +110,8 @@ pub(super) struct QpChunk<'s> {
     pub(super) gflow: &'s mut [f64],
     /// The points' last displacement gradients (multi-rate; see `Sim::h_last`).
     pub(super) h_last: &'s mut [f64],
+    /// The points' step ratios (multi-rate; empty under single-rate stepping).
+    pub(super) ratio: &'s mut [u32],
     pub(super) events: heapless::Vec<Event, CHUNK_EVENTS>,
     pub(super) dropped: u32,
     pub(super) error: Option<(Quantity, u32, f64)>,
@@ -191,6 +191,7 @@ struct PointArrays<'s> {
     phase: &'s mut [u32],
     gflow: &'s mut [f64],
     h_last: &'s mut [f64],
+    ratio: &'s mut [u32],
     /// Whether the points have back stresses (`alpha` is empty without).
     has_alpha: bool,
     dim: usize,
@@ -228,6 +229,9 @@ impl<'s> PointArrays<'s> {
         };
         let (hl, hlr) = core::mem::take(&mut self.h_last).split_at_mut(hm);
         self.h_last = hlr;
+        let rm = if self.ratio.is_empty() { 0 } else { m };
+        let (ra, rar) = core::mem::take(&mut self.ratio).split_at_mut(rm);
+        self.ratio = rar;
         QpChunk {
             start,
             tau: a,
@@ -241,6 +245,7 @@ impl<'s> PointArrays<'s> {
             phase: ph,
             gflow: gf,
             h_last: hl,
+            ratio: ra,
             events: heapless::Vec::new(),
             dropped: 0,
             error: None,
@@ -346,7 +351,6 @@ impl Sim<'_> {
             bulk: self.mat.density
                 * self.scene.spec().bulk_viscosity
                 * self.mat.dilatational_speed(),
-            ratio: self.q_ratio,
             step: self.step + 1,
         };
         let has_alpha = !self.alpha.is_empty();
@@ -362,6 +366,7 @@ impl Sim<'_> {
             phase: &mut *self.phase,
             gflow: &mut *self.gflow,
             h_last: &mut *self.h_last,
+            ratio: &mut *self.q_ratio,
             has_alpha,
             dim,
         };

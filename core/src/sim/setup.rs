@@ -272,14 +272,14 @@ impl Sim<'_> {
         self.gflow.fill(f64::NAN);
         self.dv.fill(f64::NAN);
         self.h_last.fill(0.0);
-        self.step_ratios();
+        self.set_step_ratios();
     }
 
     /// Each Gauss point's step ratio under multi-rate stepping: the smallest
     /// [`Scene::step_ratio`](crate::Scene::step_ratio) of its neighbours' blocks, so a point
     /// that reaches a particle of a finer level steps at that level's rate (its stiffness
     /// acts on that particle's smaller mass).
-    fn step_ratios(&mut self) {
+    fn set_step_ratios(&mut self) {
         if self.q_ratio.is_empty() {
             return;
         }

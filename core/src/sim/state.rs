@@ -76,6 +76,7 @@ impl Sim<'_> {
         w.u32s(b"PHAS", self.phase);
         if !self.h_last.is_empty() {
             w.f64s(b"HLST", self.h_last);
+            w.u32s(b"QRAT", self.q_ratio);
         }
         w.section(b"EVNT");
         w.put(&self.events);
@@ -142,6 +143,7 @@ impl Sim<'_> {
         r.u32s_into(b"PHAS", self.phase)?;
         if !self.h_last.is_empty() {
             r.f64s_into(b"HLST", self.h_last)?;
+            r.u32s_into(b"QRAT", self.q_ratio)?;
         }
         r.section(b"EVNT")?;
         let events = r.get()?;

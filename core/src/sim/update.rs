@@ -130,7 +130,7 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
     }
     // (multi-rate: a point not due adds no force this step; a due one steps over its own
     // interval `r Δt`)
-    let r = ctx.ratio.get(q).copied().unwrap_or(1);
+    let r = c.ratio.get(l).copied().unwrap_or(1);
     if r > 1 && !ctx.step.is_multiple_of(r as u64) {
         let dd = ctx.dim * ctx.dim;
         c.pw[l * dd..(l + 1) * dd].fill(0.0);
@@ -170,10 +170,18 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
     store(c, l, &s);
     nominal_stress(ctx, c, l, wq, &s, &k, dt);
     if r > 1 {
-        // the impulse of the whole interval at once (`r` is a power of two: exact)
-        let dd = ctx.dim * ctx.dim;
-        for v in c.pw[l * dd..(l + 1) * dd].iter_mut() {
-            *v *= r as f64;
+        // A point of the band fluid steps at the finest rate from now on: its viscous
+        // stable step is the fluid's own (`material::fluid_step_ratio`), and its fine
+        // neighbours' band runs through it. The impulse covers the interval to the point's
+        // next update, as the asynchronous variational integrator's does (`r` is a power of
+        // two: exact).
+        let next = if s.phase == Phase::Band { 1 } else { r };
+        c.ratio[l] = next;
+        if next > 1 {
+            let dd = ctx.dim * ctx.dim;
+            for v in c.pw[l * dd..(l + 1) * dd].iter_mut() {
+                *v *= next as f64;
+            }
         }
     }
     log_event(ctx, c, q, tr)
