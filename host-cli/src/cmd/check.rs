@@ -53,7 +53,7 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
 }
 
 /// The refinement levels: cell size, particles and Gauss points of each, and what stepping
-/// each at its own stable step would save (the cost model of multi-rate stepping, issue 28:
+/// each at its own stable step saves at most (the cost model of multi-rate stepping, issue 28:
 /// a step's cost is about proportional to its Gauss points; a level whose cells are `2^k`
 /// times the finest steps `2^k` times less often).
 fn levels(scene: &shearband_core::Scene) {
@@ -89,7 +89,7 @@ fn levels(scene: &shearband_core::Scene) {
         );
     }
     say!(
-        "multi-rate stepping (not built yet) would do {:.2}x fewer Gauss-point updates than one step for all",
+        "multi-rate stepping (--time-stepping multi) does at most {:.2}x fewer Gauss-point updates than single-rate (a point that reaches a finer level's particle steps at its rate)",
         single / multi
     );
 }
