@@ -111,8 +111,8 @@ pub struct CaseArgs {
     /// `single` (every point at the finest cells' step, the default) or `multi` (each
     /// Gauss point at the step of its neighbours' spacing, in powers of two: a graded plate
     /// updates its coarse levels 2, 4, ... times less often). Changes the bits; a band that
-    /// must cross a step-ratio interface (the edge of a --refine-tip disc) stalls there, an
-    /// open defect (docs/validation.md, "Multi-rate stepping").
+    /// must cross a step-ratio interface (the edge of a --refine-tip disc) was seen to stall
+    /// there, not explained yet (docs/validation.md, "Multi-rate stepping").
     #[arg(long, value_parser = ["single", "multi"])]
     time_stepping: Option<String>,
 }
