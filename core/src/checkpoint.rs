@@ -238,6 +238,36 @@ impl<'b> Reader<'b> {
         }
         Ok(())
     }
+    /// Whether the next section is `tag` (nothing is read).
+    pub fn next_is(&self, tag: &[u8; 4]) -> bool {
+        self.buf.get(self.pos..self.pos + 4) == Some(&tag[..])
+    }
+    /// Section `tag`, a run of `f64` values, read past unseen; returns how many it held.
+    pub fn skip_f64s(&mut self, tag: &[u8; 4]) -> Result<u64, CheckpointError> {
+        self.section(tag)?;
+        let n: u64 = self.get()?;
+        if n > self.remaining() as u64 / 8 {
+            return Err(CheckpointError::Truncated { section: *tag });
+        }
+        self.raw(8 * n as usize)?;
+        Ok(n)
+    }
+    /// Section `tag` of `n` `u32` values, each handed to `f` in order.
+    pub fn u32s_each(
+        &mut self,
+        tag: &[u8; 4],
+        n: usize,
+        f: &mut dyn FnMut(usize, u32),
+    ) -> Result<(), CheckpointError> {
+        self.len_of(tag, n)?;
+        let b = self.raw(4 * n)?;
+        for (i, c) in b.chunks_exact(4).enumerate() {
+            let mut a = [0u8; 4];
+            a.copy_from_slice(c);
+            f(i, u32::from_le_bytes(a));
+        }
+        Ok(())
+    }
     /// A byte-string section.
     pub fn bytes_section(&mut self, tag: &[u8; 4]) -> Result<&'b [u8], CheckpointError> {
         self.section(tag)?;

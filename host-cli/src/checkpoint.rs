@@ -116,6 +116,11 @@ pub struct Checkpoint {
     pub time: f64,
     /// Steps taken.
     pub step: u64,
+    /// Set by `resume --time-stepping single` before the restore: a multi-rate checkpoint
+    /// restored into a single-rate solver ([`shearband_core::Sim::restore_state`]) gets the
+    /// accelerations of single-rate impulses, so its digest is not the saved one (the
+    /// file's checksum still vouches for the bytes).
+    pub switch_stepping: bool,
     payload: Vec<u8>,
     core_at: usize,
 }
@@ -356,6 +361,7 @@ pub fn read(p: &Path) -> Result<Checkpoint, String> {
         digest,
         time,
         step,
+        switch_stepping: false,
         payload,
         core_at,
     })
@@ -374,7 +380,7 @@ impl Checkpoint {
                 r.remaining()
             ));
         }
-        if sim.digest() != self.digest {
+        if !self.switch_stepping && sim.digest() != self.digest {
             return Err(
                 "the restored state's digest differs from the one saved with it".to_string(),
             );

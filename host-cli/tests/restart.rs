@@ -581,7 +581,69 @@ fn resumed_multi_rate_run_ends_with_the_uninterrupted_bits() {
     // (13.4 µs: step 314 of 0.0426 µs, not a multiple of 4)
     let o = run(&with(&case, &["--threads", "2", "--stop-at", "13.4us"]), &d);
     assert_eq!(code(&o), 130, "{}", stderr(&o));
+    // (no switch to single-rate stepping between two synchronised steps: refused, and the
+    // directory unchanged)
+    let before = snapshot_dir(&d);
+    let o = resume(&d, &["--time-stepping", "single"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("synchronised"), "{}", stderr(&o));
+    assert_eq!(snapshot_dir(&d), before, "a refused switch changes nothing");
     let o = resume(&d, &["--threads", "1"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     same_outputs(&reference, &d, "multi-rate, stopped at 13.4 µs");
+}
+
+/// `resume --time-stepping single` on a multi-rate run kept at its end (a synchronised
+/// step): the run goes on single-rate, its case.toml and summary say so, and its band goes on
+/// (the physics of the switch is `multirate.rs`'s test). A single-rate run is not switched to
+/// multi-rate.
+#[test]
+fn a_multi_rate_run_goes_on_single_rate_from_its_checkpoint() {
+    let case = [
+        "run",
+        "zrr",
+        "--spacing",
+        "2mm",
+        "--refine",
+        "4",
+        "--velocity",
+        "37",
+        "--end",
+        "24us",
+        "--time-stepping",
+        "multi",
+        "-q",
+        "--vtu-every",
+        "0",
+        "--no-mcap",
+        "--no-plots",
+        "--keep-checkpoint",
+    ];
+    let d = tmp("switch");
+    let o = run(&case, &d);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let before = summary(&d);
+    assert_eq!(before["max_step_ratio"], 4, "{before}");
+    let o = resume(&d, &["--time-stepping", "single", "--end", "30us", "-q"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let after = summary(&d);
+    assert_eq!(after["time_stepping"], "single", "{after}");
+    assert_eq!(
+        after["time_us"].as_f64().map(|t| t.round()),
+        Some(30.0),
+        "{after}"
+    );
+    assert!(
+        after["band_length_mm"].as_f64() >= before["band_length_mm"].as_f64(),
+        "{before} {after}"
+    );
+    let toml = std::fs::read_to_string(d.join("case.toml")).unwrap();
+    assert!(
+        !toml.contains("time_stepping"),
+        "single is the default: {toml}"
+    );
+    // and back is refused
+    let o = resume(&d, &["--time-stepping", "multi", "--end", "32us"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("single-rate"), "{}", stderr(&o));
 }

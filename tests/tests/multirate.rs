@@ -311,3 +311,106 @@ fn step_ratios_follow_the_levels_and_the_band_fluid() {
     }
     assert_eq!(sim.digest(), single);
 }
+
+/// The switch from multi-rate to single-rate stepping (`resume --time-stepping single`): a
+/// multi-rate state at a synchronised step, restored into a single-rate solver of the same
+/// scene, keeps every displacement, velocity and stress, and its accelerations are those of
+/// single-rate impulses. A particle whose points all step at one ratio `r` got `r` times its
+/// single-rate force from the multi-rate step (each point wrote `r · wP`); scaling by a power
+/// of two commutes with every rounding, so there its multi-rate acceleration is exactly `r`
+/// times the switched one, bit for bit. The switched solver then steps on single-rate. A
+/// state between two synchronised steps (points updated at different steps) is refused.
+#[test]
+fn a_synchronised_multi_rate_state_switches_to_single_rate() {
+    use shearband_core::checkpoint::{Reader, Writer};
+    let mut spec = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(2.0 * MM),
+            refine: Some(4),
+            velocity: Some(37.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    spec.time_stepping = TimeStepping::Multi;
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut multi = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    assert!(multi.sync_steps() > 1);
+    // past the band onset at the notch root (about 18 µs at this spacing)
+    while multi.time() < 22e-6 || !multi.synced() {
+        multi.step().unwrap();
+    }
+    let save = |sim: &Sim<'_>| {
+        let mut bytes = Vec::new();
+        let mut sink = |b: &[u8]| bytes.extend_from_slice(b);
+        sim.save_state(&mut Writer::new(&mut sink));
+        bytes
+    };
+    let at_sync = save(&multi);
+    spec.time_stepping = TimeStepping::Single;
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b1 = Buffers::for_scene(&scene);
+    let mut single = Sim::new(scene.clone(), &mut b1.f64s, &mut b1.u32s).unwrap();
+    single
+        .restore_state(&mut Reader::new(&at_sync))
+        .expect("a synchronised multi-rate state restores into a single-rate solver");
+    assert_eq!(single.steps(), multi.steps());
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(single.displacements()), bits(multi.displacements()));
+    assert_eq!(bits(single.velocities()), bits(multi.velocities()));
+    assert_eq!(bits(single.stress()), bits(multi.stress()));
+    // each particle's ratios, from the points that reach it
+    let np = multi.particles();
+    let (mut lo, mut hi) = (vec![u32::MAX; np], vec![0u32; np]);
+    for q in 0..multi.qpoints() {
+        let r = multi.step_ratios()[q];
+        for &p in multi.neighbours(q) {
+            lo[p as usize] = lo[p as usize].min(r);
+            hi[p as usize] = hi[p as usize].max(r);
+        }
+    }
+    let d = multi.dim();
+    let (am, a1) = (multi.accelerations(), single.accelerations());
+    let mut checked = [0usize; 3];
+    let mut mixed_differ = 0usize;
+    for p in 0..np {
+        if lo[p] == u32::MAX {
+            continue;
+        }
+        if lo[p] == hi[p] {
+            let r = lo[p] as f64;
+            for i in 0..d {
+                assert_eq!(
+                    (a1[d * p + i] * r).to_bits(),
+                    am[d * p + i].to_bits(),
+                    "particle {p} (ratio {r}), component {i}"
+                );
+            }
+            checked[lo[p].trailing_zeros() as usize] += 1;
+        } else if (0..d).any(|i| a1[d * p + i] != am[d * p + i]) {
+            mixed_differ += 1;
+        }
+    }
+    eprintln!(
+        "step {}: particles of ratio 1 / 2 / 4 checked {checked:?}; of mixed ratios, {mixed_differ} with a new acceleration",
+        multi.steps()
+    );
+    assert!(checked.iter().all(|&n| n > 20), "{checked:?}");
+    // the switched solver steps on, single-rate
+    for _ in 0..200 {
+        single.step().unwrap();
+    }
+    assert!(single.step_ratios().is_empty());
+    // a state between two synchronised steps has no single-rate equivalent
+    multi.step().unwrap();
+    assert!(!multi.synced());
+    let between = save(&multi);
+    let mut b2 = Buffers::for_scene(&scene);
+    let mut other = Sim::new(scene, &mut b2.f64s, &mut b2.u32s).unwrap();
+    let e = other
+        .restore_state(&mut Reader::new(&between))
+        .expect_err("between synchronised steps");
+    assert!(e.to_string().contains("synchronised"), "{e}");
+}

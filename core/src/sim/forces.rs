@@ -179,7 +179,7 @@ impl Sim<'_> {
     /// The force stage over the particle chunks on `exec`: each particle's force is read
     /// from its fused sum (`f_slot`) or gathered; returns the first particle whose
     /// acceleration is not finite.
-    fn run_forces<E: Executor>(&mut self, exec: &E) -> Option<(u32, f64)> {
+    pub(super) fn run_forces<E: Executor>(&mut self, exec: &E) -> Option<(u32, f64)> {
         let dim = self.dim;
         let fctx = ForceCtx {
             dim,

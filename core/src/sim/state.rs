@@ -141,9 +141,14 @@ impl Sim<'_> {
         r.f64s_into(b"PWRK", self.pw)?;
         r.f64s_into(b"GFLO", self.gflow)?;
         r.u32s_into(b"PHAS", self.phase)?;
+        let mut regather = false;
         if !self.h_last.is_empty() {
             r.f64s_into(b"HLST", self.h_last)?;
             r.u32s_into(b"QRAT", self.q_ratio)?;
+        } else if r.next_is(b"HLST") {
+            // a multi-rate checkpoint into this single-rate solver: see `switch_to_single_rate`
+            self.switch_to_single_rate(r, step)?;
+            regather = true;
         }
         r.section(b"EVNT")?;
         let events = r.get()?;
@@ -198,6 +203,65 @@ impl Sim<'_> {
         // the fusion groups are rebuilt at the next step, from equal chunk counts
         self.fuse_chunk.clear();
         self.fuse_base.clear();
+        if regather {
+            // the accelerations of the single-rate impulses: every particle gathered (the
+            // fusion slots are rebuilt at the next step)
+            self.f_slot.fill(super::chunks::GATHERED);
+            if self.run_forces(&crate::exec::Serial).is_some() {
+                return Err(CheckpointError::Mismatch {
+                    what: "accelerations (not finite after the switch to single-rate stepping)",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Read a multi-rate checkpoint's `HLST` and `QRAT` sections into this single-rate solver
+    /// of the same scene: the switch from multi-rate to single-rate stepping
+    /// (`shearband resume DIR --time-stepping single`).
+    ///
+    /// At a synchronised step `n` (every point due: `n mod r_q = 0` for each point's ratio)
+    /// every point has just been updated, so the stresses, temperatures and phases are those
+    /// of one instant, as a single-rate state's are. Only the points' weighted stresses
+    /// differ: a point of ratio `r` wrote `r · wP`, the impulse of its next `r` steps
+    /// (`update.rs`). They are divided back by `r` (a power of two: exact), and the caller
+    /// gathers the accelerations from them. The last displacement gradients are not needed:
+    /// single-rate stepping takes `Ḟ` from the velocities. A checkpoint between two
+    /// synchronised steps holds points updated at different steps, which no single-rate state
+    /// describes: [`CheckpointError::Mismatch`].
+    fn switch_to_single_rate(&mut self, r: &mut Reader<'_>, step: u64) -> Result<(), CheckpointError> {
+        if self.plan.has_maps() {
+            return Err(CheckpointError::Mismatch {
+                what: "time stepping (a part of a split run cannot switch to single-rate)",
+            });
+        }
+        let dd = self.dim * self.dim;
+        let q = self.wq.len();
+        let n = r.skip_f64s(b"HLST")?;
+        if n != (dd * q) as u64 {
+            return Err(CheckpointError::Length {
+                section: *b"HLST",
+                expected: (dd * q) as u64,
+                found: n,
+            });
+        }
+        let mut bad = false;
+        let pw = &mut *self.pw;
+        r.u32s_each(b"QRAT", q, &mut |i, ratio| {
+            if ratio == 0 || !ratio.is_power_of_two() || !step.is_multiple_of(ratio as u64) {
+                bad = true;
+            } else if ratio > 1 {
+                let s = 1.0 / ratio as f64;
+                for v in pw[i * dd..(i + 1) * dd].iter_mut() {
+                    *v *= s;
+                }
+            }
+        })?;
+        if bad {
+            return Err(CheckpointError::Mismatch {
+                what: "time stepping (the multi-rate checkpoint is between two synchronised steps; switch at an output step)",
+            });
+        }
         Ok(())
     }
 }

@@ -18,8 +18,10 @@ use crate::material::{self, Path, Phase, PointState, Transition};
 pub const T_LIMIT: f64 = 5000.0;
 
 /// `F` and `Ḟ` at point `q` by gathering over its neighbours (`D` = 2 or 3 in-plane axes).
+/// `RATE = false` gathers `F` alone and leaves `Ḟ` zero: multi-rate stepping takes `Ḟ` from
+/// the displacement gradients instead (`kinematics`), so the velocities are not read.
 #[inline(always)]
-fn gather_f<const D: usize>(ctx: &QpCtx<'_>, q: usize) -> (M3, M3) {
+fn gather_f<const D: usize, const RATE: bool>(ctx: &QpCtx<'_>, q: usize) -> (M3, M3) {
     let mut f = [[0.0f64; D]; D];
     let mut fd = [[0.0f64; D]; D];
     let base = ctx.qoff[q] as usize;
@@ -31,11 +33,17 @@ fn gather_f<const D: usize>(ctx: &QpCtx<'_>, q: usize) -> (M3, M3) {
         let p = p as usize;
         let gj = &g[j * D..j * D + D];
         let dj = &ctx.disp[p * D..p * D + D];
-        let vj = &ctx.vel[p * D..p * D + D];
         for a in 0..D {
             for b in 0..D {
                 f[a][b] += dj[a] * gj[b];
-                fd[a][b] += vj[a] * gj[b];
+            }
+        }
+        if RATE {
+            let vj = &ctx.vel[p * D..p * D + D];
+            for a in 0..D {
+                for b in 0..D {
+                    fd[a][b] += vj[a] * gj[b];
+                }
             }
         }
     }
@@ -195,10 +203,11 @@ pub(super) fn qp_update(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize) -> Optio
 #[inline(always)]
 fn kinematics(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, l: usize, dt: f64) -> Option<Kinematics> {
     let q = c.start + l;
-    let (f, mut fd) = if ctx.dim == 2 {
-        gather_f::<2>(ctx, q)
-    } else {
-        gather_f::<3>(ctx, q)
+    let (f, mut fd) = match (ctx.dim == 2, c.h_last.is_empty()) {
+        (true, true) => gather_f::<2, true>(ctx, q),
+        (true, false) => gather_f::<2, false>(ctx, q),
+        (false, true) => gather_f::<3, true>(ctx, q),
+        (false, false) => gather_f::<3, false>(ctx, q),
     };
     if !c.h_last.is_empty() {
         let dim = ctx.dim;

@@ -66,16 +66,18 @@ fn levels(scene: &shearband_core::Scene) {
         }
         scene.for_cell_gauss(s, |_, _| count[bi].1 += 1);
     }
-    let h_min = blocks
-        .iter()
-        .map(|b| b.h[0].min(b.h[1]))
-        .fold(f64::INFINITY, f64::min);
+    // (the ratios are the solver's own: those of the same scene under multi-rate stepping)
+    let mut spec = scene.spec().clone();
+    spec.time_stepping = shearband_core::TimeStepping::Multi;
+    let Ok(multi_scene) = shearband_core::Scene::new_checked(spec) else {
+        return;
+    };
     let (mut single, mut multi) = (0.0, 0.0);
     say!("level  kind       cell mm   particles  Gauss points  step / finest step");
     for (k, (b, (np, nq))) in blocks.iter().zip(&count).enumerate() {
         let h = b.h[0].min(b.h[1]);
         // the largest power of two of finest steps that fits the level's own stable step
-        let ratio = (h / h_min * (1.0 + 1e-9)).log2().floor().exp2();
+        let ratio = multi_scene.step_ratio(k) as f64;
         single += *nq as f64;
         multi += *nq as f64 / ratio;
         let kind = match (k, b.disc) {

@@ -9,6 +9,7 @@ use crate::cmd::run::{
 };
 use crate::exit::{Exit, Fail};
 use clap::Parser as _;
+use shearband_core::TimeStepping;
 use shearband_host::case::CaseFile;
 use shearband_host::checkpoint::{self, fnv};
 use shearband_host::output::Outputs;
@@ -34,6 +35,12 @@ pub struct Args {
     /// case.toml gets the new end.
     #[arg(long)]
     end: Option<String>,
+    /// Go on single-rate from a multi-rate run's checkpoint (`single`; the checkpoint must
+    /// be at a synchronised step, as those written at output steps are). The run's case.toml
+    /// and later checkpoints get the new stepping. The other way round is refused: a
+    /// single-rate state has no record of the points' last displacement gradients.
+    #[arg(long, value_parser = ["single", "multi"])]
+    time_stepping: Option<String>,
     /// No progress line.
     #[arg(long, short)]
     quiet: bool,
@@ -96,6 +103,41 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
         )));
     }
     let mut argv = ck.ident.argv.clone();
+    let switch = match a.time_stepping.as_deref() {
+        Some("single") => spec.time_stepping == TimeStepping::Multi,
+        Some(_) if spec.time_stepping == TimeStepping::Single => {
+            return Err(refused(format!(
+                "--time-stepping multi: the run is single-rate, and a single-rate checkpoint has no record of the points' last displacement gradients that multi-rate stepping needs; start a multi-rate run instead ({})",
+                p.display()
+            )));
+        }
+        _ => false,
+    };
+    if switch {
+        if ck.parts > 1 {
+            return Err(refused(format!(
+                "--time-stepping single: {} is a checkpoint of a run split into {} parts; only a single-process run switches its stepping",
+                p.display(),
+                ck.parts
+            )));
+        }
+        // (every point must have been updated at the checkpoint's step: a multiple of the
+        // largest step ratio, as every output step of a multi-rate run is)
+        let sync = shearband_core::Scene::new_checked(spec.clone())
+            .map(|s| s.max_step_ratio() as u64)
+            .unwrap_or(1);
+        if !ck.step.is_multiple_of(sync) {
+            return Err(refused(format!(
+                "--time-stepping single: {} is at step {} (t = {:.3} us), between two synchronised steps of the multi-rate run (every {sync} steps), where its points were updated at different steps; switch from a checkpoint written at an output step (--checkpoint-every or --keep-checkpoint; Ctrl-C and --stop-at stop at any step)",
+                p.display(),
+                ck.step,
+                ck.time * 1e6
+            )));
+        }
+        spec.time_stepping = TimeStepping::Single;
+        ck.switch_stepping = true;
+        argv = with_option(argv, "--time-stepping", "single");
+    }
     if let Some(e) = &a.end {
         argv = extend_to(e, &mut ck, &mut spec, argv).map_err(refused)?;
     } else if ck.looped.ended.is_some() {
@@ -115,7 +157,7 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
     let vtu = check_outputs(args, &dir)?;
     let mut opts = run_options(args);
     opts.checkpoint = Some(checkpoint_options(args, &spec, &dir, argv)?);
-    if a.end.is_some() {
+    if a.end.is_some() || switch {
         let t = CaseFile::from(&spec).to_toml();
         let p = dir.join("case.toml");
         std::fs::write(&p, t).map_err(|e| Fail::output(format!("{}: {e}", p.display())))?;
@@ -194,16 +236,23 @@ fn extend_to(
     spec.end_time = t;
     ck.looped.ended = None;
     // the saved command line gets the new end, for the checkpoints to come
+    Ok(with_option(argv, "--end", e))
+}
+
+/// The saved command line `argv` with option `opt` set to `value` (any earlier setting,
+/// `opt VALUE` or `opt=VALUE`, dropped).
+fn with_option(argv: Vec<String>, opt: &str, value: &str) -> Vec<String> {
     let mut kept = Vec::new();
     let mut args = argv.into_iter();
+    let eq = format!("{opt}=");
     while let Some(x) = args.next() {
-        if x == "--end" {
+        if x == opt {
             args.next();
-        } else if !x.starts_with("--end=") {
+        } else if !x.starts_with(&eq) {
             kept.push(x);
         }
     }
-    kept.push("--end".into());
-    kept.push(e.to_string());
-    Ok(kept)
+    kept.push(opt.into());
+    kept.push(value.to_string());
+    kept
 }
