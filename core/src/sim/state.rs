@@ -229,7 +229,11 @@ impl Sim<'_> {
     /// single-rate stepping takes `Ḟ` from the velocities. A checkpoint between two
     /// synchronised steps holds points updated at different steps, which no single-rate state
     /// describes: [`CheckpointError::Mismatch`].
-    fn switch_to_single_rate(&mut self, r: &mut Reader<'_>, step: u64) -> Result<(), CheckpointError> {
+    fn switch_to_single_rate(
+        &mut self,
+        r: &mut Reader<'_>,
+        step: u64,
+    ) -> Result<(), CheckpointError> {
         if self.plan.has_maps() {
             return Err(CheckpointError::Mismatch {
                 what: "time stepping (a part of a split run cannot switch to single-rate)",

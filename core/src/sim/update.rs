@@ -33,16 +33,18 @@ fn gather_f<const D: usize, const RATE: bool>(ctx: &QpCtx<'_>, q: usize) -> (M3,
         let p = p as usize;
         let gj = &g[j * D..j * D + D];
         let dj = &ctx.disp[p * D..p * D + D];
-        for a in 0..D {
-            for b in 0..D {
-                f[a][b] += dj[a] * gj[b];
-            }
-        }
         if RATE {
             let vj = &ctx.vel[p * D..p * D + D];
             for a in 0..D {
                 for b in 0..D {
+                    f[a][b] += dj[a] * gj[b];
                     fd[a][b] += vj[a] * gj[b];
+                }
+            }
+        } else {
+            for a in 0..D {
+                for b in 0..D {
+                    f[a][b] += dj[a] * gj[b];
                 }
             }
         }

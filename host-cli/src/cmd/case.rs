@@ -47,7 +47,9 @@ pub struct CaseArgs {
     refine: Option<u32>,
     /// Refine a 2 mm disc about the notch tip of the zrr presets by this factor beyond the
     /// finest strip level (2, 4, 8 graded), e.g. `--refine 4 --refine-tip 4`: 0.031 mm at
-    /// the notch root inside the 0.125 mm strip.
+    /// the notch root inside the 0.125 mm strip. A band tip that reaches the disc's edge (a
+    /// 1:2 spacing jump) was seen to stall there, under either time stepping
+    /// (docs/validation.md, "Multi-rate stepping").
     #[arg(long)]
     refine_tip: Option<u32>,
     /// Particle layers through the thickness of the coarse plate (3D presets).
@@ -110,9 +112,10 @@ pub struct CaseArgs {
     band_width: Option<String>,
     /// `single` (every point at the finest cells' step, the default) or `multi` (each
     /// Gauss point at the step of its neighbours' spacing, in powers of two: a graded plate
-    /// updates its coarse levels 2, 4, ... times less often). Changes the bits; a band that
-    /// must cross a step-ratio interface (the edge of a --refine-tip disc) was seen to stall
-    /// there, not explained yet (docs/validation.md, "Multi-rate stepping").
+    /// updates its coarse levels 2, 4, ... times less often). Changes the bits, not the
+    /// physics; where outcomes sit on a knife's edge they can differ (docs/validation.md,
+    /// "Multi-rate stepping"). `shearband resume DIR --time-stepping single` goes on
+    /// single-rate.
     #[arg(long, value_parser = ["single", "multi"])]
     time_stepping: Option<String>,
 }
