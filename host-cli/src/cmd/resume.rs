@@ -157,11 +157,10 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
     let vtu = check_outputs(args, &dir)?;
     let mut opts = run_options(args);
     opts.checkpoint = Some(checkpoint_options(args, &spec, &dir, argv)?);
-    if a.end.is_some() || switch {
-        let t = CaseFile::from(&spec).to_toml();
-        let p = dir.join("case.toml");
-        std::fs::write(&p, t).map_err(|e| Fail::output(format!("{}: {e}", p.display())))?;
-    }
+    // the new case (a later end, another stepping) goes into case.toml once the checkpoint
+    // has been restored into it, so a failed restore leaves the directory as it was
+    let new_case = (a.end.is_some() || switch).then(|| CaseFile::from(&spec).to_toml());
+    let case_path = dir.join("case.toml");
     if ck.parts > 1 {
         // a split run: every part reads its own checkpoint (and checks it) before anything
         // in the directory changes
@@ -172,6 +171,12 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
                 ck.parts,
                 ck.parts
             )));
+        }
+        if let Some(t) = &new_case {
+            // (each part restores its own checkpoint in its own thread or rank: the later
+            // end is written before they start)
+            std::fs::write(&case_path, t)
+                .map_err(|e| Fail::output(format!("{}: {e}", case_path.display())))?;
         }
         if !args.quiet {
             eprintln!(
@@ -198,8 +203,12 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
     let ospec = output_spec(args, &spec, dir.clone(), vtu);
     let state = ck.outputs.clone();
     let case = name.clone();
-    let mut open =
-        move |sim: &shearband_core::Sim<'_>| Outputs::resume(ospec.clone(), &state, &case, sim);
+    let mut open = move |sim: &shearband_core::Sim<'_>| {
+        if let Some(t) = &new_case {
+            std::fs::write(&case_path, t)?;
+        }
+        Outputs::resume(ospec.clone(), &state, &case, sim)
+    };
     if !args.quiet {
         eprintln!(
             "resuming {} from t = {:.3} us (step {})",
