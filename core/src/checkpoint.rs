@@ -242,15 +242,11 @@ impl<'b> Reader<'b> {
     pub fn next_is(&self, tag: &[u8; 4]) -> bool {
         self.buf.get(self.pos..self.pos + 4) == Some(&tag[..])
     }
-    /// Section `tag`, a run of `f64` values, read past unseen; returns how many it held.
-    pub fn skip_f64s(&mut self, tag: &[u8; 4]) -> Result<u64, CheckpointError> {
-        self.section(tag)?;
-        let n: u64 = self.get()?;
-        if n > self.remaining() as u64 / 8 {
-            return Err(CheckpointError::Truncated { section: *tag });
-        }
-        self.raw(8 * n as usize)?;
-        Ok(n)
+    /// Section `tag` of `n` `f64` values, read past unseen.
+    pub fn skip_f64s(&mut self, tag: &[u8; 4], n: usize) -> Result<(), CheckpointError> {
+        self.len_of(tag, n)?;
+        self.raw(8 * n)?;
+        Ok(())
     }
     /// Section `tag` of `n` `u32` values, each handed to `f` in order.
     pub fn u32s_each(

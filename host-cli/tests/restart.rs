@@ -548,30 +548,30 @@ fn same_outputs_kept(reference: &Path, resumed: &Path, what: &str) {
     std::fs::write(&ck, kept).unwrap();
 }
 
+/// The multi-rate case of the tests below: zrr at 2 mm with its strip refined 4× (step ratios
+/// 4, 2 and 1), 37 m/s (band onset at 18 µs).
+const MULTI: [&str; 12] = [
+    "run",
+    "zrr",
+    "--spacing",
+    "2mm",
+    "--refine",
+    "4",
+    "--velocity",
+    "37",
+    "--time-stepping",
+    "multi",
+    "-q",
+    "--no-mcap",
+];
+
 /// A multi-rate run (a graded plate whose coarse points step every 4th step) stopped between
 /// two of its synchronised steps, mid-way through a coarse point's interval, and resumed,
 /// ends with the uninterrupted run's outputs: the points' last displacement gradients are
 /// in the checkpoint.
 #[test]
 fn resumed_multi_rate_run_ends_with_the_uninterrupted_bits() {
-    let case = [
-        "run",
-        "zrr",
-        "--spacing",
-        "2mm",
-        "--refine",
-        "4",
-        "--velocity",
-        "37",
-        "--end",
-        "36us",
-        "--time-stepping",
-        "multi",
-        "-q",
-        "--vtu-every",
-        "10us",
-        "--no-mcap",
-    ];
+    let case = with(&MULTI, &["--end", "36us", "--vtu-every", "10us"]);
     let reference = tmp("ref-multi");
     assert_eq!(code(&run(&with(&case, &["--threads", "1"]), &reference)), 0);
     let s = summary(&reference);
@@ -599,26 +599,17 @@ fn resumed_multi_rate_run_ends_with_the_uninterrupted_bits() {
 /// multi-rate.
 #[test]
 fn a_multi_rate_run_goes_on_single_rate_from_its_checkpoint() {
-    let case = [
-        "run",
-        "zrr",
-        "--spacing",
-        "2mm",
-        "--refine",
-        "4",
-        "--velocity",
-        "37",
-        "--end",
-        "24us",
-        "--time-stepping",
-        "multi",
-        "-q",
-        "--vtu-every",
-        "0",
-        "--no-mcap",
-        "--no-plots",
-        "--keep-checkpoint",
-    ];
+    let case = with(
+        &MULTI,
+        &[
+            "--end",
+            "24us",
+            "--vtu-every",
+            "0",
+            "--no-plots",
+            "--keep-checkpoint",
+        ],
+    );
     let d = tmp("switch");
     let o = run(&case, &d);
     assert_eq!(code(&o), 0, "{}", stderr(&o));

@@ -47,6 +47,20 @@ fn strip(levels: &[u32], ts: TimeStepping) -> SceneSpec {
     s
 }
 
+/// zrr at 2 mm with its band-path strip refined 4× (graded: step ratios 4, 2 and 1), 37 m/s.
+fn graded_zrr() -> SceneSpec {
+    preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(2.0 * MM),
+            refine: Some(4),
+            velocity: Some(37.0),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
 /// Mean `σ_xx` of the Gauss points in `[x0, x1] × [6, 14] mm` (the middle of the strip).
 fn window(sim: &Sim<'_>, x0: f64, x1: f64) -> f64 {
     let (xq, t) = (sim.qp_positions(), sim.stress());
@@ -182,17 +196,8 @@ fn rod_and_plate_momentum_is_conserved_under_multi_rate() {
 #[test]
 fn zrr_keeps_its_balance_band_and_cleavage_under_multi_rate() {
     use shearband_host::run::{self, RunOptions};
-    let mut spec = preset(
-        "zrr",
-        PresetOptions {
-            spacing: Some(2.0 * MM),
-            refine: Some(4),
-            velocity: Some(37.0),
-            end_time: Some(40e-6),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut spec = graded_zrr();
+    spec.end_time = 40e-6;
     let dir = std::env::temp_dir().join(format!("sb-multirate-{}", std::process::id()));
     let mut res = Vec::new();
     for ts in [TimeStepping::Single, TimeStepping::Multi] {
@@ -243,16 +248,7 @@ fn zrr_keeps_its_balance_band_and_cleavage_under_multi_rate() {
 /// plate of one spacing (whose multi-rate bits are the single-rate ones).
 #[test]
 fn step_ratios_follow_the_levels_and_the_band_fluid() {
-    let mut spec = preset(
-        "zrr",
-        PresetOptions {
-            spacing: Some(2.0 * MM),
-            refine: Some(4),
-            velocity: Some(37.0),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut spec = graded_zrr();
     spec.time_stepping = TimeStepping::Multi;
     // a critical strain reached under the impact face (coarse cells) within a few µs
     spec.material.eps1 = 0.002;
@@ -323,16 +319,7 @@ fn step_ratios_follow_the_levels_and_the_band_fluid() {
 #[test]
 fn a_synchronised_multi_rate_state_switches_to_single_rate() {
     use shearband_core::checkpoint::{Reader, Writer};
-    let mut spec = preset(
-        "zrr",
-        PresetOptions {
-            spacing: Some(2.0 * MM),
-            refine: Some(4),
-            velocity: Some(37.0),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut spec = graded_zrr();
     spec.time_stepping = TimeStepping::Multi;
     let scene = Scene::new_checked(spec.clone()).unwrap();
     let mut b = Buffers::for_scene(&scene);

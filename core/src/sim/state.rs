@@ -241,14 +241,7 @@ impl Sim<'_> {
         }
         let dd = self.dim * self.dim;
         let q = self.wq.len();
-        let n = r.skip_f64s(b"HLST")?;
-        if n != (dd * q) as u64 {
-            return Err(CheckpointError::Length {
-                section: *b"HLST",
-                expected: (dd * q) as u64,
-                found: n,
-            });
-        }
+        r.skip_f64s(b"HLST", dd * q)?;
         let mut bad = false;
         let pw = &mut *self.pw;
         r.u32s_each(b"QRAT", q, &mut |i, ratio| {
