@@ -436,13 +436,10 @@ fn take_events(sim: &mut Sim<'_>, tracker: &mut BandTracker, events: &mut Vec<Ev
     }
 }
 
-/// The impact velocity of a case: the amplitude of its first loaded boundary (0 if none).
+/// The impact velocity of a case: the projectile's, else the amplitude of its first loaded
+/// boundary (0 if none); [`SceneSpec::impact_velocity`].
 pub fn impact_velocity(spec: &SceneSpec) -> f64 {
-    spec.boundaries
-        .iter()
-        .map(|b| b.amplitude)
-        .find(|a| *a != 0.0)
-        .unwrap_or(0.0)
+    spec.impact_velocity()
 }
 
 /// The storage plan of `scene`, or an error if the solver would need more than 90 % of the

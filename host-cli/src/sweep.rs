@@ -77,9 +77,7 @@ fn checked(s: &str, v: Vec<f64>) -> Result<Vec<f64>, String> {
 /// from the start.
 fn one(case: &str, spec: &SceneSpec, v: f64, dir: &Path, resume: bool) -> Result<SweepRow, String> {
     let mut s = spec.clone();
-    for b in s.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
-        b.amplitude = v;
-    }
+    s.set_impact_velocity(v);
     let case_toml = CaseFile::from(&s).to_toml();
     let run_dir = dir.join(format!("v{v}"));
     let ospec = OutputSpec {

@@ -1112,6 +1112,13 @@ fn grid_sweep_runs_every_cell() {
             .to_spec()
             .unwrap();
         assert!((spec.size[1] * 1e3 - h).abs() < 1e-9, "{cell}");
+        // the sweep's velocity reaches the rod too (the preset's own is 33 m/s)
+        assert_eq!(spec.impact_velocity(), 30.0, "{cell}");
+        assert_eq!(
+            spec.projectile.map(|p| p.velocity),
+            rod.then_some(30.0),
+            "{cell}"
+        );
         let loading = cell.split('-').nth(1).unwrap();
         assert!(
             rows.iter()

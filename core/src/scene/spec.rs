@@ -359,6 +359,33 @@ pub struct SceneSpec {
     pub time_stepping: TimeStepping,
 }
 
+impl SceneSpec {
+    /// The impact velocity (m/s): the projectile's when there is one, else the amplitude of
+    /// the first loaded boundary (0 if none).
+    pub fn impact_velocity(&self) -> f64 {
+        match self.projectile {
+            Some(p) => p.velocity,
+            None => self
+                .boundaries
+                .iter()
+                .map(|b| b.amplitude)
+                .find(|a| *a != 0.0)
+                .unwrap_or(0.0),
+        }
+    }
+
+    /// Set the impact velocity (m/s): every loaded boundary's amplitude (a nonzero one) and
+    /// the projectile's velocity, so that a velocity override reaches either loading.
+    pub fn set_impact_velocity(&mut self, v: f64) {
+        for b in self.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
+            b.amplitude = v;
+        }
+        if let Some(p) = self.projectile.as_mut() {
+            p.velocity = v;
+        }
+    }
+}
+
 /// A field of a [`SceneSpec`] that failed validation, with what is allowed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SpecError {

@@ -310,12 +310,7 @@ fn from_preset(c: &CaseArgs, q: &Quantities) -> Result<SceneSpec, Fail> {
 /// Apply the options that override a case's values (a case file's too).
 fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail> {
     if let Some(v) = q.velocity {
-        for b in spec.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
-            b.amplitude = v;
-        }
-        if let Some(p) = spec.projectile.as_mut() {
-            p.velocity = v;
-        }
+        spec.set_impact_velocity(v);
     }
     if let Some(p) = spec.projectile.as_mut() {
         if c.half_velocity || c.clamp || c.release {
