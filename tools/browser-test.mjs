@@ -2,7 +2,10 @@
 // no downloaded browser). Usage:
 //   node browser-test.mjs WEB_DIR OUT_DIR NATIVE_JSON
 // NATIVE_JSON: {"digest": {"args": [preset, v, spacing, steps], "value": "count hex"},
-//               "runs": [{"preset": .., "velocity": .., "spacing": .., "outcome": ..}, ...]}
+//               "pair": {"spacing": "2r4", "end_us": 120, "cases": [A, B]}}
+//   with A, B: {"velocity": .., "loading": .., "outcome": .., "digest": .., "steps": ..}
+// The pair runs side by side, each case in its own Web Worker; each must end with the native
+// outcome, steps and digest. Prints each worker's stepping wall time.
 // Prints "N passed, M failed" and exits non-zero on any failure.
 import { createServer } from "node:http";
 import { readFileSync, mkdirSync, mkdtempSync } from "node:fs";
@@ -46,14 +49,20 @@ try {
   const d = native.digest;
   const got = await page.evaluate((a) => window.shearband.digest(...a), d.args);
   check(got === d.value, `digest after ${d.args[3]} steps: browser ${got}, native ${d.value}`);
-  for (const r of native.runs) {
-    await page.evaluate((r) => window.shearband.run(r.preset, r.velocity, r.spacing), r);
-    await page.waitForFunction(() => document.body.dataset.done === "1", null, { timeout: 600000 });
-    const oc = await page.evaluate(() => document.body.dataset.outcome);
-    const shown = await page.textContent("#outcome");
-    check(oc === r.outcome && shown === r.outcome, `${r.preset} at ${r.velocity} m/s (${r.spacing} mm): browser ${oc}, native ${r.outcome}`);
-    await page.screenshot({ path: join(outDir, `${r.preset}-${r.velocity}.png`) });
+  const p = native.pair;
+  const t0 = Date.now();
+  await page.evaluate((p) => window.shearband.runPair(p.spacing, p.end_us, p.cases[0], p.cases[1]), p);
+  await page.waitForFunction(() => document.body.dataset.done === "1", null, { timeout: 600000 });
+  console.log(`pair ran in ${((Date.now() - t0) / 1000).toFixed(1)} s (page)`);
+  for (const [id, c] of [["A", p.cases[0]], ["B", p.cases[1]]]) {
+    const ds = await page.evaluate((id) => ({ ...document.body.dataset }), id);
+    const shown = await page.textContent("#outcome" + id);
+    const what = `${c.velocity} m/s, ${c.loading}, ${p.spacing}`;
+    check(ds["outcome" + id] === c.outcome && shown === c.outcome, `${what}: browser ${ds["outcome" + id]} (shown ${shown}), native ${c.outcome}`);
+    check(ds["digest" + id] === c.digest && Number(ds["steps" + id]) === c.steps, `${what}: browser digest ${ds["digest" + id]} after ${ds["steps" + id]} steps, native ${c.digest} after ${c.steps}`);
+    console.log(`${what}: worker ${id} stepped ${(Number(ds["wall" + id]) / 1000).toFixed(1)} s`);
   }
+  await page.screenshot({ path: join(outDir, "pair.png"), fullPage: true });
   check(errors.length === 0, `no console errors during the runs ${JSON.stringify(errors)}`);
 } finally {
   await ctx.close();

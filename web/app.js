@@ -1,18 +1,18 @@
-// The page: controls, stepping within a frame budget, drawing the plate and the plots.
-import init, { Simulation, digestAfter } from "./pkg/shearband_wasm.js";
+// The page: two cases side by side, each stepped in its own Web Worker (worker.js); this
+// thread only draws the frames they post. The main thread's own wasm instance serves the
+// test and benchmark hooks (`digest`, `time`).
+import init, { digestAfter } from "./pkg/shearband_wasm.js";
 
 const $ = (id) => document.getElementById(id);
 const FIELDS = {
-  dT: { lo: 0, hi: 400, unit: "K" },
-  ebar: { lo: 0, hi: 0.3, unit: "" },
-  rate: { lo: 0, hi: 1e5, unit: "1/s" },
-  mises: { lo: 0, hi: 2500, unit: "MPa" },
-  state: { lo: 0, hi: 2, unit: "0 intact, 1 band, 2 cleaved" },
+  dT: { lo: 0, hi: 250, unit: "K", name: "ΔT" },
+  ebar: { lo: 0, hi: 0.3, unit: "–", name: "ε̄p" },
+  rate: { lo: 0, hi: 1e5, unit: "1/s", name: "ε̄̇p" },
+  mises: { lo: 0, hi: 2500, unit: "MPa", name: "σ_vM" },
+  state: { lo: 0, hi: 2, unit: "0 solid, 1 fluid, 2 cleaved", name: "state" },
 };
-let sim = null;
-let playing = false;
-let history = [];
-const FRAME_BUDGET_MS = 14;
+const PANELS = ["A", "B"];
+const panels = {};
 
 function colour(f) {
   const s = [[49, 54, 149], [116, 173, 209], [254, 224, 144], [244, 109, 67], [165, 0, 38]];
@@ -21,129 +21,183 @@ function colour(f) {
   return s[i].map((c, k) => Math.round(c * (1 - u) + s[i + 1][k] * u));
 }
 
-function reset() {
-  playing = false;
-  if (sim) { sim.free(); sim = null; }
-  history = [];
-  try {
-    sim = new Simulation($("preset").value, Number($("velocity").value), Number($("spacing").value));
-  } catch (e) {
-    $("status").textContent = "error: " + e;
-    return;
-  }
-  sim.step(0);
-  draw();
+// the colour map as 256 ready-made fill styles (building a style string per cell per frame
+// kept the drawing thread busy enough to slow both workers)
+const LUT = Array.from({ length: 256 }, (_, k) => { const c = colour(k / 255); return `rgb(${c[0]},${c[1]},${c[2]})`; });
+const DRAW_MS = 250; // redraw a panel at most this often while it runs
+
+function caseOf(id) {
+  const [spacing, refine] = $("spacing").value.split("r").map(Number);
+  return {
+    preset: $("preset").value,
+    velocity: Number($("velocity" + id).value),
+    spacing,
+    refine,
+    loading: $("loading" + id).value,
+    endUs: Number($("end").value),
+    field: $("field").value,
+  };
 }
 
-function draw() {
-  if (!sim) return;
-  const cv = $("plate"), g = cv.getContext("2d");
-  const [L, H] = sim.plateMm();
+function start(id, play) {
+  const p = panels[id];
+  p.history = [];
+  p.frame = null;
+  p.size = null;
+  p.done = false;
+  p.drawn = 0;
+  document.body.dataset["done" + id] = "";
+  document.body.dataset.done = "";
+  p.worker.postMessage({ type: "start", play, ...caseOf(id) });
+}
+
+function drawBar(id, fr) {
+  const b = $("bar" + id).getContext("2d"), H = $("bar" + id).height;
+  b.fillStyle = "#fff"; b.fillRect(0, 0, 84, H);
+  const top = 36, h = H - 70;
+  for (let y = 0; y < h; y++) {
+    const c = colour(1 - y / h); b.fillStyle = `rgb(${c[0]},${c[1]},${c[2]})`; b.fillRect(6, top + y, 18, 1);
+  }
+  b.strokeStyle = "#000"; b.strokeRect(6, top, 18, h);
+  b.fillStyle = "#000"; b.font = "12px sans-serif";
+  b.fillText(fr.name, 4, 14);
+  b.fillText(fr.unit.length > 6 ? "" : `(${fr.unit})`, 4, 28);
+  for (let k = 0; k <= 4; k++) {
+    const v = fr.lo + (fr.hi - fr.lo) * (1 - k / 4);
+    const txt = Math.abs(v) >= 1e4 ? v.toExponential(0) : String(+v.toFixed(3));
+    b.fillText(txt, 28, top + (k * h) / 4 + 4);
+  }
+  if (fr.unit.length > 6) { b.font = "10px sans-serif"; b.fillText("0 solid", 2, H - 24); b.fillText("1 fluid", 2, H - 13); b.fillText("2 cleaved", 2, H - 2); }
+}
+
+function draw(id) {
+  const p = panels[id], m = p.frame;
+  if (!m) return;
+  const cv = $("plate" + id), g = cv.getContext("2d");
+  const [L, H] = m.plate;
   const s = Math.min(cv.width / L, cv.height / H);
   g.fillStyle = "#fff"; g.fillRect(0, 0, cv.width, cv.height);
-  const pos = sim.positionsMm(), size = sim.cellSizesMm();
-  const fname = $("field").value, fr = FIELDS[fname];
-  const f = sim.field(fname), st = sim.field("state");
+  const fr = FIELDS[m.field];
+  const pos = m.pos, f = m.f, st = m.st, size = p.size;
   for (let i = 0; i < size.length; i++) {
-    if (st[i] >= 2) continue; // eroded material is gone
-    const c = colour((f[i] - fr.lo) / (fr.hi - fr.lo));
-    g.fillStyle = `rgb(${c[0]},${c[1]},${c[2]})`;
     const w = size[i] * s + 0.5;
+    if (st[i] >= 2) {
+      g.fillStyle = "#000"; // a cleaved (eroded) cell: the crack
+    } else {
+      const u = (f[i] - fr.lo) / (fr.hi - fr.lo);
+      g.fillStyle = LUT[u > 0 ? (u < 1 ? Math.floor(u * 255.999) : 255) : 0];
+    }
     g.fillRect(pos[2 * i] * s - w / 2, cv.height - pos[2 * i + 1] * s - w / 2, w, w);
   }
-  const slots = sim.slotsMm();
   g.strokeStyle = "#000"; g.lineWidth = 2;
-  for (let k = 0; k < slots.length; k += 5) {
-    g.beginPath(); g.moveTo(slots[k] * s, cv.height - slots[k + 1] * s); g.lineTo(slots[k + 2] * s, cv.height - slots[k + 3] * s); g.stroke();
+  for (let k = 0; k < m.slots.length; k += 5) {
+    g.beginPath(); g.moveTo(m.slots[k] * s, cv.height - m.slots[k + 1] * s); g.lineTo(m.slots[k + 2] * s, cv.height - m.slots[k + 3] * s); g.stroke();
   }
-  const [tx, ty] = sim.bandTipMm();
-  if (sim.bandLengthMm() > 0) {
-    g.strokeStyle = "#0a0"; g.lineWidth = 2; g.beginPath(); g.arc(tx * s, cv.height - ty * s, 6, 0, 2 * Math.PI); g.stroke();
+  if (m.band > 0) {
+    g.strokeStyle = "#0a0"; g.lineWidth = 2; g.beginPath(); g.arc(m.tip[0] * s, cv.height - m.tip[1] * s, 6, 0, 2 * Math.PI); g.stroke();
   }
-  // colour bar
-  const b = $("bar").getContext("2d");
-  b.clearRect(0, 0, 80, 560);
-  for (let y = 0; y < 500; y++) {
-    const c = colour(1 - y / 500); b.fillStyle = `rgb(${c[0]},${c[1]},${c[2]})`; b.fillRect(5, 30 + y, 20, 1);
-  }
-  b.fillStyle = "#000"; b.font = "12px sans-serif";
-  b.fillText(String(fr.hi), 28, 36); b.fillText(String(fr.lo), 28, 530); b.fillText(fr.unit.slice(0, 10), 2, 20);
-  // history plot
-  const p = $("plot").getContext("2d"), W = 420, Hh = 360;
-  p.fillStyle = "#fff"; p.fillRect(0, 0, W, Hh); p.strokeStyle = "#888"; p.strokeRect(40, 10, W - 50, Hh - 40);
-  const tmax = sim.endUs(), lmax = 60, vmax = 3000;
-  const line = (k, max, col) => {
-    p.strokeStyle = col; p.beginPath();
-    history.forEach((h, i) => { const x = 40 + (h[0] / tmax) * (W - 50), y = Hh - 30 - (h[k] / max) * (Hh - 40); if (i) p.lineTo(x, y); else p.moveTo(x, y); });
+  drawBar(id, fr);
+  $("status" + id).textContent = `${m.label}, ${m.loading || "clamp"}: t = ${m.t.toFixed(2)} of ${m.end.toFixed(0)} us, ${m.steps} steps, ${m.particles} particles, band ${m.band.toFixed(1)} mm at ${m.speed.toFixed(0)} m/s, peak T ${m.peakT.toFixed(0)} K, ${(m.wallMs / 1000).toFixed(1)} s`;
+  $("outcome" + id).textContent = m.outcome;
+  $("decided" + id).textContent = m.decidedAt >= 0 ? `(decided at ${m.decidedAt.toFixed(1)} us)` : (m.done ? `(at the end, ${m.end.toFixed(0)} us)` : "");
+}
+
+function drawPlot() {
+  const p = $("plot").getContext("2d"), W = $("plot").width, Hh = $("plot").height;
+  p.fillStyle = "#fff"; p.fillRect(0, 0, W, Hh); p.strokeStyle = "#888"; p.setLineDash([]); p.strokeRect(40, 10, W - 50, Hh - 40);
+  const tmax = Number($("end").value), lmax = 60;
+  const cols = { A: "#1f77b4", B: "#d62728" };
+  for (const id of PANELS) {
+    const h = panels[id].history;
+    p.strokeStyle = cols[id]; p.setLineDash(id === "A" ? [] : [6, 4]); p.lineWidth = 2; p.beginPath();
+    h.forEach((q, i) => { const x = 40 + (q[0] / tmax) * (W - 50), y = Hh - 30 - (Math.min(q[1], lmax) / lmax) * (Hh - 40); if (i) p.lineTo(x, y); else p.moveTo(x, y); });
     p.stroke();
-  };
-  line(1, lmax, "#1f77b4"); line(2, vmax, "#d62728");
+  }
+  p.setLineDash([]); p.lineWidth = 1;
   p.fillStyle = "#000"; p.font = "11px sans-serif";
-  p.fillText(`${lmax} mm / ${vmax} m/s`, 42, 22); p.fillText(`${tmax} us`, W - 50, Hh - 16);
-  $("status").textContent = `${sim.label()}: t = ${sim.timeUs().toFixed(2)} us, ${sim.steps()} steps, ${sim.particles()} particles, band ${sim.bandLengthMm().toFixed(1)} mm, ${sim.bandSpeed().toFixed(0)} m/s, peak T ${sim.peakTemperature().toFixed(0)} K`;
-  const oc = sim.outcome();
-  $("outcome").textContent = oc;
-  $("decided").textContent = sim.decidedAtUs() >= 0 ? `(decided at ${sim.decidedAtUs().toFixed(1)} us)` : "";
-  document.body.dataset.outcome = oc;
-  document.body.dataset.time = String(sim.timeUs());
+  p.fillText(`${lmax} mm`, 4, 16); p.fillText("0", 28, Hh - 28); p.fillText(`${tmax} us`, W - 44, Hh - 14); p.fillText("0", 38, Hh - 14);
 }
 
-function advance(nmax) {
-  // take batches of steps until the frame budget is spent
-  const t0 = performance.now();
-  let n = 0;
-  while (performance.now() - t0 < FRAME_BUDGET_MS && n < nmax && !sim.finished()) {
-    sim.step(10);
-    n += 10;
+function onFrame(id, m) {
+  const p = panels[id];
+  if (m.size) p.size = m.size;
+  m.loading = caseOf(id).loading;
+  p.frame = m;
+  p.history.push([m.t, m.band]);
+  p.dirty = true;
+  if (m.done) {
+    p.done = true;
+    const d = document.body.dataset;
+    d["outcome" + id] = m.outcome;
+    d["digest" + id] = m.digest;
+    d["steps" + id] = String(m.steps);
+    d["wall" + id] = String(m.wallMs);
+    d["done" + id] = "1";
+    if (PANELS.every((k) => panels[k].done)) d.done = "1";
   }
-  history.push([sim.timeUs(), sim.bandLengthMm(), sim.bandSpeed()]);
 }
 
-function frame() {
-  if (playing && sim) {
-    try {
-      advance(1e9);
-    } catch (e) {
-      playing = false; $("status").textContent = "stopped: " + e;
-    }
-    draw();
-    if (sim.finished()) { playing = false; document.body.dataset.done = "1"; }
+function loop(now) {
+  let any = false;
+  for (const id of PANELS) {
+    const p = panels[id];
+    if (p.dirty && (p.done || !p.drawn || now - p.drawn >= DRAW_MS)) { draw(id); p.dirty = false; p.drawn = now; any = true; }
   }
-  requestAnimationFrame(frame);
+  if (any) drawPlot();
+  requestAnimationFrame(loop);
 }
 
 async function main() {
   await init();
-  $("velocity").oninput = () => { $("vlabel").textContent = $("velocity").value; };
-  $("play").onclick = () => { if (!sim || sim.finished()) reset(); playing = true; document.body.dataset.done = ""; };
-  $("pause").onclick = () => { playing = false; };
-  $("stepbtn").onclick = () => { if (sim) { sim.step(10); history.push([sim.timeUs(), sim.bandLengthMm(), sim.bandSpeed()]); draw(); } };
-  $("reset").onclick = reset;
-  $("field").onchange = draw;
-  for (const id of ["preset", "spacing", "velocity"]) $(id).onchange = reset;
-  // test hooks: run a case to the end synchronously-in-frames, or a digest
+  const ready = PANELS.map((id) => new Promise((res) => {
+    const w = new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
+    panels[id] = { worker: w, history: [], frame: null, size: null, done: false, dirty: false, drawn: 0 };
+    w.onmessage = (ev) => {
+      const m = ev.data;
+      if (m.type === "ready") res();
+      else if (m.type === "frame") onFrame(id, m);
+      else if (m.type === "error") { $("status" + id).textContent = m.message; document.body.dataset["error" + id] = m.message; }
+    };
+    w.onerror = (e) => { $("status" + id).textContent = "worker error: " + e.message; };
+  }));
+  await Promise.all(ready);
+  for (const id of PANELS) {
+    $("velocity" + id).oninput = () => { $("vlabel" + id).textContent = $("velocity" + id).value; };
+    $("velocity" + id).onchange = () => start(id, false);
+    $("loading" + id).onchange = () => start(id, false);
+  }
+  for (const id of ["preset", "spacing", "end"]) $(id).onchange = () => PANELS.forEach((k) => start(k, false));
+  $("field").onchange = () => PANELS.forEach((k) => panels[k].worker.postMessage({ type: "field", field: $("field").value }));
+  $("play").onclick = () => PANELS.forEach((k) => {
+    if (panels[k].done) start(k, true); else panels[k].worker.postMessage({ type: "play" });
+  });
+  $("pause").onclick = () => PANELS.forEach((k) => panels[k].worker.postMessage({ type: "pause" }));
+  $("reset").onclick = () => PANELS.forEach((k) => start(k, false));
+  // test hooks
   window.shearband = {
-    run(preset, velocity, spacing) {
-      $("preset").value = preset; $("velocity").value = velocity; $("vlabel").textContent = velocity; $("spacing").value = String(spacing);
-      reset(); playing = true; document.body.dataset.done = "";
+    // run two cases side by side, each {velocity, loading}, at the page's resolution
+    // `spacing` ("2r4": 2 mm, band path refined 4x) and end time (µs); the page sets
+    // body.dataset.done = "1" when both have ended or decided
+    runPair(spacing, endUs, a, b) {
+      $("spacing").value = spacing; $("end").value = String(endUs);
+      for (const [id, c] of [["A", a], ["B", b]]) {
+        $("velocity" + id).value = c.velocity; $("vlabel" + id).textContent = c.velocity; $("loading" + id).value = c.loading;
+      }
+      PANELS.forEach((k) => start(k, true));
     },
     // benchmark hook: wall time (ms) of `digestAfter` for `steps` steps (set-up included; the
     // caller subtracts two step counts to get the stepping rate)
     time(preset, velocity, spacing, steps) {
-      playing = false;
-      if (sim) { sim.free(); sim = null; }
       const t0 = performance.now();
       const d = digestAfter(preset, velocity, spacing, steps);
       return [performance.now() - t0, d];
     },
     digest(preset, velocity, spacing, steps) {
-      playing = false;
-      if (sim) { sim.free(); sim = null; } // the browser build has one static arena
       return digestAfter(preset, velocity, spacing, steps);
     },
   };
-  reset();
-  requestAnimationFrame(frame);
+  PANELS.forEach((k) => start(k, false));
+  requestAnimationFrame(loop);
   document.body.dataset.ready = "1";
 }
 main();

@@ -111,17 +111,39 @@ fn wasm_under_node_gives_the_native_multi_rate_bits() {
     );
 }
 
-/// Run a case to its end the way the page does (batches of 10 steps, tracking after each).
-fn native_outcome(preset: &str, v: f64, dx: f64) -> String {
-    let _g = arena_lock();
-    let mut s = shearband_wasm::Simulation::new(preset, v, dx).unwrap();
-    s.step(0).unwrap();
-    while !s.finished() {
-        s.step(10).unwrap();
-    }
-    s.outcome()
+/// One case of the page's pair: a notched preset at the page's resolution (`spacing` mm, band
+/// path refined `refine` times), a velocity and a loading.
+#[derive(Clone, Copy)]
+struct PairCase {
+    velocity: f64,
+    loading: &'static str,
 }
 
+/// The page's resolution and end time for the pair it opens with: 2 mm, the band path at
+/// 0.5 mm, to 120 µs (web/index.html's first `spacing` and `end` options).
+const PAIR_SPACING: (&str, f64, u32, f64) = ("2r4", 2.0, 4, 120.0);
+
+/// Run a case the way a worker of the page does (web/worker.js): batches of 10 steps, the
+/// band tracked after each, until the end time or a decided outcome. Returns the outcome, the
+/// digest and the steps taken.
+fn native_pair_case(c: PairCase) -> (String, String, f64) {
+    let _g = arena_lock();
+    let (_, dx, refine, end) = PAIR_SPACING;
+    let mut s = shearband_wasm::Simulation::withOptions(
+        "zrr", c.velocity, dx, refine, c.loading, end, false,
+    )
+    .unwrap();
+    s.step(0).unwrap();
+    while !s.finished() && !s.decided() {
+        s.step(10).unwrap();
+    }
+    (s.outcome(), s.digest(), s.steps())
+}
+
+/// The page runs two cases side by side, each in its own Web Worker, and each ends with the
+/// native run's outcome, step count and digest (the workers' batches do not depend on timing).
+/// The pair is the map's two most different decided-or-not cases at this size: 45 m/s
+/// penetrates, 25 m/s leaves its band arrested (docs/validation.md, "The failure-mode map").
 #[test]
 fn browser_demo_matches_native() {
     build();
@@ -131,11 +153,35 @@ fn browser_demo_matches_native() {
         let _g = arena_lock();
         shearband_wasm::digestAfter("zrr", 33.0, 2.0, 100).unwrap()
     };
-    let runs: Vec<String> = [(37.0, 2.0), (25.0, 2.0)]
-        .iter()
-        .map(|&(v, dx)| format!("{{\"preset\": \"zrr\", \"velocity\": {v}, \"spacing\": {dx}, \"outcome\": \"{}\"}}", native_outcome("zrr", v, dx)))
-        .collect();
-    let native = format!("{{\"digest\": {{\"args\": [\"zrr\", 33, 2, 100], \"value\": \"{digest}\"}}, \"runs\": [{}]}}", runs.join(", "));
+    let pair = [
+        PairCase {
+            velocity: 45.0,
+            loading: "clamp",
+        },
+        PairCase {
+            velocity: 25.0,
+            loading: "clamp",
+        },
+    ];
+    let native: Vec<(String, String, f64)> = pair.iter().map(|&c| native_pair_case(c)).collect();
+    // the pair is worth showing only if the two differ and one is decided
+    assert!(
+        native[0].0 != native[1].0 && native.iter().any(|n| n.0 != "undecided"),
+        "the page's pair no longer differs natively: {native:?}"
+    );
+    let case = |c: &PairCase, n: &(String, String, f64)| {
+        format!(
+            "{{\"velocity\": {}, \"loading\": \"{}\", \"outcome\": \"{}\", \"digest\": \"{}\", \"steps\": {}}}",
+            c.velocity, c.loading, n.0, n.1, n.2
+        )
+    };
+    let native = format!(
+        "{{\"digest\": {{\"args\": [\"zrr\", 33, 2, 100], \"value\": \"{digest}\"}}, \"pair\": {{\"spacing\": \"{}\", \"end_us\": {}, \"cases\": [{}, {}]}}}}",
+        PAIR_SPACING.0,
+        PAIR_SPACING.3,
+        case(&pair[0], &native[0]),
+        case(&pair[1], &native[1])
+    );
     let np = out.join("native.json");
     std::fs::write(&np, native).unwrap();
     let o = Command::new("node")
@@ -177,33 +223,49 @@ fn every_case_the_page_offers_fits_the_browser_arenas() {
         presets.len() >= 3 && spacings.len() >= 3,
         "{presets:?} {spacings:?}"
     );
+    let loadings = page_options(&html, "loadingA");
+    assert_eq!(loadings, page_options(&html, "loadingB"));
+    use shearband_core::presets::Loading;
+    let loading = |l: &str| match l {
+        "clamp" => Loading::Clamp,
+        "release" => Loading::Release,
+        "projectile" => Loading::Projectile,
+        other => panic!("the page offers an unknown loading `{other}`"),
+    };
     for p in &presets {
-        for s in &spacings {
-            let dx: f64 = s.parse().unwrap();
+        for (s, l) in spacings
+            .iter()
+            .flat_map(|s| loadings.iter().map(move |l| (s, l)))
+        {
+            // "2r4": 2 mm, the band path refined 4 times
+            let (dx, refine) = s.split_once('r').expect("a resolution `<mm>r<refine>`");
+            let (dx, refine): (f64, u32) = (dx.parse().unwrap(), refine.parse().unwrap());
             let spec = shearband_core::presets::preset(
                 p,
                 shearband_core::presets::PresetOptions {
                     velocity: Some(45.0),
                     spacing: Some(dx * 1e-3),
+                    refine: (refine > 1).then_some(refine),
+                    loading: Some(loading(l)),
                     ..Default::default()
                 },
             )
             .unwrap_or_else(|| panic!("the page's preset `{p}` is not a preset"));
             // (a case the scene check rejects gets the check's message on the page)
             let Ok(scene) = shearband_core::Scene::new_checked(spec) else {
-                eprintln!("{p} at {s} mm: rejected by the scene check");
+                eprintln!("{p} at {s} ({l}): rejected by the scene check");
                 continue;
             };
             let plan = shearband_core::Plan::new(&scene);
             eprintln!(
-                "{p} at {s} mm: {} + {} words",
+                "{p} at {s} ({l}): {} + {} words",
                 plan.f64_words(),
                 plan.u32_words()
             );
             assert!(
                 plan.f64_words() <= shearband_wasm::F64_WORDS
                     && plan.u32_words() <= shearband_wasm::U32_WORDS,
-                "{p} at {s} mm needs {} + {} words, the arenas hold {} + {}",
+                "{p} at {s} ({l}) needs {} + {} words, the arenas hold {} + {}",
                 plan.f64_words(),
                 plan.u32_words(),
                 shearband_wasm::F64_WORDS,

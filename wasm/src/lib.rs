@@ -6,7 +6,7 @@
 //! the tests compare browser, node and native digests.
 #![allow(non_snake_case)]
 
-use shearband_core::presets::{preset, PresetOptions};
+use shearband_core::presets::{preset, Loading, PresetOptions};
 use shearband_core::{BandTracker, Scene, Sim, TrackParams};
 use wasm_bindgen::prelude::*;
 
@@ -82,6 +82,53 @@ impl Simulation {
     #[wasm_bindgen(constructor)]
     pub fn new(name: &str, velocity: f64, spacingMm: f64) -> Result<Simulation, String> {
         let spec = spec_for(name, velocity, spacingMm)?;
+        Simulation::from_spec(name, velocity, spec)
+    }
+}
+
+#[wasm_bindgen]
+impl Simulation {
+    /// Build a notched preset (`zrr`, `zrr-fatigue`, `kalthoff`) with its band-path strip
+    /// refined `refine` times (graded; 0 or 1: none), the impact face's `loading` (`clamp`,
+    /// `release`, `projectile`; empty: the preset's), the end time in µs (0: the preset's) and
+    /// multi-rate stepping when `multi`: the cases the page runs side by side.
+    pub fn withOptions(
+        name: &str,
+        velocity: f64,
+        spacingMm: f64,
+        refine: u32,
+        loading: &str,
+        endUs: f64,
+        multi: bool,
+    ) -> Result<Simulation, String> {
+        let loading = match loading {
+            "" => None,
+            "clamp" => Some(Loading::Clamp),
+            "release" => Some(Loading::Release),
+            "projectile" => Some(Loading::Projectile),
+            other => {
+                return Err(format!(
+                    "unknown loading `{other}`: allowed are clamp, release and projectile"
+                ))
+            }
+        };
+        if !(0.0..=1e4).contains(&endUs) {
+            return Err(format!(
+                "end time {endUs} us: allowed is 0 (the preset's) to 10000 us"
+            ));
+        }
+        let o = PresetOptions {
+            velocity: Some(velocity),
+            spacing: Some(spacingMm * 1e-3),
+            refine: (refine > 1).then_some(refine),
+            loading,
+            end_time: (endUs > 0.0).then_some(endUs * 1e-6),
+            ..Default::default()
+        };
+        let mut spec = preset(name, o).ok_or_else(|| format!("unknown preset `{name}`"))?;
+        if multi {
+            spec.time_stepping = shearband_core::TimeStepping::Multi;
+        }
         Simulation::from_spec(name, velocity, spec)
     }
 }
@@ -263,6 +310,10 @@ impl Simulation {
     /// `penetrates`, `mode-switch`, `brittle` or `undecided`.
     pub fn outcome(&self) -> String {
         self.band.outcome.name().to_string()
+    }
+    /// Whether the outcome is decided (the page stops a run there, as `--stop-when-decided`).
+    pub fn decided(&self) -> bool {
+        self.band.settled()
     }
     /// When the outcome was decided (µs), or a negative number.
     pub fn decidedAtUs(&self) -> f64 {
