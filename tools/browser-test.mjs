@@ -50,6 +50,10 @@ try {
   const got = await page.evaluate((a) => window.shearband.digest(...a), d.args);
   check(got === d.value, `digest after ${d.args[3]} steps: browser ${got}, native ${d.value}`);
   const p = native.pair;
+  // start the pair, then start it again mid-run: the frames of the first start still on their
+  // way must not end or mark the second (the page drops them by their case number)
+  await page.evaluate((p) => window.shearband.runPair(p.spacing, p.end_us, p.cases[0], p.cases[1]), p);
+  await new Promise((r) => setTimeout(r, 2000));
   const t0 = Date.now();
   await page.evaluate((p) => window.shearband.runPair(p.spacing, p.end_us, p.cases[0], p.cases[1]), p);
   await page.waitForFunction(() => document.body.dataset.done === "1", null, { timeout: 600000 });

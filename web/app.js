@@ -41,6 +41,8 @@ function caseOf(id) {
 
 function start(id, play) {
   const p = panels[id];
+  p.gen += 1; // frames of an earlier case still on their way are dropped (onFrame)
+  p.case = caseOf(id);
   p.history = [];
   p.frame = null;
   p.size = null;
@@ -48,7 +50,7 @@ function start(id, play) {
   p.drawn = 0;
   document.body.dataset["done" + id] = "";
   document.body.dataset.done = "";
-  p.worker.postMessage({ type: "start", play, ...caseOf(id) });
+  p.worker.postMessage({ type: "start", play, gen: p.gen, ...p.case });
 }
 
 function drawBar(id, fr) {
@@ -56,7 +58,7 @@ function drawBar(id, fr) {
   b.fillStyle = "#fff"; b.fillRect(0, 0, 84, H);
   const top = 36, h = H - 70;
   for (let y = 0; y < h; y++) {
-    const c = colour(1 - y / h); b.fillStyle = `rgb(${c[0]},${c[1]},${c[2]})`; b.fillRect(6, top + y, 18, 1);
+    b.fillStyle = LUT[Math.floor((1 - y / h) * 255.999)]; b.fillRect(6, top + y, 18, 1);
   }
   b.strokeStyle = "#000"; b.strokeRect(6, top, 18, h);
   b.fillStyle = "#000"; b.font = "12px sans-serif";
@@ -67,12 +69,12 @@ function drawBar(id, fr) {
     const txt = Math.abs(v) >= 1e4 ? v.toExponential(0) : String(+v.toFixed(3));
     b.fillText(txt, 28, top + (k * h) / 4 + 4);
   }
-  if (fr.unit.length > 6) { b.font = "10px sans-serif"; b.fillText("0 solid", 2, H - 24); b.fillText("1 fluid", 2, H - 13); b.fillText("2 cleaved", 2, H - 2); }
+  if (fr.unit.length > 6) { b.font = "10px sans-serif"; b.fillText("0 solid", 2, H - 24); b.fillText("1 fluid", 2, H - 13); b.fillText("2 cleaved (black)", 2, H - 2); }
 }
 
 function draw(id) {
   const p = panels[id], m = p.frame;
-  if (!m) return;
+  if (!m || !p.size) return;
   const cv = $("plate" + id), g = cv.getContext("2d");
   const [L, H] = m.plate;
   const s = Math.min(cv.width / L, cv.height / H);
@@ -97,7 +99,7 @@ function draw(id) {
     g.strokeStyle = "#0a0"; g.lineWidth = 2; g.beginPath(); g.arc(m.tip[0] * s, cv.height - m.tip[1] * s, 6, 0, 2 * Math.PI); g.stroke();
   }
   drawBar(id, fr);
-  $("status" + id).textContent = `${m.label}, ${m.loading || "clamp"}: t = ${m.t.toFixed(2)} of ${m.end.toFixed(0)} us, ${m.steps} steps, ${m.particles} particles, band ${m.band.toFixed(1)} mm at ${m.speed.toFixed(0)} m/s, peak T ${m.peakT.toFixed(0)} K, ${(m.wallMs / 1000).toFixed(1)} s`;
+  $("status" + id).textContent = `${m.label}, ${p.case.loading}: t = ${m.t.toFixed(2)} of ${m.end.toFixed(0)} us, ${m.steps} steps, ${m.particles} particles, band ${m.band.toFixed(1)} mm at ${m.speed.toFixed(0)} m/s, peak T ${m.peakT.toFixed(0)} K, ${(m.wallMs / 1000).toFixed(1)} s`;
   $("outcome" + id).textContent = m.outcome;
   $("decided" + id).textContent = m.decidedAt >= 0 ? `(decided at ${m.decidedAt.toFixed(1)} us)` : (m.done ? `(at the end, ${m.end.toFixed(0)} us)` : "");
 }
@@ -118,22 +120,27 @@ function drawPlot() {
   p.fillText(`${lmax} mm`, 4, 16); p.fillText("0", 28, Hh - 28); p.fillText(`${tmax} us`, W - 44, Hh - 14); p.fillText("0", 38, Hh - 14);
 }
 
+function markDone(id) {
+  const d = document.body.dataset;
+  panels[id].done = true;
+  d["done" + id] = "1";
+  if (PANELS.every((k) => panels[k].done)) d.done = "1";
+}
+
 function onFrame(id, m) {
   const p = panels[id];
+  if (m.gen !== p.gen) return; // from the case before the last start
   if (m.size) p.size = m.size;
-  m.loading = caseOf(id).loading;
   p.frame = m;
   p.history.push([m.t, m.band]);
   p.dirty = true;
   if (m.done) {
-    p.done = true;
     const d = document.body.dataset;
     d["outcome" + id] = m.outcome;
     d["digest" + id] = m.digest;
     d["steps" + id] = String(m.steps);
     d["wall" + id] = String(m.wallMs);
-    d["done" + id] = "1";
-    if (PANELS.every((k) => panels[k].done)) d.done = "1";
+    markDone(id);
   }
 }
 
@@ -149,18 +156,33 @@ function loop(now) {
 
 async function main() {
   await init();
-  const ready = PANELS.map((id) => new Promise((res) => {
+  const ready = PANELS.map((id) => new Promise((res, rej) => {
     const w = new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
-    panels[id] = { worker: w, history: [], frame: null, size: null, done: false, dirty: false, drawn: 0 };
+    panels[id] = { worker: w, gen: 0, case: null, history: [], frame: null, size: null, done: false, dirty: false, drawn: 0 };
     w.onmessage = (ev) => {
       const m = ev.data;
       if (m.type === "ready") res();
       else if (m.type === "frame") onFrame(id, m);
-      else if (m.type === "error") { $("status" + id).textContent = m.message; document.body.dataset["error" + id] = m.message; }
+      else if (m.type === "error" && m.gen === panels[id].gen) {
+        // a bad case or a failed step: say so, and count the panel as ended
+        $("status" + id).textContent = m.message;
+        document.body.dataset["error" + id] = m.message;
+        markDone(id);
+      }
     };
-    w.onerror = (e) => { $("status" + id).textContent = "worker error: " + e.message; };
+    w.onerror = (e) => {
+      $("status" + id).textContent = "worker error: " + e.message;
+      document.body.dataset["error" + id] = "worker error: " + e.message;
+      markDone(id);
+      rej(e);
+    };
   }));
-  await Promise.all(ready);
+  try {
+    await Promise.all(ready);
+  } catch (e) {
+    document.body.dataset.ready = "error";
+    return;
+  }
   for (const id of PANELS) {
     $("velocity" + id).oninput = () => { $("vlabel" + id).textContent = $("velocity" + id).value; };
     $("velocity" + id).onchange = () => start(id, false);
@@ -179,7 +201,7 @@ async function main() {
     // `spacing` ("2r4": 2 mm, band path refined 4x) and end time (µs); the page sets
     // body.dataset.done = "1" when both have ended or decided
     runPair(spacing, endUs, a, b) {
-      $("spacing").value = spacing; $("end").value = String(endUs);
+      $("preset").value = "zrr"; $("spacing").value = spacing; $("end").value = String(endUs);
       for (const [id, c] of [["A", a], ["B", b]]) {
         $("velocity" + id).value = c.velocity; $("vlabel" + id).textContent = c.velocity; $("loading" + id).value = c.loading;
       }

@@ -12,6 +12,8 @@ let field = "dT";
 let playing = false;
 let sent = false; // the cell sizes go with the first frame only
 let wallMs = 0;
+let gen = 0; // the page's case number, echoed in every message
+let chain = 0; // the running chain of `run` calls (a restart or a pause ends the old one)
 
 function frame(done) {
   const pos = sim.positionsMm();
@@ -19,6 +21,7 @@ function frame(done) {
   const st = sim.field("state");
   const msg = {
     type: "frame",
+    gen,
     done,
     label: sim.label(),
     plate: sim.plateMm(),
@@ -54,21 +57,21 @@ function over() {
   return sim.finished() || sim.decided();
 }
 
-function run() {
-  if (!playing || !sim) return;
+function run(c) {
+  if (!playing || !sim || c !== chain) return;
   const t0 = performance.now();
   try {
     while (performance.now() - t0 < FRAME_MS && !over()) sim.step(BATCH);
   } catch (e) {
     playing = false;
-    postMessage({ type: "error", message: "stopped: " + e });
+    postMessage({ type: "error", gen, message: "stopped: " + e });
     return;
   }
   wallMs += performance.now() - t0;
   const done = over();
   frame(done);
   if (done) playing = false;
-  else setTimeout(run, 0); // let a pause or a field change in between
+  else setTimeout(() => run(c), 0); // let a pause or a field change in between
 }
 
 onmessage = (ev) => {
@@ -77,6 +80,7 @@ onmessage = (ev) => {
     if (m.type === "start") {
       playing = false;
       if (sim) { sim.free(); sim = null; }
+      gen = m.gen;
       field = m.field;
       sent = false;
       wallMs = 0;
@@ -84,18 +88,20 @@ onmessage = (ev) => {
       sim.step(0);
       frame(false);
       playing = m.play;
-      if (playing) setTimeout(run, 0);
+      chain++;
+      if (playing) { const c = chain; setTimeout(() => run(c), 0); }
     } else if (m.type === "play") {
-      if (sim && !over() && !playing) { playing = true; setTimeout(run, 0); }
+      if (sim && !over() && !playing) { playing = true; const c = ++chain; setTimeout(() => run(c), 0); }
     } else if (m.type === "pause") {
       playing = false;
+      chain++;
     } else if (m.type === "field") {
       field = m.field;
       if (sim) frame(over());
     }
   } catch (e) {
     playing = false;
-    postMessage({ type: "error", message: "error: " + e });
+    postMessage({ type: "error", gen, message: "error: " + e });
   }
 };
 
