@@ -103,3 +103,81 @@ fn reduced_zrr_at_37_m_s_penetrates() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// The reduced case's ligament: the notch tip at x = 50 mm, the far edge at 100 mm.
+const LIGAMENT_MM: f64 = 50.0;
+
+/// A reduced `zrr` run that decides a mode switch by itself (issue 31): 35 m/s on the same
+/// 1 mm plate with the 4× strip. Its band arrests in the ligament and a cleavage crack starts
+/// at the arrested tip and grows away from the band's line (docs/validation.md, "The
+/// failure-mode map"; about 1 min on one core). The experiment's 35 m/s band penetrates: this
+/// is the reduced model's outcome, not the paper's, and the bounds below are those of a mode
+/// switch (physics.md §10: the band arrested, a crack within a few mm of its tip), not this
+/// run's numbers.
+#[test]
+fn reduced_zrr_at_35_m_s_mode_switches() {
+    let d = std::env::temp_dir().join(format!("shearband-outcome-ms-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_shearband"))
+        .args([
+            "run",
+            "zrr",
+            "--velocity",
+            "35",
+            "--spacing",
+            "1mm",
+            "--refine",
+            "4",
+            "--end",
+            "100us",
+            "--stop-when-decided",
+            "--threads",
+            "1",
+            "-q",
+            "--no-mcap",
+            "--no-plots",
+            "--vtu-every",
+            "0",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "exit {:?}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["outcome"], "mode-switch", "{s}");
+    assert_eq!(s["stop"], "decided", "decided before the end time: {s}");
+    let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} in {s}"));
+    let xy = |k: &str, i: usize| s[k][i].as_f64().unwrap_or_else(|| panic!("{k} in {s}"));
+    // the band started after the first wave reached the notch tip, ran below c_s, and stopped
+    // well inside the ligament
+    assert!(f("band_initiation_us") > FIRST_WAVE_AT_TIP_US, "{s}");
+    assert!(f("peak_band_speed_m_s") < C_S, "{s}");
+    let length = f("band_length_mm");
+    assert!(
+        length > 1.0 && length < 0.8 * LIGAMENT_MM,
+        "band length {length} mm"
+    );
+    // the deciding crack starts at the band's tip (within 3 mm: a few spacings of the strip's
+    // 0.25 mm, physics.md §10's "within a few mm of the tip")...
+    let (tx, ty) = (xy("band_tip_mm", 0), xy("band_tip_mm", 1));
+    let (cx, cy) = (xy("deciding_crack_at_mm", 0), xy("deciding_crack_at_mm", 1));
+    let dist = ((cx - tx).powi(2) + (cy - ty).powi(2)).sqrt();
+    assert!(dist <= 3.0, "crack {dist} mm from the band tip: {s}");
+    // ... and runs off the band's line, by tens of degrees (physics.md §5: the kink at an
+    // arrested tip is expected to be tens of degrees; the band runs along x)
+    let angle = f("crack_angle_deg");
+    assert!(
+        angle.abs() >= 30.0 && angle.abs() <= 150.0,
+        "crack at {angle} deg"
+    );
+    assert!(f("crack_reach_mm") > 0.5, "{s}");
+    let _ = std::fs::remove_dir_all(&d);
+}
