@@ -1,9 +1,10 @@
-//! A reduced `zrr` run decides the paper's outcome by itself, end to end (issue 5).
+//! Reduced `zrr` runs decide by themselves, end to end (issues 5 and 31).
 //!
-//! 37 m/s on the 1 mm plate with the band-path strip refined 4× (0.25 mm, then 0.125 mm along
-//! the band path; 23.5 k particles) is the coarsest case found that still decides: the band
-//! runs through the plate at ~98 µs (docs/validation.md). It takes ~2.5 min on one core. Every
-//! bound below is a physical one from `physics.md`, not this run's own numbers.
+//! 37 m/s on the 1 mm plate with the band-path strip refined 4× (graded: 0.5 mm, then 0.25 mm
+//! along the band path; 23.5 k particles): the band runs through the plate at ~98 µs, the
+//! paper's outcome (docs/validation.md). It takes ~2.5 min on one core. 35 m/s on the same
+//! plate mode-switches at ~61 µs. Every bound below is a physical one from `physics.md`, not
+//! these runs' own numbers.
 
 use std::path::PathBuf;
 use std::process::Command;

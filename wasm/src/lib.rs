@@ -91,7 +91,8 @@ impl Simulation {
     /// Build a notched preset (`zrr`, `zrr-fatigue`, `kalthoff`) with its band-path strip
     /// refined `refine` times (graded; 0 or 1: none), the impact face's `loading` (`clamp`,
     /// `release`, `projectile`; empty: the preset's), the end time in µs (0: the preset's) and
-    /// multi-rate stepping when `multi`: the cases the page runs side by side.
+    /// multi-rate stepping when `multi`: the cases the page runs side by side. The presets
+    /// without a notch (`plane-wave`, `smoke`) ignore `refine` and `loading`.
     pub fn withOptions(
         name: &str,
         velocity: f64,
