@@ -189,6 +189,13 @@ async function main() {
     $("loading" + id).onchange = () => start(id, false);
   }
   for (const id of ["preset", "spacing", "end"]) $(id).onchange = () => PANELS.forEach((k) => start(k, false));
+  // a pair from the map: the resolution and the two velocities (clamp, zrr), ready to run
+  $("pair").onchange = () => {
+    const [res, va, vb] = $("pair").value.split(":");
+    $("preset").value = "zrr"; $("spacing").value = res; $("end").value = "120";
+    for (const [id, v] of [["A", va], ["B", vb]]) { $("velocity" + id).value = v; $("vlabel" + id).textContent = v; $("loading" + id).value = "clamp"; }
+    PANELS.forEach((k) => start(k, false));
+  };
   $("field").onchange = () => PANELS.forEach((k) => panels[k].worker.postMessage({ type: "field", field: $("field").value }));
   $("play").onclick = () => PANELS.forEach((k) => {
     if (panels[k].done) start(k, true); else panels[k].worker.postMessage({ type: "play" });

@@ -10,13 +10,14 @@ use shearband_core::presets::{preset, Loading, PresetOptions};
 use shearband_core::{BandTracker, Scene, Sim, TrackParams};
 use wasm_bindgen::prelude::*;
 
-/// `f64` words of the static arena: `kalthoff` at 0.75 mm, the page's largest case, needs
-/// 3.87 M (`every_case_the_page_offers_fits_the_browser_arenas` checks every case of the
-/// page).
-pub const F64_WORDS: usize = 4_000_000;
-/// `u32` words of the static arena: `kalthoff` at 0.75 mm needs 3.67 M (this was 3 M, too
-/// small for the 0.75 mm cases since the CSR tables and the projection's lists).
-pub const U32_WORDS: usize = 4_000_000;
+/// `f64` words of the static arena: `zrr` at 1 mm with the band path refined 4× under the
+/// projectile, the page's largest case, needs 5.25 M (`kalthoff` at 0.75 mm 3.87 M;
+/// `every_case_the_page_offers_fits_the_browser_arenas` checks every case of the page).
+pub const F64_WORDS: usize = 5_500_000;
+/// `u32` words of the static arena: `zrr` at 1 mm with the band path refined 4× needs 5.05 M
+/// (this was 3 M, then 4 M, for the 0.75 mm cases since the CSR tables and the projection's
+/// lists).
+pub const U32_WORDS: usize = 5_300_000;
 
 mod arena {
     //! The two static arenas. A [`super::Simulation`] borrows them for its lifetime; only
