@@ -128,7 +128,7 @@ fn run_from(
     given: Option<&mut Outputs>,
     ck: Option<(&Checkpoint, &mut OpenOutputs<'_>)>,
 ) -> Result<(Summary, Option<Outputs>), String> {
-    let velocity = impact_velocity(&spec);
+    let velocity = spec.impact_velocity();
     let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
     let t_setup = Instant::now();
     let mut buf = Buffers::for_plan(plan_within_memory(&scene)?);
@@ -434,12 +434,6 @@ fn take_events(sim: &mut Sim<'_>, tracker: &mut BandTracker, events: &mut Vec<Ev
     for e in events.iter() {
         tracker.on_event(e);
     }
-}
-
-/// The impact velocity of a case: the projectile's, else the amplitude of its first loaded
-/// boundary (0 if none); [`SceneSpec::impact_velocity`].
-pub fn impact_velocity(spec: &SceneSpec) -> f64 {
-    spec.impact_velocity()
 }
 
 /// The storage plan of `scene`, or an error if the solver would need more than 90 % of the

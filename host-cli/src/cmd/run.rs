@@ -105,7 +105,7 @@ const OWN_OUTPUTS: [&str; 12] = [
 /// Check the options, then run the case split or in one process.
 pub fn exec(args: Args) -> Result<Exit, Fail> {
     let (name, spec) = load(&args.case)?;
-    let v = shearband_host::run::impact_velocity(&spec);
+    let v = spec.impact_velocity();
     let dir = args.out_dir.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "runs/{name}-{v}ms{}",

@@ -122,7 +122,7 @@ fn run_from(
     vtu_every: Option<f64>,
     resume: bool,
 ) -> Result<Summary, String> {
-    let velocity = crate::run::impact_velocity(&spec);
+    let velocity = spec.impact_velocity();
     let case_toml = crate::case::CaseFile::from(&spec).to_toml();
     let case_hash = checkpoint::fnv(case_toml.as_bytes());
     let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
