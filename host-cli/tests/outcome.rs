@@ -17,9 +17,11 @@ const C_S: f64 = 3134.0;
 /// Initial temperature (physics.md §1).
 const T0: f64 = 293.0;
 
-#[test]
-fn reduced_zrr_at_37_m_s_penetrates() {
-    let d = std::env::temp_dir().join(format!("shearband-outcome-{}", std::process::id()));
+/// Runs the reduced `zrr` case (1 mm, the band-path strip refined 4×, one thread, until
+/// decided or `end`) at `velocity` with only `summary.json`, history and events written, and
+/// returns its directory and summary.
+fn reduced_zrr(tag: &str, velocity: &str, end: &str) -> (PathBuf, serde_json::Value) {
+    let d = std::env::temp_dir().join(format!("shearband-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_shearband"))
@@ -27,13 +29,13 @@ fn reduced_zrr_at_37_m_s_penetrates() {
             "run",
             "zrr",
             "--velocity",
-            "37",
+            velocity,
             "--spacing",
             "1mm",
             "--refine",
             "4",
             "--end",
-            "140us",
+            end,
             "--stop-when-decided",
             "--threads",
             "1",
@@ -53,9 +55,14 @@ fn reduced_zrr_at_37_m_s_penetrates() {
         o.status,
         String::from_utf8_lossy(&o.stderr)
     );
-    let path: PathBuf = d.join("summary.json");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let s =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    (d, s)
+}
+
+#[test]
+fn reduced_zrr_at_37_m_s_penetrates() {
+    let (d, s) = reduced_zrr("outcome", "37", "140us");
     // the paper's and the experiment's outcome at 37 m/s (physics.md §7)
     assert_eq!(s["outcome"], "penetrates", "{s}");
     assert_eq!(s["stop"], "decided", "decided before the end time: {s}");
@@ -117,42 +124,7 @@ const LIGAMENT_MM: f64 = 50.0;
 /// run's numbers.
 #[test]
 fn reduced_zrr_at_35_m_s_mode_switches() {
-    let d = std::env::temp_dir().join(format!("shearband-outcome-ms-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_shearband"))
-        .args([
-            "run",
-            "zrr",
-            "--velocity",
-            "35",
-            "--spacing",
-            "1mm",
-            "--refine",
-            "4",
-            "--end",
-            "100us",
-            "--stop-when-decided",
-            "--threads",
-            "1",
-            "-q",
-            "--no-mcap",
-            "--no-plots",
-            "--vtu-every",
-            "0",
-            "--out-dir",
-        ])
-        .arg(&d)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "exit {:?}\n{}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let (d, s) = reduced_zrr("outcome-ms", "35", "100us");
     assert_eq!(s["outcome"], "mode-switch", "{s}");
     assert_eq!(s["stop"], "decided", "decided before the end time: {s}");
     let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} in {s}"));
