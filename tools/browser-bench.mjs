@@ -3,34 +3,14 @@
 // counts (so set-up cancels). Usage:
 //   node browser-bench.mjs WEB_DIR [preset velocity spacing_mm steps_a steps_b]
 // Prints one line: "browser: <preset> <v> m/s <dx> mm: <steps/s> steps/s (<a> and <b> steps)".
-import { createServer } from "node:http";
-import { readFileSync, mkdtempSync } from "node:fs";
-import { join, extname } from "node:path";
-import { tmpdir } from "node:os";
-import { createRequire } from "node:module";
-const require = createRequire(import.meta.url);
-const { chromium } = require("playwright-core");
+import { serve, launch } from "./headless.mjs";
 
 const [webDir, preset = "zrr", v = "37", dx = "2", sa = "100", sb = "600"] = process.argv.slice(2);
-const types = { ".html": "text/html", ".js": "text/javascript", ".wasm": "application/wasm" };
-const server = createServer((req, res) => {
-  const u = decodeURIComponent(req.url.split("?")[0]);
-  const path = join(webDir, u === "/" ? "index.html" : u);
-  try {
-    const body = readFileSync(path);
-    res.writeHead(200, { "Content-Type": types[extname(path)] || "application/octet-stream" });
-    res.end(body);
-  } catch { res.writeHead(404); res.end(); }
-});
-await new Promise((r) => server.listen(0, "127.0.0.1", r));
-const ctx = await chromium.launchPersistentContext(mkdtempSync(join(tmpdir(), "sb-chrome-")), {
-  executablePath: "/usr/bin/chromium",
-  headless: true,
-  args: ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking"],
-});
+const server = await serve(webDir);
+const ctx = await launch();
 try {
   const page = await ctx.newPage();
-  await page.goto(`http://127.0.0.1:${server.address().port}/`);
+  await page.goto(server.url);
   await page.waitForFunction(() => document.body.dataset.ready === "1", null, { timeout: 60000 });
   const best = async (n) => {
     let t = Infinity;

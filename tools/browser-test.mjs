@@ -7,37 +7,18 @@
 // The pair runs side by side, each case in its own Web Worker; each must end with the native
 // outcome, steps and digest. Prints each worker's stepping wall time.
 // Prints "N passed, M failed" and exits non-zero on any failure.
-import { createServer } from "node:http";
-import { readFileSync, mkdirSync, mkdtempSync } from "node:fs";
-import { join, extname } from "node:path";
-import { tmpdir } from "node:os";
-import { createRequire } from "node:module";
-const require = createRequire(import.meta.url);
-const { chromium } = require("playwright-core");
+import { readFileSync, mkdirSync } from "node:fs";
+import { join } from "node:path";
+import { serve, launch } from "./headless.mjs";
 
 const [webDir, outDir, nativePath] = process.argv.slice(2);
 const native = JSON.parse(readFileSync(nativePath, "utf8"));
 mkdirSync(outDir, { recursive: true });
-const types = { ".html": "text/html", ".js": "text/javascript", ".wasm": "application/wasm", ".css": "text/css" };
-const server = createServer((req, res) => {
-  const path = join(webDir, decodeURIComponent(req.url.split("?")[0]) === "/" ? "index.html" : decodeURIComponent(req.url.split("?")[0]));
-  try {
-    const body = readFileSync(path);
-    res.writeHead(200, { "Content-Type": types[extname(path)] || "application/octet-stream" });
-    res.end(body);
-  } catch {
-    res.writeHead(404); res.end();
-  }
-});
-await new Promise((r) => server.listen(0, "127.0.0.1", r));
-const url = `http://127.0.0.1:${server.address().port}/`;
+const server = await serve(webDir);
+const url = server.url;
 let passed = 0, failed = 0;
 const check = (ok, what) => { if (ok) { passed++; console.log("ok:", what); } else { failed++; console.log("FAIL:", what); } };
-const ctx = await chromium.launchPersistentContext(mkdtempSync(join(tmpdir(), "sb-chrome-")), {
-  executablePath: "/usr/bin/chromium",
-  headless: true,
-  args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"],
-});
+const ctx = await launch();
 try {
   const page = await ctx.newPage();
   const errors = [];
