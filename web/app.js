@@ -208,9 +208,21 @@ async function main() {
     // `spacing` ("2r4": 2 mm, band path refined 4x) and end time (µs); the page sets
     // body.dataset.done = "1" when both have ended or decided
     runPair(spacing, endUs, a, b) {
-      $("preset").value = "zrr"; $("spacing").value = spacing; $("end").value = String(endUs);
+      // a select given a value it does not offer becomes "" (and the run the preset's end):
+      // only the page's own choices are taken
+      const choose = (id, v) => {
+        const offered = [...$(id).options].map((o) => o.value);
+        if (!offered.includes(String(v))) throw new Error(`${id} ${v}: the page offers ${offered.join(", ")}`);
+        $(id).value = String(v);
+      };
+      choose("preset", "zrr"); choose("spacing", spacing); choose("end", endUs);
       for (const [id, c] of [["A", a], ["B", b]]) {
-        $("velocity" + id).value = c.velocity; $("vlabel" + id).textContent = c.velocity; $("loading" + id).value = c.loading;
+        choose("loading" + id, c.loading);
+        $("velocity" + id).value = c.velocity;
+        if (Number($("velocity" + id).value) !== Number(c.velocity)) {
+          throw new Error(`velocity${id} ${c.velocity}: the page offers ${$("velocity" + id).min}-${$("velocity" + id).max} m/s in steps of 1`);
+        }
+        $("vlabel" + id).textContent = c.velocity;
       }
       PANELS.forEach((k) => start(k, true));
     },
