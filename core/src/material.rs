@@ -117,6 +117,18 @@ pub struct Material {
     /// [`BAND_WIDTH_RANGE`]. Experimental, off in every preset: it does not make the zrr
     /// outcomes independent of the spacing (docs/validation.md, "Band width").
     pub band_width: f64,
+    /// `ℓ`, the length of the regularised band (m); 0 (the default) is the paper's local
+    /// model. With `ℓ > 0` the softening variables a solid point's update reads are averaged
+    /// over the intact material within `ℓ` of it (`crate::sim` computes the averages, see
+    /// docs/model.md, "The regularised band"): the temperature of the thermal softening, and
+    /// `ε̄` and `ε̄̇` of the band-damage test (71). Cleavage stays local. Allowed: 0 or
+    /// [`BAND_LENGTH_RANGE`]; not together with [`Material::band_width`].
+    pub band_length: f64,
+    /// `m`, the over-nonlocal factor of the regularised band: a point reads
+    /// `(1 − m) x + m x̃` for each averaged variable `x` (its own value `x`, the average `x̃`).
+    /// 1 (the default) is the plain nonlocal average; `m > 1` is the over-nonlocal form, which
+    /// limits the width of a softening band where the plain average does not. Allowed: 1 to 4.
+    pub nonlocal_m: f64,
 }
 
 impl Default for Material {
@@ -128,6 +140,9 @@ impl Default for Material {
 /// The band widths (m) [`Material::band_width`] allows besides 0: 1 µm (far below any
 /// spacing a run can afford, and keeping `μ / s` finite) to 10 mm.
 pub const BAND_WIDTH_RANGE: core::ops::RangeInclusive<f64> = 1e-6..=1e-2;
+
+/// The band lengths (m) [`Material::band_length`] allows besides 0: 10 µm to 10 mm.
+pub const BAND_LENGTH_RANGE: core::ops::RangeInclusive<f64> = 1e-5..=1e-2;
 
 /// Largest viscoplastic rate the update evaluates (1/s): `(σ̄/g)^m` is capped here so a
 /// point whose flow stress has collapsed (ΔT → 405 K) stays finite. Far above any rate the
@@ -166,6 +181,8 @@ impl Material {
             viscosity: 500.0,
             fluid_ratio_cap: 0.5,
             band_width: 0.0,
+            band_length: 0.0,
+            nonlocal_m: 1.0,
         }
     }
 
@@ -189,6 +206,10 @@ impl Material {
             "elastic_ratio" => "must be at least 0 and below 1",
             "sigma_cr" => "must be positive (inf: no cleavage)",
             "band_width" => "must be 0 (the paper's local criterion) or 1 µm to 10 mm",
+            "band_length" => {
+                "must be 0 (the paper's local model) or 10 µm to 10 mm, and 0 when band_width is set"
+            }
+            "nonlocal_m" => "must be 1 to 4",
             _ => "must be finite and at least 0",
         }
     }
@@ -208,6 +229,14 @@ impl Material {
         }
         if !(self.band_width == 0.0 || BAND_WIDTH_RANGE.contains(&self.band_width)) {
             return Err("band_width");
+        }
+        if !(self.band_length == 0.0 || BAND_LENGTH_RANGE.contains(&self.band_length))
+            || (self.band_length > 0.0 && self.band_width > 0.0)
+        {
+            return Err("band_length");
+        }
+        if !(1.0..=4.0).contains(&self.nonlocal_m) {
+            return Err("nonlocal_m");
         }
         if self.model == Model::Elastic {
             return Ok(());
@@ -574,7 +603,120 @@ pub fn update_cached(
         }
         Phase::Intact => {}
     }
-    let path = if m.model == Model::Viscoplastic && m.substep_tol > 0.0 {
+    let path = solid_update(m, s, d, w, dt, g_cache, &mut effort);
+    if m.model == Model::Elastic {
+        return (path, Transition::None, effort);
+    }
+    let tr = failure(m, s, dim, s.ebar, s.rate, g_cache);
+    (path, tr, effort)
+}
+
+/// The averaged softening variables a point of the regularised band reads
+/// ([`Material::band_length`]), taken at the start of the step: the temperature `T̃`, the
+/// effective plastic strain `ε̃` and its rate `ε̃̇`, each averaged over the intact material
+/// within `ℓ`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nonlocal {
+    /// `T̃` (K).
+    pub temp: f64,
+    /// `ε̃`.
+    pub ebar: f64,
+    /// `ε̃̇` (1/s).
+    pub rate: f64,
+}
+
+/// [`update_cached`] of the regularised band: the point's own `T`, `ε̄` and `ε̄̇` are
+/// replaced, where the softening reads them, by `x + m (x̃ − x)` with the averages `x̃` of
+/// `nl` (`m` = [`Material::nonlocal_m`]):
+///
+/// * the flow stress of the whole step's update is taken at `T + ΔT_nl`,
+///   `ΔT_nl = m (T̃ − T_n)` fixed over the step (the heat the update adds still softens the
+///   point within the step, through the rate tangent's `∂g/∂T`; the next step's average
+///   spreads it), and the point keeps its own temperature `T_{n+1} = T_n + ΔT`;
+/// * the band test (71) reads `ε̄_{n+1} + m (ε̃ − ε̄_n) ≥ ε̄_cr((1 − m) ε̄̇_{n+1} + m ε̃̇)`.
+///
+/// The flow-stress cache is not used (it holds `g` at the point's own state). Cleavage reads
+/// the point's own stress, as in the local model. A zero shift gives the local update's bits.
+#[allow(clippy::too_many_arguments)]
+pub fn update_nonlocal(
+    m: &Material,
+    s: &mut PointState,
+    d: &Sym,
+    w: &M3,
+    jac: f64,
+    dt: f64,
+    dim: usize,
+    g_cache: &mut f64,
+    nl: &Nonlocal,
+) -> (Path, Transition, Effort) {
+    let mut effort = Effort::default();
+    match s.phase {
+        Phase::Cleaved => return (Path::Eroded, Transition::None, effort),
+        Phase::Band => {
+            update_fluid(m, m.viscosity, s, d, jac, dt);
+            return (Path::Fluid, Transition::None, effort);
+        }
+        Phase::Intact => {}
+    }
+    let k = m.nonlocal_m;
+    let (t_n, e_n) = (s.temp, s.ebar);
+    let shift = k * (nl.temp - t_n);
+    let path = if shift == 0.0 {
+        solid_update(m, s, d, w, dt, g_cache, &mut effort)
+    } else {
+        *g_cache = f64::NAN;
+        s.temp = t_n + shift;
+        let p = solid_update(m, s, d, w, dt, g_cache, &mut effort);
+        // (the heat of this step, added to the shifted temperature, onto the point's own)
+        s.temp = t_n + (s.temp - (t_n + shift));
+        *g_cache = f64::NAN;
+        p
+    };
+    if m.model == Model::Elastic {
+        return (path, Transition::None, effort);
+    }
+    let ebar = s.ebar + k * (nl.ebar - e_n);
+    let rate = (1.0 - k) * s.rate + k * nl.rate;
+    let tr = failure(m, s, dim, ebar, rate, g_cache);
+    (path, tr, effort)
+}
+
+/// The failure checks after an intact point's update, in Li's order: the band test (71) on
+/// the strain `ebar` at the rate `rate` (the point's own in the local model), then cleavage
+/// on the point's own stress.
+fn failure(
+    m: &Material,
+    s: &mut PointState,
+    dim: usize,
+    ebar: f64,
+    rate: f64,
+    g_cache: &mut f64,
+) -> Transition {
+    if m.band_damage && ebar >= m.critical_strain(rate) {
+        s.phase = Phase::Band;
+        return Transition::BandOnset;
+    }
+    // (most points are far below the cleavage stress: the bound decides them cheaply)
+    if !principal_below(&s.tau, dim, m.sigma_cr) && max_principal(&s.tau, dim) >= m.sigma_cr {
+        erode(m, s);
+        *g_cache = f64::NAN;
+        return Transition::Cleavage;
+    }
+    Transition::None
+}
+
+/// The solid part of an intact point's update over `dt`: sub-stepped rate-tangent steps (or
+/// one, with `substep_tol = 0`), with the flow-stress cache `g_cache` (see [`update_cached`]).
+fn solid_update(
+    m: &Material,
+    s: &mut PointState,
+    d: &Sym,
+    w: &M3,
+    dt: f64,
+    g_cache: &mut f64,
+    effort: &mut Effort,
+) -> Path {
+    if m.model == Model::Viscoplastic && m.substep_tol > 0.0 {
         // Sub-steps: the trial stress increment of one sub-step stays below
         // `substep_tol · g` (checked only where the point is near or above the flow stress).
         let dev = [
@@ -640,21 +782,7 @@ pub fn update_cached(
             effort.substeps = 1;
         }
         sp
-    };
-    if m.model == Model::Elastic {
-        return (path, Transition::None, effort);
     }
-    if m.band_damage && s.ebar >= m.critical_strain(s.rate) {
-        s.phase = Phase::Band;
-        return (path, Transition::BandOnset, effort);
-    }
-    // (most points are far below the cleavage stress: the bound decides them cheaply)
-    if !principal_below(&s.tau, dim, m.sigma_cr) && max_principal(&s.tau, dim) >= m.sigma_cr {
-        erode(m, s);
-        *g_cache = f64::NAN;
-        return (path, Transition::Cleavage, effort);
-    }
-    (path, Transition::None, effort)
 }
 
 /// Most sub-steps of one solid update.

@@ -46,9 +46,43 @@ pub struct Plan {
     ///
     /// [`TimeStepping::Multi`]: crate::scene::TimeStepping::Multi
     pub multi_rate: bool,
+    /// Cells of the regularised band's averages (those with a Gauss point; 0 when the
+    /// material's `band_length` is 0).
+    pub nl_cells: u32,
+    /// (cell, cell) pairs of the averages: centres closer than `band_length`, visible.
+    pub nl_pairs: u64,
     /// What this part owns ([`Part::WHOLE`] for a single-process run). `particles`,
     /// `qpoints`, `cells`, `width` and `pairs` above count the part's own and halo entries.
     pub share: Share,
+}
+
+/// `f64` words per cell of the regularised band's averages: the centre (3), the sums over
+/// its intact points (4: volume, `ΔT`, `ε̄`, `ε̄̇`), the averages (3: `T̃`, `ε̃`, `ε̃̇`).
+pub const NL_CELL_F64: usize = 10;
+
+/// The cells and pairs of the regularised band's averages (`(0, 0)` when the material's
+/// `band_length` is 0): every cell with a Gauss point, paired with every such cell (itself
+/// included) whose centre lies closer than `ℓ` and is visible from its own (the segment
+/// between the centres crosses no cut). The set-up (`sim/nonlocal.rs`) builds the same lists.
+pub fn nonlocal_counts(scene: &Scene) -> (u32, u64) {
+    let ell = scene.spec().material.band_length;
+    if !(ell > 0.0) {
+        return (0, 0);
+    }
+    let (mut cells, mut pairs) = (0u32, 0u64);
+    for s in 0..scene.sites() {
+        if !scene.has_gauss(s) {
+            continue;
+        }
+        cells += 1;
+        let c = scene.cell_centre(s);
+        scene.for_cells_within(&c, ell, |t, ct| {
+            if scene.has_gauss(t) && !scene.blocked(&c, &ct) {
+                pairs += 1;
+            }
+        });
+    }
+    (cells, pairs)
 }
 
 impl Plan {
@@ -77,7 +111,9 @@ impl Plan {
             }
         }
         let share = part::share_unchecked(scene, Part::WHOLE);
-        Self::with_counts(scene, share, particles, qpoints, cells, width, pairs)
+        let mut plan = Self::with_counts(scene, share, particles, qpoints, cells, width, pairs);
+        (plan.nl_cells, plan.nl_pairs) = nonlocal_counts(scene);
+        plan
     }
 
     /// Count what part `part` of `scene` needs: its own particles and Gauss points plus its
@@ -87,6 +123,9 @@ impl Plan {
         let sh = part::share(scene, part)?;
         if part.ranks == 1 {
             return Ok(Plan::new(scene));
+        }
+        if scene.spec().material.band_length > 0.0 {
+            return Err(BuildError::NonlocalSplit);
         }
         let sites = scene.sites() as usize;
         if scratch.len() < 2 * sites {
@@ -155,6 +194,8 @@ impl Plan {
             // (a plate of one spacing steps every point every step either way: it keeps the
             // single-rate arrays and bits)
             multi_rate: scene.max_step_ratio() > 1,
+            nl_cells: 0,
+            nl_pairs: 0,
             share,
         }
     }
@@ -202,6 +243,7 @@ impl Plan {
             + 2 * self.rod_nodes as usize // rod displacements and velocities
             + self.contact_rows as usize // the contact face's S⁻¹ 1
             + if self.multi_rate { d * d * q } else { 0 } // the last displacement gradients
+            + NL_CELL_F64 * self.nl_cells as usize // the averages' centres, sums, values
     }
 
     /// `u32` words of indices and flags.
@@ -223,6 +265,12 @@ impl Plan {
             + if self.has_maps() { n + q } else { 0 }
             + n // still
             + if self.multi_rate { q } else { 0 } // step ratios
+            + if self.nl_cells > 0 {
+                // each point's cell, the cells' points and lists (offsets), the lists
+                q + 2 * (self.nl_cells as usize + 1) + self.nl_pairs as usize
+            } else {
+                0
+            }
     }
 
     /// Total bytes of the two arenas.

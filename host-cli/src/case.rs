@@ -328,6 +328,17 @@ pub struct MaterialFile {
     /// not written).
     #[serde(skip_serializing_if = "is_off")]
     pub band_width: f64,
+    /// m (the regularised band's length ℓ; 0: the paper's local model, not written).
+    #[serde(skip_serializing_if = "is_off")]
+    pub band_length: f64,
+    /// – (the over-nonlocal factor of the regularised band; 1, not written: the plain
+    /// average).
+    #[serde(skip_serializing_if = "is_unit")]
+    pub nonlocal_m: f64,
+}
+
+fn is_unit(v: &f64) -> bool {
+    *v == 1.0
 }
 
 impl Default for MaterialFile {
@@ -371,6 +382,8 @@ impl From<&Material> for MaterialFile {
             viscosity: m.viscosity,
             fluid_ratio_cap: m.fluid_ratio_cap,
             band_width: m.band_width,
+            band_length: m.band_length,
+            nonlocal_m: m.nonlocal_m,
         }
     }
 }
@@ -570,6 +583,8 @@ impl MaterialFile {
             viscosity: self.viscosity,
             fluid_ratio_cap: self.fluid_ratio_cap,
             band_width: self.band_width,
+            band_length: self.band_length,
+            nonlocal_m: self.nonlocal_m,
         })
     }
 }

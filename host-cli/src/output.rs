@@ -542,7 +542,7 @@ pub fn summary_json(s: &Summary) -> String {
     let mut j = String::new();
     let _ = write!(
         j,
-        "{{\n  \"case\": {},\n  \"velocity_m_s\": {},\n  \"stop\": {stop},\n  \"outcome\": {:?},\n  \"decided_at_us\": {},\n  \"band_initiation_us\": {},\n  \"band_arrest_us\": {},\n  \"band_arrest_length_mm\": {},\n  \"first_cleavage_us\": {},\n  \"first_cleavage_at_mm\": {},\n  \"cleavage_angle_deg\": {},\n  \"deciding_crack_us\": {},\n  \"deciding_crack_at_mm\": {},\n  \"crack_reach_mm\": {},\n  \"crack_angle_deg\": {},\n  \"running_tip_cleavage_us\": {},\n  \"running_tip_cleavage_at_mm\": {},\n  \"pending_crack_us\": {},\n  \"pending_crack_growth_mm\": {},\n  \"passed_cracks\": {},\n  \"passed_crack_us\": {},\n  \"passed_crack_growth_mm\": {},\n  \"evicted_cracks\": {},\n  \"band_length_mm\": {},\n  \"band_tip_mm\": [{}, {}],\n  \"peak_band_speed_m_s\": {},\n  \"peak_temperature_K\": {},\n  \"energy_J\": {{\"kinetic\": {}, \"internal\": {}, \"dissipated\": {}, \"eroded\": {}, \"external\": {}}},\n  \"worst_energy_balance_rel\": {},\n  \"particles\": {},\n  \"gauss_points\": {},\n  \"steps\": {},\n  \"dt_s\": {},\n  \"time_us\": {},\n  \"wall_s\": {},\n  \"setup_wall_s\": {},\n  \"storage_bytes\": {},\n  \"events_dropped\": {},\n  \"peak_fluid_step_ratio\": {},\n  \"fluid_capped_updates\": {},\n  \"band_width_mm\": {},\n  \"track_fluid\": {},\n  \"time_stepping\": \"{}\",\n  \"max_step_ratio\": {}{}{}\n}}\n",
+        "{{\n  \"case\": {},\n  \"velocity_m_s\": {},\n  \"stop\": {stop},\n  \"outcome\": {:?},\n  \"decided_at_us\": {},\n  \"band_initiation_us\": {},\n  \"band_arrest_us\": {},\n  \"band_arrest_length_mm\": {},\n  \"first_cleavage_us\": {},\n  \"first_cleavage_at_mm\": {},\n  \"cleavage_angle_deg\": {},\n  \"deciding_crack_us\": {},\n  \"deciding_crack_at_mm\": {},\n  \"crack_reach_mm\": {},\n  \"crack_angle_deg\": {},\n  \"running_tip_cleavage_us\": {},\n  \"running_tip_cleavage_at_mm\": {},\n  \"pending_crack_us\": {},\n  \"pending_crack_growth_mm\": {},\n  \"passed_cracks\": {},\n  \"passed_crack_us\": {},\n  \"passed_crack_growth_mm\": {},\n  \"evicted_cracks\": {},\n  \"band_length_mm\": {},\n  \"band_tip_mm\": [{}, {}],\n  \"peak_band_speed_m_s\": {},\n  \"peak_temperature_K\": {},\n  \"energy_J\": {{\"kinetic\": {}, \"internal\": {}, \"dissipated\": {}, \"eroded\": {}, \"external\": {}}},\n  \"worst_energy_balance_rel\": {},\n  \"particles\": {},\n  \"gauss_points\": {},\n  \"steps\": {},\n  \"dt_s\": {},\n  \"time_us\": {},\n  \"wall_s\": {},\n  \"setup_wall_s\": {},\n  \"storage_bytes\": {},\n  \"events_dropped\": {},\n  \"peak_fluid_step_ratio\": {},\n  \"fluid_capped_updates\": {},\n  \"band_width_mm\": {},\n  \"track_fluid\": {},\n  \"time_stepping\": \"{}\",\n  \"max_step_ratio\": {},\n  \"regularisation_length_mm\": {},\n  \"regularisation_length_over_h\": {},\n  \"nonlocal_m\": {}{}{}\n}}\n",
         json_str(&s.case),
         s.velocity,
         b.outcome.name(),
@@ -600,6 +600,9 @@ pub fn summary_json(s: &Summary) -> String {
         b.params.fluid,
         if s.multi_rate { "multi" } else { "single" },
         s.step_ratio,
+        s.band_length * 1e3,
+        s.band_length_over_h,
+        s.nonlocal_m,
         match s.digest {
             Some((n, d)) => format!(",\n  \"digest\": \"{n}:{d:016x}\""),
             None => String::new(),

@@ -84,6 +84,12 @@ pub struct Summary {
     pub contact: Option<ContactSummary>,
     /// The material's band width `w_b` (m; 0: the paper's local band criterion).
     pub band_width: f64,
+    /// The regularised band's length `ℓ` (m; 0: the paper's local model).
+    pub band_length: f64,
+    /// `ℓ / h` with `h` the finest in-plane cell size (the band path's); 0 without `ℓ`.
+    pub band_length_over_h: f64,
+    /// The over-nonlocal factor `m` (1: the plain average).
+    pub nonlocal_m: f64,
     /// The largest step ratio of multi-rate stepping (1: single-rate,
     /// [`Sim::sync_steps`]).
     pub step_ratio: u64,
@@ -153,4 +159,29 @@ pub struct DistInfo {
     /// Per rank: particles kept (own + ghost), own particles, points kept, storage bytes,
     /// halo bytes sent per step.
     pub per_rank: Vec<[u64; 5]>,
+}
+
+/// `ℓ / h` of the scene's regularised band: its length over the finest in-plane cell size
+/// (the band path's); 0 without the regularised band.
+pub fn length_over_h(scene: &shearband_core::Scene) -> f64 {
+    let l = scene.spec().material.band_length;
+    if l > 0.0 {
+        l / scene.h_min_plane()
+    } else {
+        0.0
+    }
+}
+
+/// The warning a run with the regularised band under-resolved on its band path prints
+/// (`ℓ < 4 h`), if any.
+pub fn length_warning(scene: &shearband_core::Scene) -> Option<String> {
+    let r = length_over_h(scene);
+    (r > 0.0 && r < 4.0).then(|| {
+        format!(
+            "the band length {} mm is {:.2} cells of {} mm on the band path, under the 4 it needs: the band's width is then still the grid's (refine, or lengthen it)",
+            scene.spec().material.band_length * 1e3,
+            r,
+            scene.h_min_plane() * 1e3
+        )
+    })
 }

@@ -261,6 +261,9 @@ fn summary(
         fluid,
         contact: crate::report::ContactSummary::of(sim),
         band_width: sim.material().band_width,
+        band_length: sim.material().band_length,
+        band_length_over_h: crate::report::length_over_h(sim.scene()),
+        nonlocal_m: sim.material().nonlocal_m,
         step_ratio: sim.sync_steps(),
         multi_rate: sim.scene().spec().time_stepping == shearband_core::TimeStepping::Multi,
     }

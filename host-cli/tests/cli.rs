@@ -446,6 +446,24 @@ fn bad_input_is_a_clear_error() {
             good.replace("[material]\n", "[material]\nband_width = -1e-4\n"),
             "material.band_width",
         ),
+        (
+            "band-length",
+            good.replace("[material]\n", "[material]\nband_length = 0.5\n"),
+            "material.band_length",
+        ),
+        (
+            "band-both",
+            good.replace(
+                "[material]\n",
+                "[material]\nband_length = 1e-3\nband_width = 1e-4\n",
+            ),
+            "material.band_length",
+        ),
+        (
+            "nonlocal-m",
+            good.replace("[material]\n", "[material]\nnonlocal_m = 0.5\n"),
+            "material.nonlocal_m",
+        ),
     ];
     for (name, text, want) in cases {
         assert_ne!(text, good, "{name}: the edit did not apply");
@@ -474,6 +492,32 @@ fn bad_input_is_a_clear_error() {
         (
             vec!["check", "smoke", "--band-width", "2cm"],
             "--band-width",
+        ),
+        (vec!["check", "smoke", "--band-length", "5um"], "--band-length"),
+        (
+            vec![
+                "check",
+                "smoke",
+                "--band-length",
+                "1mm",
+                "--band-width",
+                "0.1mm",
+            ],
+            "use one",
+        ),
+        (vec!["check", "smoke", "--nonlocal-m", "5"], "--nonlocal-m"),
+        (
+            vec![
+                "run",
+                "smoke",
+                "--band-length",
+                "1mm",
+                "--ranks",
+                "2",
+                "--out-dir",
+                "/tmp/sb-nl-ranks",
+            ],
+            "one process only",
         ),
         (vec!["check", "nonsense"], "presets are"),
         (vec!["check", "smoke", "--dim", "4"], "--dim"),

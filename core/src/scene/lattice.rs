@@ -300,6 +300,44 @@ impl Scene {
         }
     }
 
+    /// Whether the cell of site `s` holds a Gauss point ([`Scene::for_cell_gauss`] calls its
+    /// `f` at least once): it is not in a block's hole and not wholly inside a slot.
+    pub fn has_gauss(&self, s: u32) -> bool {
+        let mut any = false;
+        self.for_cell_gauss(s, |_, _| any = true);
+        any
+    }
+
+    /// Calls `f(site, centre)` for every cell (of any block, not replaced by a finer block)
+    /// whose centre lies strictly within distance `r` of `x`, block by block and within a
+    /// block in (k, j, i) order. The nonlocal averages' search (`crate::sim`'s
+    /// `nonlocal.rs`); it does not test for Gauss points or visibility.
+    pub fn for_cells_within(&self, x: &[f64; 3], r: f64, mut f: impl FnMut(u32, [f64; 3])) {
+        let dim = self.dim();
+        for (bi, b) in self.blocks.iter().enumerate() {
+            let Some((lo, hi)) = self.cell_range(b, x, |_| r) else {
+                continue;
+            };
+            for k in lo[2]..=hi[2] {
+                for j in lo[1]..=hi[1] {
+                    for i in lo[0]..=hi[0] {
+                        if self.in_hole(bi, [i, j, k]) {
+                            continue;
+                        }
+                        let c = self.centre_at(bi, [i, j, k]);
+                        let mut r2 = 0.0;
+                        for d in 0..dim {
+                            r2 += (c[d] - x[d]) * (c[d] - x[d]);
+                        }
+                        if r2 < r * r {
+                            f(b.first + b.offset(i, j, k), c);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// Calls `f(site)` for the cells adjacent to the cell of site `s` (sharing a face, edge or
     /// corner, across blocks too), excluding `s` and cells replaced by the refined block.
     pub fn for_adjacent(&self, s: u32, mut f: impl FnMut(u32)) {

@@ -81,6 +81,7 @@ impl<'a> Sim<'a> {
         let pairs = plan.pairs as usize;
         let bt = plan.bc_total() as usize;
         let mat = scene.spec().material;
+        let nlc = plan.nl_cells as usize;
         let mut cf = Carver::new(f64s);
         let mut cu = Carver::new(u32s);
         let sim = Sim {
@@ -160,6 +161,13 @@ impl<'a> Sim<'a> {
             contact_a: cf.take(plan.contact_rows as usize),
             h_last: cf.take(if plan.multi_rate { dim * dim * q } else { 0 }),
             q_ratio: cu.take(if plan.multi_rate { q } else { 0 }),
+            nl_centre: cf.take(3 * nlc),
+            nl_sum: cf.take(4 * nlc),
+            nl_avg: cf.take(3 * nlc),
+            q_ncell: cu.take(if nlc > 0 { q } else { 0 }),
+            nl_q0: cu.take(if nlc > 0 { nlc + 1 } else { 0 }),
+            nl_off: cu.take(if nlc > 0 { nlc + 1 } else { 0 }),
+            nl_idx: cu.take(plan.nl_pairs as usize),
             contact: Default::default(),
             plan,
             scene,

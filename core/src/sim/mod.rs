@@ -63,6 +63,7 @@ mod digest;
 mod energy;
 mod forces;
 mod integrate;
+mod nonlocal;
 mod points;
 mod projection;
 mod setup;
@@ -218,4 +219,21 @@ pub struct Sim<'a> {
     /// [`TimeStepping::Multi`](crate::scene::TimeStepping::Multi)): set from the geometry,
     /// then 1 for a point once it is band fluid (state: checkpointed).
     pub(crate) q_ratio: &'a mut [u32],
+    // the regularised band's averages (all empty when the material's `band_length` is 0;
+    // see `nonlocal.rs`)
+    /// Each averaging cell's centre (3 each).
+    pub(crate) nl_centre: &'a mut [f64],
+    /// Each cell's sums over its intact points, from the start of the step: `Σ w`,
+    /// `Σ w (T − T₀)`, `Σ w ε̄`, `Σ w ε̄̇` (4 each). Derived each step, not state.
+    pub(crate) nl_sum: &'a mut [f64],
+    /// Each cell's averages `T̃`, `ε̃`, `ε̃̇` (3 each). Derived each step, not state.
+    pub(crate) nl_avg: &'a mut [f64],
+    /// Each Gauss point's averaging cell.
+    pub(crate) q_ncell: &'a mut [u32],
+    /// The first Gauss point of each averaging cell (`cells + 1` offsets).
+    pub(crate) nl_q0: &'a mut [u32],
+    /// Start of each cell's entries in `nl_idx` (`cells + 1` offsets).
+    pub(crate) nl_off: &'a mut [u32],
+    /// The cells each cell averages over, in increasing cell order (CSR).
+    pub(crate) nl_idx: &'a mut [u32],
 }

@@ -39,6 +39,7 @@ impl Sim<'_> {
             return Err(e);
         }
         self.drift(exec);
+        self.nonlocal_stage(exec);
         let t_new = self.time + self.dt;
         if let Some(e) = agree(self.point_stage(exec, t_new)) {
             return Err(e);

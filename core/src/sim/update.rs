@@ -114,6 +114,14 @@ fn quiescent(ctx: &QpCtx<'_>, c: &QpChunk<'_>, l: usize) -> bool {
         return false;
     }
     let q = c.start + l;
+    // (the regularised band: a neighbourhood that has heated or strained could turn the
+    // point fluid through its averages, so such a point is updated)
+    if let Some(nl) = &ctx.nl {
+        let a = nl.at(q);
+        if a.temp != ctx.mat.t0 || a.ebar != 0.0 || a.rate != 0.0 {
+            return false;
+        }
+    }
     // (one word a neighbour: reading their displacements and velocities cost about as much
     // as the update the test saves)
     ctx.nbr[ctx.qoff[q] as usize..ctx.qoff[q + 1] as usize]
@@ -284,7 +292,11 @@ fn material_update(
         material::update_fluid(mat, mu, s, d, jac, dt);
         (Path::Fluid, Transition::None)
     } else {
-        let (p, t, effort) = material::update_cached(mat, s, d, w, jac, dt, dim, &mut c.gflow[l]);
+        let g = &mut c.gflow[l];
+        let (p, t, effort) = match &ctx.nl {
+            Some(nl) => material::update_nonlocal(mat, s, d, w, jac, dt, dim, g, &nl.at(q)),
+            None => material::update_cached(mat, s, d, w, jac, dt, dim, g),
+        };
         c.paths.substeps += effort.substeps as u64;
         c.paths.flows += effort.flows as u64;
         (p, t)

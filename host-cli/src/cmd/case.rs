@@ -110,6 +110,19 @@ pub struct CaseArgs {
     /// (docs/validation.md).
     #[arg(long)]
     band_width: Option<String>,
+    /// The regularised band's length, e.g. 1mm (default 0: the paper's local model). A solid
+    /// point's thermal softening reads the temperature averaged over the intact material
+    /// within this distance, and its band-damage test the strain and strain rate averaged the
+    /// same way (docs/model.md, "The regularised band"), so the band's width is set by this
+    /// length, not by the spacing. Resolve it: at least 4 cells on the band path (a run
+    /// with fewer warns). 10 µm to 10 mm; not with --band-width; one process only (not
+    /// with --ranks).
+    #[arg(long)]
+    band_length: Option<String>,
+    /// The regularised band's over-nonlocal factor m, 1 to 4 (default 1: the plain
+    /// average): a point reads (1 − m) x + m x̃ of each averaged variable.
+    #[arg(long)]
+    nonlocal_m: Option<f64>,
     /// `single` (every point at the finest cells' step, the default) or `multi` (each
     /// Gauss point at the step of its neighbours' spacing, in powers of two: a graded plate
     /// updates its coarse levels 2, 4, ... times less often). Changes the bits, not the
@@ -133,6 +146,7 @@ struct Quantities {
     projectile_length: Option<f64>,
     projectile_diameter: Option<f64>,
     band_width: Option<f64>,
+    band_length: Option<f64>,
 }
 
 /// The case `c` names with its options applied, and its name (the preset's, or the case
@@ -168,7 +182,30 @@ fn quantities(c: &CaseArgs) -> Result<Quantities, Fail> {
         projectile_length: num(&c.projectile_length, Unit::Length, "projectile-length")?,
         projectile_diameter: num(&c.projectile_diameter, Unit::Length, "projectile-diameter")?,
         band_width: num(&c.band_width, Unit::Length, "band-width")?,
+        band_length: num(&c.band_length, Unit::Length, "band-length")?,
     };
+    if let Some(l) = q.band_length {
+        if !(l == 0.0 || shearband_core::material::BAND_LENGTH_RANGE.contains(&l)) {
+            return Err(Fail::input(format!(
+                "--band-length {}: {}",
+                c.band_length.as_deref().unwrap_or_default(),
+                shearband_core::Material::rule("band_length")
+            )));
+        }
+        if l > 0.0 && q.band_width.is_some_and(|w| w > 0.0) {
+            return Err(Fail::input(
+                "--band-length and --band-width are two ways of giving the band a width: use one (the band length is the regularised model; the band width the crack-band scaling)".to_string(),
+            ));
+        }
+    }
+    if let Some(m) = c.nonlocal_m {
+        if !(1.0..=4.0).contains(&m) {
+            return Err(Fail::input(format!(
+                "--nonlocal-m {m}: {}",
+                shearband_core::Material::rule("nonlocal_m")
+            )));
+        }
+    }
     if let Some(w) = q.band_width {
         if !(w == 0.0 || shearband_core::material::BAND_WIDTH_RANGE.contains(&w)) {
             return Err(Fail::input(format!(
@@ -334,6 +371,12 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
     }
     if let Some(w) = q.band_width {
         spec.material.band_width = w;
+    }
+    if let Some(l) = q.band_length {
+        spec.material.band_length = l;
+    }
+    if let Some(m) = c.nonlocal_m {
+        spec.material.nonlocal_m = m;
     }
     for b in spec.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
         if c.half_velocity {

@@ -105,6 +105,18 @@ const OWN_OUTPUTS: [&str; 12] = [
 /// Check the options, then run the case split or in one process.
 pub fn exec(args: Args) -> Result<Exit, Fail> {
     let (name, spec) = load(&args.case)?;
+    if spec.material.band_length > 0.0 && args.ranks > 1 {
+        return Err(Fail::input(format!(
+            "--ranks {}: {}",
+            args.ranks,
+            shearband_core::BuildError::NonlocalSplit
+        )));
+    }
+    if let Ok(scene) = shearband_core::Scene::new_checked(spec.clone()) {
+        if let Some(w) = shearband_host::report::length_warning(&scene) {
+            eprintln!("warning: {w}");
+        }
+    }
     let v = spec.impact_velocity();
     let dir = args.out_dir.clone().unwrap_or_else(|| {
         PathBuf::from(format!(

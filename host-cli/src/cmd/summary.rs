@@ -18,6 +18,13 @@ pub fn print_summary(s: &Summary) {
             "criteria    band width {} mm: crack-band scaling of the band damage where cells are wider (experimental); the band counts fluid points",
             s.band_width * 1e3
         );
+    } else if s.band_length > 0.0 {
+        say!(
+            "criteria    regularised band: length {} mm ({:.1} cells on the band path), m = {}",
+            s.band_length * 1e3,
+            s.band_length_over_h,
+            s.nonlocal_m
+        );
     } else if s.band.params.fluid {
         say!("criteria    the paper's; the band counts fluid points whatever their temperature");
     }
