@@ -78,6 +78,36 @@ fn main() -> ! {
     }
     let (n, d) = sim.digest();
     hprintln!("digest-multi {} {:016x}", n, d);
+    drop(sim);
+    // The strip in the viscoplastic steel with a 200 MPa flow stress, under the regularised
+    // band with an 8 mm length (`shearband_tests::cases::tiny_regularised`).
+    let mut spec = match preset("plane-wave", PresetOptions { spacing: Some(4e-3), ..PresetOptions::default() }) {
+        Some(s) => s,
+        None => exit(2),
+    };
+    spec.material = shearband_core::Material::c300();
+    spec.material.sigma0 = 2e8;
+    spec.material.band_length = 8e-3;
+    let scene = match Scene::new_checked(spec) {
+        Ok(s) => s,
+        Err(_) => exit(9),
+    };
+    #[allow(static_mut_refs)]
+    let (f, u) = unsafe { (&mut F64S[..], &mut U32S[..]) };
+    let mut sim = match Sim::new(scene, f, u) {
+        Ok(s) => s,
+        Err(e) => {
+            hprintln!("set-up: {}", e);
+            exit(10)
+        }
+    };
+    for _ in 0..STEPS {
+        if sim.step().is_err() {
+            exit(11);
+        }
+    }
+    let (n, d) = sim.digest();
+    hprintln!("digest-nonlocal {} {:016x}", n, d);
     exit(0)
 }
 

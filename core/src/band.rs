@@ -1,4 +1,4 @@
-//! Shear-band tracking and the failure-mode classifier (physics.md §10; paper §4, Fig. 15).
+//! Shear-band tracking and the failure-mode classifier (docs/model.md#outcomes; paper §4, Fig. 15).
 //!
 //! A Gauss point is *in the band* when it is not eroded and `T − T₀ ≥ ΔT_band` (default
 //! 50 K) or, with [`Criterion::Strain`], `ε̄ ≥ 12.5 %`; with [`TrackParams::fluid`] also
@@ -57,7 +57,7 @@ pub struct TrackParams {
     pub window: f64,
     /// Distance within which cleavage counts as "at" the notch or band tip (m), and how far a
     /// band must run past a pending crack to drop it. Default 3 mm ("within a few mm",
-    /// physics.md §10).
+    /// docs/model.md#tracker-constants).
     pub near: f64,
     /// Tip speed below which a grown band counts as arrested (m/s). Default 100.
     pub arrest_speed: f64,

@@ -48,7 +48,7 @@ impl Fnv {
         self.count += 1;
     }
     /// Absorb one `f64` by its bits; every NaN maps to one canonical pattern (NaN payloads
-    /// differ between targets, TOOLCHAIN.md §2).
+    /// differ between targets).
     pub fn f64(&mut self, v: f64) {
         let bits = if v.is_nan() {
             0x7ff8_0000_0000_0000

@@ -1,6 +1,6 @@
 //! Thermo-elasto-viscoplastic C-300 steel with the adiabatic rate-tangent update, cleavage
 //! and the shear-band (Newtonian fluid) damage model. Paper §3, eqs. (25)-(72);
-//! constants and corrections from physics.md §1, §2, §10.
+//! constants and corrections from docs/model.md#material.
 //!
 //! Per quadrature point, with Kirchhoff stress `τ`, its deviator `τ'`, backstress `α`,
 //! `s = τ' − α`, `σ̄ = √(3/2 s:s)`:
@@ -19,9 +19,9 @@
 //!
 //! `σ̄`, `P` and `H` are taken at `t_n`, as the paper does (its note after eq. 61).
 //!
-//! Failure, checked after each update in Li's order (physics.md §2):
+//! Failure, checked after each update in Li's order (docs/model.md#failure):
 //! 1. band: `ε̄ ≥ ε̄_cr = ε₁ + (ε₂ − ε₁) ε̇_r/(ε̇_r + ε̄̇)` (71) → Newtonian fluid
-//!    `τ = −p 1 + μD`, `p = γE(1 − J + α(T − T₀))/(J(1 − ν))` (72, sign per physics.md §10);
+//!    `τ = −p 1 + μD`, `p = γE(1 − J + α(T − T₀))/(J(1 − ν))` (72, sign per docs/model.md#the-band-fluid);
 //! 2. otherwise cleavage: max principal stress `≥ σ_cr` → eroded (the caller erodes the cell).
 
 use crate::linalg::{cayley, rotate_sym, sym_dot, sym_tr, Sym, M3};
@@ -36,41 +36,41 @@ pub enum Model {
 }
 
 /// Material constants. Defaults are C-300 maraging steel as in Li's DYME-2D code, the
-/// "Li's code" column of physics.md §1.1/§1.2, with `σ_cr = 3σ₀` (paper eq. 69) and
-/// `χ = 0.9` (physics.md §10).
+/// "Li's code" column of docs/model.md#material-constants, with `σ_cr = 3σ₀` (paper eq. 69) and
+/// `χ = 0.9` (docs/model.md#material-constants).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
     /// Constitutive law.
     pub model: Model,
-    /// Young's modulus `E` (Pa). 200 GPa [physics.md §1.1, Li's code].
+    /// Young's modulus `E` (Pa). 200 GPa [docs/model.md#material-constants, Li's code].
     pub young: f64,
-    /// Poisson's ratio `ν`. 0.30 [§1.1].
+    /// Poisson's ratio `ν`. 0.30 [docs/model.md#material-constants].
     pub poisson: f64,
-    /// Reference density `ρ₀` (kg/m³). 7830 [§1.1, Li's code].
+    /// Reference density `ρ₀` (kg/m³). 7830 [docs/model.md#material-constants, DYME-2D].
     pub density: f64,
-    /// Specific heat `c_p` (J/(kg K)). 448 [§1.1].
+    /// Specific heat `c_p` (J/(kg K)). 448 [docs/model.md#material-constants].
     pub specific_heat: f64,
-    /// Taylor-Quinney fraction `χ` of plastic work turned into heat. 0.9 [§1.1, §10].
+    /// Taylor-Quinney fraction `χ` of plastic work turned into heat. 0.9 [docs/model.md#material-constants].
     pub taylor_quinney: f64,
-    /// Thermal expansion `α` (1/K). 11.2e-6 [§1.1].
+    /// Thermal expansion `α` (1/K). 11.2e-6 [docs/model.md#material-constants].
     pub expansion: f64,
-    /// Reference flow stress `σ₀` (Pa). 2 GPa [§1.1].
+    /// Reference flow stress `σ₀` (Pa). 2 GPa [docs/model.md#material-constants].
     pub sigma0: f64,
-    /// Reference strain `ε₀`. `σ₀/E = 0.01` [§1.1].
+    /// Reference strain `ε₀`. `σ₀/E = 0.01` [docs/model.md#material-constants].
     pub eps0: f64,
-    /// Strain-hardening exponent `N`. 0.01 [§1.1].
+    /// Strain-hardening exponent `N`. 0.01 [docs/model.md#material-constants].
     pub hardening: f64,
-    /// Rate exponent `m`. 70 [§1.1].
+    /// Rate exponent `m`. 70 [docs/model.md#material-constants].
     pub rate_exponent: f64,
-    /// Reference strain rate `ε̇₀` (1/s). 1e-3 [§1.1].
+    /// Reference strain rate `ε̇₀` (1/s). 1e-3 [docs/model.md#material-constants].
     pub rate_ref: f64,
-    /// Thermal-softening amplitude `δ`; 0 switches softening off. 0.8 [§1.1].
+    /// Thermal-softening amplitude `δ`; 0 switches softening off. 0.8 [docs/model.md#material-constants].
     pub softening: f64,
-    /// Thermal-softening temperature `κ` (K). 500 [§1.1].
+    /// Thermal-softening temperature `κ` (K). 500 [docs/model.md#material-constants].
     pub softening_temp: f64,
-    /// Initial and reference temperature `T₀` (K). 293 [§1.1].
+    /// Initial and reference temperature `T₀` (K). 293 [docs/model.md#material-constants].
     pub t0: f64,
-    /// Rate-tangent integration parameter `θ`. 0.5 [§1.1].
+    /// Rate-tangent integration parameter `θ`. 0.5 [docs/model.md#material-constants].
     pub theta: f64,
     /// Backstress modulus `b` (Pa); 0 (default) disables kinematic hardening [issue 3].
     pub backstress: f64,
@@ -85,19 +85,19 @@ pub struct Material {
     /// solver's steps for 1e3-1e6 /s (`tests/material.rs`).
     pub substep_tol: f64,
     /// Cleavage threshold `σ_cr` on the maximum principal Kirchhoff stress (Pa);
-    /// `f64::INFINITY` disables cleavage. `3σ₀ = 6 GPa` [paper eq. 69; physics.md §1.2].
+    /// `f64::INFINITY` disables cleavage. `3σ₀ = 6 GPa` [paper eq. 69; docs/model.md#failure-constants].
     pub sigma_cr: f64,
     /// Whether the shear-band damage model is active.
     pub band_damage: bool,
-    /// `ε₁`, critical strain at very high rate. `4ε₀ = 0.04` [§1.2].
+    /// `ε₁`, critical strain at very high rate. `4ε₀ = 0.04` [docs/model.md#failure-constants].
     pub eps1: f64,
-    /// `ε₂`, critical strain at low rate. 0.30 [§1.2].
+    /// `ε₂`, critical strain at low rate. 0.30 [docs/model.md#failure-constants].
     pub eps2: f64,
-    /// `ε̇_r`, reference rate of the critical strain (1/s). 4e4 [§1.2].
+    /// `ε̇_r`, reference rate of the critical strain (1/s). 4e4 [docs/model.md#failure-constants].
     pub rate_r: f64,
-    /// `γ`, bulk-penalty factor of the band fluid. 0.002 [§1.2].
+    /// `γ`, bulk-penalty factor of the band fluid. 0.002 [docs/model.md#failure-constants].
     pub gamma: f64,
-    /// `μ`, viscosity of the band fluid (Pa s). 500 [§1.2].
+    /// `μ`, viscosity of the band fluid (Pa s). 500 [docs/model.md#failure-constants].
     pub viscosity: f64,
     /// `r_max`, the largest viscous step ratio `r = κ μ Δt ‖F⁻¹‖₂² / (ρ₀ h²)` a band-fluid
     /// point may reach: above it the point's viscosity is lowered to `μ r_max / r` for the
@@ -344,6 +344,18 @@ impl Material {
         (g, dg_de, dg_dt)
     }
 
+    /// The temperature rise at which the thermal softening reaches zero flow stress,
+    /// `ΔT_sat = κ ln((1 + δ)/δ)` (405 K for C-300); infinite without softening (`δ = 0`).
+    /// The regularised band averages the rise clipped at it: beyond full softening a hotter
+    /// neighbour softens no more.
+    pub fn softening_limit(&self) -> f64 {
+        if self.softening > 0.0 {
+            self.softening_temp * libm::log((1.0 + self.softening) / self.softening)
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// Viscoplastic rate `ε̇₀ (σ̄/g)^m`, capped at [`RATE_CAP`]; 0 when `g ≤ 0` and `σ̄ = 0`.
     pub fn plastic_rate(&self, sbar: f64, g: f64) -> f64 {
         self.plastic_rate_below(sbar, g, self.ln_rate_cap())
@@ -492,7 +504,7 @@ pub enum Path {
 }
 
 /// Largest principal value of a symmetric tensor; in 2D (plane strain) the in-plane one,
-/// as Li's code does (physics.md §2).
+/// as Li's code does (docs/model.md#cleavage).
 pub fn max_principal(t: &Sym, dim: usize) -> f64 {
     let c = 0.5 * (t[0] + t[1]);
     let r = libm::hypot(0.5 * (t[0] - t[1]), t[3]);
@@ -633,7 +645,7 @@ pub struct Nonlocal {
 ///   `ΔT_nl = m (T̃ − T_n)` fixed over the step (the heat the update adds still softens the
 ///   point within the step, through the rate tangent's `∂g/∂T`; the next step's average
 ///   spreads it), and the point keeps its own temperature `T_{n+1} = T_n + ΔT`;
-/// * the band test (71) reads `ε̄_{n+1} + m (ε̃ − ε̄_n) ≥ ε̄_cr((1 − m) ε̄̇_{n+1} + m ε̃̇)`.
+/// * the band test (71) reads `ε̄_{n+1} + m (ε̃ − ε̄_n) ≥ ε̄_cr(max(0, (1 − m) ε̄̇_{n+1} + m ε̃̇))`.
 ///
 /// The flow-stress cache is not used (it holds `g` at the point's own state). Cleavage reads
 /// the point's own stress, as in the local model. A zero shift gives the local update's bits.
@@ -676,7 +688,9 @@ pub fn update_nonlocal(
         return (path, Transition::None, effort);
     }
     let ebar = s.ebar + k * (nl.ebar - e_n);
-    let rate = (1.0 - k) * s.rate + k * nl.rate;
+    // (over-nonlocal, `m > 1`, can extrapolate below zero where the point is faster than its
+    // neighbourhood: a rate is not negative, and (71) is singular at `ε̄̇ = −ε̇_r`)
+    let rate = ((1.0 - k) * s.rate + k * nl.rate).max(0.0);
     let tr = failure(m, s, dim, ebar, rate, g_cache);
     (path, tr, effort)
 }
@@ -988,7 +1002,7 @@ pub fn erode(m: &Material, s: &mut PointState) {
 
 /// Band fluid with viscosity `mu` (the material's, or the capped one of
 /// [`fluid_viscosity`]): `τ = −p 1 + μD` (not incremental), heated by the viscous work
-/// `μ D:D`; `ε̄` keeps growing at `√(2/3 D:D)` (Li's code has 3/2, a slip; physics.md §2).
+/// `μ D:D`; `ε̄` keeps growing at `√(2/3 D:D)` (Li's code has 3/2, a slip; docs/model.md#departures-from-the-paper).
 pub fn update_fluid(m: &Material, mu: f64, s: &mut PointState, d: &Sym, jac: f64, dt: f64) {
     let p = m.fluid_pressure(jac, s.temp);
     s.tau = [

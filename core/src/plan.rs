@@ -57,8 +57,8 @@ pub struct Plan {
 }
 
 /// `f64` words per cell of the regularised band's averages: the centre (3), the sums over
-/// its intact points (4: volume, `ΔT`, `ε̄`, `ε̄̇`), the averages (3: `T̃`, `ε̃`, `ε̃̇`).
-pub const NL_CELL_F64: usize = 10;
+/// its points (5, see `sim/nonlocal.rs`), the averages (3: `T̃`, `ε̃`, `ε̃̇`).
+pub const NL_CELL_F64: usize = 11;
 
 /// The cells and pairs of the regularised band's averages (`(0, 0)` when the material's
 /// `band_length` is 0): every cell with a Gauss point, paired with every such cell (itself

@@ -2,10 +2,10 @@
 //!
 //! | name | what | source |
 //! |---|---|---|
-//! | `plane-wave` | 100 × 20 mm steel strip, left edge pushed at 10 m/s (0.5 µs ramp), rollers on the lateral faces: uniaxial strain, exact `σ_xx = −ρ c_d V` | physics.md §10, PEERS.md |
-//! | `zrr` | Zhou-Rosakis-Ravichandran single-notch plate, 100 × 100 mm, 50 mm × 0.3 mm notch at y = 50 mm, impact on x = 0 below the notch | physics.md §10 (geometry an estimate, §5.2) |
-//! | `zrr-fatigue` | `zrr` plus a 2 mm sharp crack ahead of the notch tip | physics.md §5.3, §10 |
-//! | `kalthoff` | Kalthoff-Winkler half plate 100 × 100 mm, notch at y = 25 mm, symmetry rollers on y = 0, 16.5 m/s with a 1 µs ramp | physics.md §5.1 |
+//! | `plane-wave` | 100 × 20 mm steel strip, left edge pushed at 10 m/s (0.5 µs ramp), rollers on the lateral faces: uniaxial strain, exact `σ_xx = −ρ c_d V` | docs/model.md#other-presets, PEERS.md |
+//! | `zrr` | Zhou-Rosakis-Ravichandran single-notch plate, 100 × 100 mm, 50 mm × 0.3 mm notch at y = 50 mm, impact on x = 0 below the notch | docs/model.md#the-zrr-plate |
+//! | `zrr-fatigue` | `zrr` plus a 2 mm sharp crack ahead of the notch tip | docs/model.md#the-zrr-plate |
+//! | `kalthoff` | Kalthoff-Winkler half plate 100 × 100 mm, notch at y = 25 mm, symmetry rollers on y = 0, 16.5 m/s with a 1 µs ramp | docs/model.md#other-presets |
 //! | `smoke` | a 10 × 10 mm notched corner hit at 60 m/s for 3 µs: every code path, in well under a second | — |
 
 use crate::material::Material;
@@ -46,17 +46,17 @@ pub struct PresetOptions {
     pub layers: Option<u32>,
     /// Plate height along the impacted edge of `zrr`/`zrr-fatigue` (m): the notch stays at
     /// mid-height, the impact on the 50 mm below it and the refined strip along it. `None`:
-    /// 100 mm, physics.md §10's estimate (§5.2 gives the specimen as "≈ 200 × 100 mm", not
+    /// 100 mm, docs/model.md#the-zrr-plate's estimate (the specimen is given as "≈ 200 × 100 mm", not
     /// confirmed). The top and bottom edges send the notch tip's shear wave back at
     /// 8.5 µs + height / c_s (docs/validation.md, "plate height").
     pub height: Option<f64>,
     /// How the impact face of `zrr`/`zrr-fatigue`/`kalthoff` is loaded after the contact
     /// time (or throughout, for a projectile). `None` keeps the preset's (the clamp for the
-    /// zrr family, physics.md §3; kalthoff holds V to the end).
+    /// zrr family, docs/model.md#loadings; kalthoff holds V to the end).
     pub loading: Option<Loading>,
     /// Plate width across the impacted edge of `zrr`/`zrr-fatigue` (m): the 50 mm notch and
     /// the impact stay, the ligament is `width − 50 mm` and the refined strip runs to the far
-    /// edge. `None`: 100 mm, physics.md §10's estimate (§5.2: "≈ 200 × 100 mm", not
+    /// edge. `None`: 100 mm, docs/model.md#the-zrr-plate's estimate (the specimen: "≈ 200 × 100 mm", not
     /// confirmed).
     pub width: Option<f64>,
     /// Length of the projectile (m) for [`Loading::Projectile`]; `None`:
@@ -69,12 +69,12 @@ pub struct PresetOptions {
 /// The loading of a notched preset's impact face.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Loading {
-    /// V (0.5 µs ramp) to 47 µs, then held at zero velocity: Li's code (physics.md §3).
+    /// V (0.5 µs ramp) to 47 µs, then held at zero velocity: Li's code (docs/model.md#loadings).
     Clamp,
     /// V (0.5 µs ramp) to 47 µs, then traction-free.
     Release,
     /// A steel rod of the plate's material hits the face at V and stays in unilateral
-    /// contact while its own waves reverberate (physics.md §6.1).
+    /// contact while its own waves reverberate (docs/model.md#loadings).
     Projectile,
 }
 
@@ -100,10 +100,10 @@ impl Default for PresetOptions {
 const MM: f64 = 1e-3;
 const US: f64 = 1e-6;
 
-/// The impact history of the paper's code (physics.md §3, Li's loading types 4/5): ramp
+/// The impact history of the paper's code (docs/model.md#loadings, Li's loading types 4/5): ramp
 /// 0.5 µs, hold V to 47 µs, then hold the segment at zero velocity (clamp).
 ///
-/// physics.md §10 starts from releasing the segment instead (the projectile separates and
+/// docs/model.md#loadings starts from releasing the segment instead (the projectile separates and
 /// the face becomes traction-free, the physical choice). The clamp is the default because it
 /// is what the paper's runs did and it decides the 25 m/s case as the paper does: the tensile
 /// wave the clamped face sends after 47 µs is what cleaves the tip of the arrested band

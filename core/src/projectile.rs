@@ -1,5 +1,5 @@
 //! The projectile: a 1D elastic rod whose front is in unilateral, frictionless contact with a
-//! face segment of the plate (physics.md §6.1).
+//! face segment of the plate (docs/model.md#loadings).
 //!
 //! The rod has `n` linear elements of length `Δx = L_p / n` and lumped node masses
 //! `m = ρ_p A Δx` (half at the two ends), node 0 at the front. Its axial displacement `u_i`
@@ -36,7 +36,7 @@
 //! impedance, `Z_p = ρ_p c₀ A_rod / (ℓ t)` per unit face area. In 3D the rod's area is
 //! `A_rod`; in 2D (per unit thickness) it is `A_rod / t`. A 50 mm rod on a 50 mm × 6 mm face
 //! has `Z_p ≈ 6.5 ρ c₀`, and the face moves at about `0.85 V` in uniaxial strain
-//! (physics.md §6.1).
+//! (docs/model.md#impact-estimates).
 
 /// Fewest rod elements: a shorter rod (against the plate's time step) is rejected.
 pub const MIN_ELEMENTS: u32 = 8;
@@ -48,14 +48,14 @@ pub const MAX_ELEMENTS: u32 = 1 << 16;
 /// the face it hits.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Projectile {
-    /// Length `L_p` (m). Default 119 mm: an estimate (physics.md §5.2: Li's 47 µs cut-off
+    /// Length `L_p` (m). Default 119 mm: an estimate (docs/model.md#scene-constants: Li's 47 µs cut-off
     /// ≈ 2 L_p / c₀ gives 115-120 mm; the specimen's projectile is not in the stored sources).
     pub length: f64,
-    /// Diameter `D_p` (m). Default 50 mm: an estimate (physics.md §5.1/§5.2, "≈ 50 mm").
+    /// Diameter `D_p` (m). Default 50 mm: an estimate (docs/model.md#scene-constants, "≈ 50 mm").
     pub diameter: f64,
     /// Impact velocity (m/s) toward the face.
     pub velocity: f64,
-    /// Density `ρ_p` (kg/m³). Default the plate's (the same steel, physics.md §5.1).
+    /// Density `ρ_p` (kg/m³). Default the plate's (the same steel, docs/model.md#loadings).
     pub density: f64,
     /// Young's modulus `E_p` (Pa). Default the plate's.
     pub young: f64,

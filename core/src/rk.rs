@@ -3,7 +3,7 @@
 //! The kernel is the tensor product of cubic B-splines,
 //! `w_I(x) = Π_d φ((x_d − X_Id)/a_I)`, with
 //! `φ(z) = 2/3 − z² + |z|³/2` for `|z| ≤ 1`, `(2 − |z|)³/6` for `1 < |z| ≤ 2`, `0` beyond,
-//! so the support of particle `I` is the box `|x_d − X_Id| ≤ 2 a_I` (physics.md §4).
+//! so the support of particle `I` is the box `|x_d − X_Id| ≤ 2 a_I` (docs/model.md#shape-functions).
 //!
 //! The corrected shape function is `Φ_I(x) = p(0)ᵀ M⁻¹(x) p(z_I) w_I(x)` with the moment
 //! matrix `M(x) = Σ_I w_I p(z_I) p(z_I)ᵀ`, `z_I = (x − X_I)/h`, and the basis `p` linear
@@ -21,7 +21,7 @@ use crate::linalg::{lu_factor, lu_solve};
 pub enum Basis {
     /// `(1, z₁, …, z_d)`: linear consistency (the default).
     Linear,
-    /// Bilinear in 2D, trilinear in 3D (Li's DYME code uses bilinear, physics.md §4).
+    /// Bilinear in 2D, trilinear in 3D (Li's DYME code uses bilinear, docs/model.md#discretisation-constants).
     Multilinear,
 }
 

@@ -81,14 +81,14 @@ fn is_single(t: &TimeSteppingFile) -> bool {
     *t == TimeSteppingFile::Single
 }
 
-/// A projectile: an elastic rod (physics.md §6.1). Its material defaults to the plate's
+/// A projectile: an elastic rod (docs/model.md#loadings). Its material defaults to the plate's
 /// density and Young's modulus (the same steel).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ProjectileFile {
-    /// Length (mm). Estimate: 119 mm (2 L / c₀ = 47 µs, physics.md §5.2).
+    /// Length (mm). Estimate: 119 mm (2 L / c₀ = 47 µs, docs/model.md#scene-constants).
     pub length_mm: f64,
-    /// Diameter (mm). Estimate: 50 mm (physics.md §5.1/§5.2).
+    /// Diameter (mm). Estimate: 50 mm (docs/model.md#scene-constants).
     pub diameter_mm: f64,
     /// Impact velocity (m/s) toward the contact face.
     pub velocity_m_s: f64,

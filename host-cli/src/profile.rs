@@ -1,4 +1,4 @@
-//! The high strain-rate zone ahead of the band tip (issue 5, physics.md §9): strain-rate
+//! The high strain-rate zone ahead of the band tip (issue 5, docs/model.md#what-the-paper-reports): strain-rate
 //! profiles along the band path at several times, in a frame moving with the tip, read back
 //! from a run's ParaView snapshots and its band history.
 //!

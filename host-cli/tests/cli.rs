@@ -493,7 +493,10 @@ fn bad_input_is_a_clear_error() {
             vec!["check", "smoke", "--band-width", "2cm"],
             "--band-width",
         ),
-        (vec!["check", "smoke", "--band-length", "5um"], "--band-length"),
+        (
+            vec!["check", "smoke", "--band-length", "5um"],
+            "--band-length",
+        ),
         (
             vec![
                 "check",
@@ -1000,8 +1003,8 @@ fn ctrl_c_stops_a_split_run_cleanly() {
 
 /// A run loaded by a projectile writes the contact's columns, its summary entry and its log
 /// channel: the face moves with the rod's front while in contact (the contact solve sets both
-/// to one velocity), at a fraction of V between the equal-impedance V/2 and V (physics.md
-/// §6.1: ≈ 0.85 V for the default rod on the zrr face).
+/// to one velocity), at a fraction of V between the equal-impedance V/2 and V
+/// (docs/model.md#impact-estimates: ≈ 0.85 V for the default rod on the zrr face).
 #[test]
 fn projectile_run_writes_the_contact() {
     let d = tmp("projectile");

@@ -3,18 +3,18 @@
 //! 37 m/s on the 1 mm plate with the band-path strip refined 4× (graded: 0.5 mm, then 0.25 mm
 //! along the band path; 23.5 k particles): the band runs through the plate at ~98 µs, the
 //! paper's outcome (docs/validation.md). It takes ~2.5 min on one core. 35 m/s on the same
-//! plate mode-switches at ~61 µs. Every bound below is a physical one from `physics.md`, not
-//! these runs' own numbers.
+//! plate mode-switches at ~61 µs. Every bound below is a physical one from `docs/model.md`,
+//! not these runs' own numbers.
 
 use std::path::PathBuf;
 use std::process::Command;
 
-/// P-wave arrival at the 50 mm notch tip: l / c_d = 50 mm / 5864 m/s (physics.md §8).
+/// P-wave arrival at the 50 mm notch tip: l / c_d = 50 mm / 5864 m/s (docs/model.md#wave-speeds).
 const FIRST_WAVE_AT_TIP_US: f64 = 8.5;
-/// Shear wave speed c_s = √(G/ρ) of the C-300 constants (physics.md §8): the paper's bands
-/// stay below it (physics.md §7 and §10: up to ≈ 2 km/s, always below c_s).
+/// Shear wave speed c_s = √(G/ρ) of the C-300 constants (docs/model.md#wave-speeds): the paper's
+/// bands stay below it (docs/model.md#what-the-paper-reports: up to ≈ 2 km/s).
 const C_S: f64 = 3134.0;
-/// Initial temperature (physics.md §1).
+/// Initial temperature (docs/model.md#material-constants).
 const T0: f64 = 293.0;
 
 /// Runs the reduced `zrr` case (1 mm, the band-path strip refined 4×, one thread, until
@@ -63,7 +63,7 @@ fn reduced_zrr(tag: &str, velocity: &str, end: &str) -> (PathBuf, serde_json::Va
 #[test]
 fn reduced_zrr_at_37_m_s_penetrates() {
     let (d, s) = reduced_zrr("outcome", "37", "140us");
-    // the paper's and the experiment's outcome at 37 m/s (physics.md §7)
+    // the paper's and the experiment's outcome at 37 m/s (docs/model.md#what-the-paper-reports)
     assert_eq!(s["outcome"], "penetrates", "{s}");
     assert_eq!(s["stop"], "decided", "decided before the end time: {s}");
     // the band reached the far edge (x = 100 mm) within a few spacings
@@ -75,7 +75,8 @@ fn reduced_zrr_at_37_m_s_penetrates() {
     // it runs at the paper's order of speed (1-2 km/s), below the shear wave speed
     let v = s["peak_band_speed_m_s"].as_f64().unwrap();
     assert!(v > 500.0 && v < C_S, "peak band speed {v} m/s");
-    // heated by hundreds of K (physics.md §7: several hundred K in the experiments)
+    // heated by hundreds of K (docs/model.md#what-the-paper-reports: several hundred K, an
+    // estimate)
     let rise = s["peak_temperature_K"].as_f64().unwrap() - T0;
     assert!((100.0..1300.0).contains(&rise), "peak rise {rise} K");
 
@@ -120,7 +121,7 @@ const LIGAMENT_MM: f64 = 50.0;
 /// at the arrested tip and grows away from the band's line (docs/validation.md, "The
 /// failure-mode map"; about 1 min on one core). The experiment's 35 m/s band penetrates: this
 /// is the reduced model's outcome, not the paper's, and the bounds below are those of a mode
-/// switch (physics.md §10: the band arrested, a crack within a few mm of its tip), not this
+/// switch (docs/model.md#outcomes: the band arrested, a crack near its tip that grows), not this
 /// run's numbers.
 #[test]
 fn reduced_zrr_at_35_m_s_mode_switches() {
@@ -139,13 +140,13 @@ fn reduced_zrr_at_35_m_s_mode_switches() {
         "band length {length} mm"
     );
     // the deciding crack starts at the band's tip (within 3 mm: a few spacings of the strip's
-    // 0.25 mm, physics.md §10's "within a few mm of the tip")...
+    // 0.25 mm, docs/model.md#outcomes)...
     let (tx, ty) = (xy("band_tip_mm", 0), xy("band_tip_mm", 1));
     let (cx, cy) = (xy("deciding_crack_at_mm", 0), xy("deciding_crack_at_mm", 1));
     let dist = ((cx - tx).powi(2) + (cy - ty).powi(2)).sqrt();
     assert!(dist <= 3.0, "crack {dist} mm from the band tip: {s}");
-    // ... and runs off the band's line, by tens of degrees (physics.md §5: the kink at an
-    // arrested tip is expected to be tens of degrees; the band runs along x)
+    // ... and runs off the band's line, by tens of degrees (docs/model.md#what-the-paper-reports:
+    // the kink at an arrested tip is expected to be tens of degrees; the band runs along x)
     let angle = f("crack_angle_deg");
     assert!(
         angle.abs() >= 30.0 && angle.abs() <= 150.0,

@@ -93,4 +93,19 @@ pub mod cases {
         s.time_stepping = shearband_core::TimeStepping::Multi;
         s
     }
+
+    /// [`tiny`] in the viscoplastic steel with its flow stress lowered to 200 MPa, so the
+    /// 10 m/s push (a 460 MPa plane wave) yields and heats it, under the regularised band with
+    /// ℓ = 8 mm (2 cells): the bare-metal program's third case (`baremetal/src/main.rs`
+    /// builds the same).
+    pub fn tiny_regularised() -> SceneSpec {
+        let mut s = tiny();
+        s.material = shearband_core::Material::c300();
+        s.material.sigma0 = 2e8;
+        s.material.band_length = 8e-3;
+        s
+    }
 }
+
+pub mod layer1d;
+pub mod layer2d;

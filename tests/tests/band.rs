@@ -1,4 +1,5 @@
-//! The failure-mode classifier on synthetic histories (the tracker's rules, physics.md §10).
+//! The failure-mode classifier on synthetic histories (the tracker's rules,
+//! docs/model.md#outcomes).
 
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{BandTracker, Event, EventKind, Outcome, Scene};
@@ -384,12 +385,13 @@ fn the_arrest_and_the_deciding_crack_are_kept_after_a_mode_switch() {
     });
 }
 
-/// Dilatational wave speed of the C-300 constants (physics.md §8).
+/// Dilatational wave speed of the C-300 constants (docs/model.md#wave-speeds).
 const C_D: f64 = 5864.0;
-/// Shear wave speed (physics.md §8): no crack runs faster (the Rayleigh speed is below it).
+/// Shear wave speed (docs/model.md#wave-speeds): no crack runs faster (the Rayleigh speed is
+/// below it).
 const C_S: f64 = 3134.0;
-/// The impact face is held at V until this time and then clamped (physics.md §3, the paper's
-/// loading), which sends a tensile wave into the plate.
+/// The impact face is held at V until this time and then clamped (docs/model.md#loadings, the
+/// paper's loading), which sends a tensile wave into the plate.
 const CLAMP_AT: f64 = 47e-6;
 /// Allowance for the clamp's velocity ramp (0.5 µs) and the discrete wave front arriving
 /// spread out.
@@ -436,7 +438,8 @@ fn recorded_25_m_s_runs_mode_switch_on_the_crack_the_clamp_wave_starts() {
 
 /// A recorded 37 m/s run at 0.0875 mm with σ_cr = 7 GPa: a crack forms at the paused tip at
 /// 60.8 µs, and the band then runs on from 65 µs, 9 mm past it by 71 µs. The band did not stay
-/// arrested, so by physics.md §10 this is not a mode switch (the first-cell rule said it was).
+/// arrested, so by docs/model.md#outcomes this is not a mode switch (the first-cell rule said
+/// it was).
 #[test]
 fn a_recorded_band_that_runs_past_its_tip_crack_is_not_a_mode_switch() {
     let tr = replay("zrr-37ms-00875mm-scr7");

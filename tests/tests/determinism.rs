@@ -338,6 +338,23 @@ fn bare_metal_under_qemu_matches() {
         native,
         "Cortex-M4F multi-rate digest differs from native"
     );
+    // the third case: the regularised band, against the same case natively
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("digest-nonlocal "))
+        .expect("digest-nonlocal line");
+    let mut it = line.split_whitespace().skip(1);
+    let n: u64 = it.next().unwrap().parse().unwrap();
+    let d = u64::from_str_radix(it.next().unwrap(), 16).unwrap();
+    let native = digest_after(tiny_regularised(), 20, 0);
+    let mut local = tiny_regularised();
+    local.material.band_length = 0.0;
+    assert_ne!(native, digest_after(local, 20, 0), "the averages act");
+    assert_eq!(
+        (n, d),
+        native,
+        "Cortex-M4F regularised-band digest differs from native"
+    );
 }
 
 /// The projectile's contact (a serial solve in the constraint stage) gives the same bits for

@@ -1,5 +1,5 @@
 #![allow(clippy::needless_range_loop)]
-//! Elastodynamics against exact solutions (physics.md §8, §10).
+//! Elastodynamics against exact solutions (docs/model.md#checks-against-exact-solutions).
 //!
 //! * Plane wave (uniaxial strain): behind the front `σ_xx = −ρ c_d V`, `σ_yy = ν/(1−ν) σ_xx`,
 //!   the front (half amplitude) moving at `c_d`. 2 % tolerances as the issue states; the

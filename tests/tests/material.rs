@@ -353,7 +353,8 @@ fn thermal_softening_peak() {
 #[test]
 fn critical_strain_formula() {
     let m = Material::c300();
-    // ε_cr = ε₁ + (ε₂ − ε₁) ε̇_r/(ε̇_r + ε̇): limits and the values of physics.md §1.2.
+    // ε_cr = ε₁ + (ε₂ − ε₁) ε̇_r/(ε̇_r + ε̇): limits and the values of
+    // docs/model.md#derived-numbers.
     assert!((m.critical_strain(0.0) - m.eps2).abs() < 1e-15);
     assert!((m.critical_strain(1e30) - m.eps1).abs() < 1e-12);
     for (rate, want) in [

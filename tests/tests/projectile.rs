@@ -1,6 +1,6 @@
 //! The projectile (an elastic rod in unilateral contact with the impact face) against 1D
 //! impact theory, on the uniaxial-strain strip (the plane-wave preset with its piston replaced
-//! by the rod's contact; physics.md §6.1, §8.2).
+//! by the rod's contact; docs/model.md#impact-estimates).
 //!
 //! With `Z_t = ρ c_d` the strip's impedance per unit face area and `Z_p = ρ c₀ A_rod / A_face`
 //! the rod's (spread over the face patch `A_face = ℓ t`):
@@ -180,7 +180,8 @@ fn rod_of_lower_impedance_pushes_at_the_impedance_ratio_and_separates_at_two_tra
 #[test]
 fn rod_of_higher_impedance_stays_in_contact_and_unloads_in_steps() {
     let l = 0.025;
-    let ratio = 6.5; // the ZRR-like 50 mm rod on a 50 mm × 6 mm face (physics.md §6.1)
+    // the ZRR-like 50 mm rod on a 50 mm × 6 mm face (docs/model.md#impact-estimates)
+    let ratio = 6.5;
     let spec = strip(2, 0.5e-3, l, ratio, 30e-6);
     let (zp, zt, c0) = impedances(&spec, ratio);
     let r = (zp - zt) / (zp + zt);

@@ -111,6 +111,63 @@ fn wasm_under_node_gives_the_native_multi_rate_bits() {
     );
 }
 
+/// The regularised band gives the native bits in wasm32 too: the graded zrr plate of
+/// `tests/regularised.rs` (2 mm, band path 0.5 mm, ℓ = 2 mm) through its band onset, against
+/// the same case run natively through the wasm crate and through the core (and unlike the
+/// local model's bits).
+#[test]
+fn wasm_under_node_gives_the_native_regularised_bits() {
+    build();
+    let pkg = ws().join("target/wasm-pkg/node/shearband_wasm.js");
+    let js = format!(
+        "const m = require({:?}); process.stdout.write(m.digestAfterRegularised('zrr', 37, 2, 400, 4, 2));",
+        pkg.display().to_string()
+    );
+    let o = Command::new("node")
+        .args(["-e", &js])
+        .output()
+        .expect("node");
+    assert!(
+        o.status.success(),
+        "node: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let node = String::from_utf8(o.stdout).unwrap();
+    let native = {
+        let _g = arena_lock();
+        shearband_wasm::digestAfterRegularised("zrr", 37.0, 2.0, 400, 4, 2.0).unwrap()
+    };
+    let local = {
+        let _g = arena_lock();
+        shearband_wasm::digestAfterRegularised("zrr", 37.0, 2.0, 400, 4, 0.0).unwrap()
+    };
+    assert_ne!(native, local, "ℓ = 2 mm changes the bits");
+    let core = {
+        use shearband_core::presets::{preset, PresetOptions};
+        let o = PresetOptions {
+            spacing: Some(2e-3),
+            velocity: Some(37.0),
+            refine: Some(4),
+            ..Default::default()
+        };
+        let mut spec = preset("zrr", o).unwrap();
+        spec.material.band_length = 2e-3;
+        let scene = shearband_core::Scene::new_checked(spec).unwrap();
+        let mut b = shearband_host::Buffers::for_scene(&scene);
+        let mut sim = shearband_core::Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        for _ in 0..400 {
+            sim.step().unwrap();
+        }
+        let (n, d) = sim.digest();
+        format!("{n} {d:016x}")
+    };
+    assert_eq!(native, core, "the wasm crate natively vs the core");
+    assert_eq!(
+        node, native,
+        "wasm32 under node vs native, regularised band"
+    );
+}
+
 /// One case of the page's pair: a notched preset at the page's resolution (`spacing` mm, band
 /// path refined `refine` times), a velocity and a loading.
 #[derive(Clone, Copy)]

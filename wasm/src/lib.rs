@@ -374,6 +374,33 @@ pub fn digestAfterStepping(
     Ok(s.digest())
 }
 
+/// [`digestAfterStepping`] (single-rate) under the regularised band of length
+/// `bandLengthMm` (`Material::band_length`): the cross-target check of its averages.
+#[wasm_bindgen]
+pub fn digestAfterRegularised(
+    name: &str,
+    velocity: f64,
+    spacingMm: f64,
+    steps: u32,
+    refine: u32,
+    bandLengthMm: f64,
+) -> Result<String, String> {
+    let o = PresetOptions {
+        velocity: Some(velocity),
+        spacing: Some(spacingMm * 1e-3),
+        refine: (refine > 1).then_some(refine),
+        ..Default::default()
+    };
+    let mut spec = preset(name, o).ok_or_else(|| format!("unknown preset `{name}`"))?;
+    spec.material.band_length = bandLengthMm * 1e-3;
+    let mut s = Simulation::from_spec(name, velocity, spec)?;
+    let sim = s.sim.as_mut().ok_or("freed")?;
+    for _ in 0..steps {
+        sim.step().map_err(|e| e.to_string())?;
+    }
+    Ok(s.digest())
+}
+
 /// [`digestAfter`] with a cleavage stress override (Pa; 0 keeps the preset's) and the
 /// dimension (2 or 3), for the canonical determinism cases.
 #[wasm_bindgen]

@@ -315,7 +315,9 @@ impl Scene {
     pub fn for_cells_within(&self, x: &[f64; 3], r: f64, mut f: impl FnMut(u32, [f64; 3])) {
         let dim = self.dim();
         for (bi, b) in self.blocks.iter().enumerate() {
-            let Some((lo, hi)) = self.cell_range(b, x, |_| r) else {
+            // (the box a rounding wider, so that the distance test alone decides: a cell at
+            // `r` on the lattice's own spacing is in or out by its computed distance)
+            let Some((lo, hi)) = self.cell_range(b, x, |_| r * (1.0 + 1e-9)) else {
                 continue;
             };
             for k in lo[2]..=hi[2] {

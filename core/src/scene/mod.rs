@@ -465,7 +465,7 @@ impl Scene {
             .unwrap_or(1)
     }
 
-    /// The time step: `dt_safety · h_min / c_d` (physics.md §8.4, §10), times
+    /// The time step: `dt_safety · h_min / c_d` (docs/model.md#time-integration), times
     /// `√(1 + b₁²) − b₁` with a bulk viscosity (the stable step of a damped oscillator).
     pub fn dt(&self) -> f64 {
         let dt = self.spec.dt_safety * self.h_min() / self.spec.material.dilatational_speed();

@@ -79,7 +79,7 @@ impl Face {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shape {
     /// Linear ramp from 0 over `ramp` seconds, then constant (paper's "kalthoff loading",
-    /// physics.md §3: 0.5 µs ramp).
+    /// docs/model.md#loadings: 0.5 µs ramp).
     RampHold {
         /// Rise time (s); 0 for a step.
         ramp: f64,
@@ -101,7 +101,7 @@ pub enum Shape {
 pub enum After {
     /// The constraint is removed: the face becomes traction-free (projectile separation).
     Release,
-    /// The face is held at zero velocity (Li's code as written, physics.md §3).
+    /// The face is held at zero velocity (Li's code as written, docs/model.md#loadings).
     Clamp,
 }
 
@@ -217,7 +217,7 @@ pub enum TimeStepping {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KernelParams {
     /// Dilation `a / spacing`; the support radius is `2a`. Default 1.1 (support 2.2 × spacing;
-    /// Li's inputs used 1.0-1.12, physics.md §4).
+    /// Li's inputs used 1.0-1.12, docs/model.md#discretisation-constants).
     pub dilation: f64,
     /// Reproducing basis. Default linear.
     pub basis: Basis,
@@ -242,7 +242,7 @@ impl Default for KernelParams {
 /// cells of the previous level are replaced by cells `factor` times smaller in-plane and
 /// `factor_z` times smaller through the thickness (3D). The rectangle is snapped outward to
 /// the previous level's cell boundaries and must lie inside that level's block, so levels nest:
-/// a graded layout is several levels of factor 2 (physics.md §8.3: "refined along the band
+/// a graded layout is several levels of factor 2 (docs/model.md#particles-cells-and-notches: "refined along the band
 /// path"; a single large jump makes a stress raiser where the interface meets the notch,
 /// docs/validation.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -338,7 +338,7 @@ pub struct SceneSpec {
     pub material: Material,
     /// Simulated end time (s).
     pub end_time: f64,
-    /// Time step as a fraction of `spacing / c_d` (physics.md §10 default 0.5).
+    /// Time step as a fraction of `spacing / c_d` (docs/model.md#time-integration default 0.5).
     pub dt_safety: f64,
     /// Linear bulk viscosity coefficient `b₁` (default 0: off, the paper's model has none).
     /// Under compression (`tr D < 0`) the forces see the extra Kirchhoff stress

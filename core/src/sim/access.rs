@@ -194,9 +194,21 @@ impl Sim<'_> {
     pub fn temperature(&self) -> &[f64] {
         self.temp
     }
+    /// Temperature per point (K), to set an initial field (an imperfection) before the first
+    /// step. The flow-stress caches are cleared, since they hold `g` at the old temperatures.
+    pub fn temperature_mut(&mut self) -> &mut [f64] {
+        self.gflow.fill(f64::NAN);
+        self.temp
+    }
     /// Effective plastic strain rate per point (1/s).
     pub fn strain_rate(&self) -> &[f64] {
         self.rate
+    }
+    /// Inelastic work per point so far (J per unit thickness in 2D): the plastic work of the
+    /// solid, the viscous work of the band fluid and the bulk viscosity's, as the heat they
+    /// made over `χ` (the energy balance's dissipated part).
+    pub fn dissipation(&self) -> &[f64] {
+        self.dissip
     }
     /// Phase per point (see [`Phase`](crate::material::Phase)).
     pub fn phases(&self) -> &[u32] {

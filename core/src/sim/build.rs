@@ -162,7 +162,7 @@ impl<'a> Sim<'a> {
             h_last: cf.take(if plan.multi_rate { dim * dim * q } else { 0 }),
             q_ratio: cu.take(if plan.multi_rate { q } else { 0 }),
             nl_centre: cf.take(3 * nlc),
-            nl_sum: cf.take(4 * nlc),
+            nl_sum: cf.take(super::nonlocal::NL_SUMS * nlc),
             nl_avg: cf.take(3 * nlc),
             q_ncell: cu.take(if nlc > 0 { q } else { 0 }),
             nl_q0: cu.take(if nlc > 0 { nlc + 1 } else { 0 }),

@@ -223,8 +223,9 @@ pub struct Sim<'a> {
     // see `nonlocal.rs`)
     /// Each averaging cell's centre (3 each).
     pub(crate) nl_centre: &'a mut [f64],
-    /// Each cell's sums over its intact points, from the start of the step: `Σ w`,
-    /// `Σ w (T − T₀)`, `Σ w ε̄`, `Σ w ε̄̇` (4 each). Derived each step, not state.
+    /// Each cell's sums from the start of the step (`nonlocal::NL_SUMS` each: the volume and
+    /// clipped temperature rise of its points not eroded, the volume, `ε̄` and `ε̄̇` of its
+    /// intact ones). Derived each step, not state.
     pub(crate) nl_sum: &'a mut [f64],
     /// Each cell's averages `T̃`, `ε̃`, `ε̃̇` (3 each). Derived each step, not state.
     pub(crate) nl_avg: &'a mut [f64],

@@ -1,21 +1,28 @@
 //! The regularised band's nonlocal averages ([`Material::band_length`] `ℓ > 0`).
 //!
-//! The softening variables a solid point reads are averaged over the intact material within
-//! `ℓ` (see [`material::update_nonlocal`] for how the update uses them):
+//! The softening variables a solid point reads are averaged over the material within `ℓ`
+//! (see [`material::update_nonlocal`] for how the update uses them):
 //!
 //! ```text
 //! x̃_i = Σ_j K(r_ij) S_j / Σ_j K(r_ij) W_j,   K(r) = (1 − r²/ℓ²)²  (r < ℓ),
-//! W_j = Σ_{q ∈ j, intact} w_q,   S_j = Σ_{q ∈ j, intact} w_q x_q,
 //! ```
 //!
 //! over the background cells `j` whose centres lie within `ℓ` of cell `i`'s and are visible
 //! from it (the segment between the centres crosses no cut: the notch's two faces do not
 //! average across it), `i` included. Every Gauss point of cell `i` reads cell `i`'s
 //! averages: the averaged field is resolved at the cell size, which is why a run needs
-//! `ℓ ≥ 4 h` on the band path. Only intact points enter: a cleaved (eroded) point is no
-//! material, and a band-fluid point carries no solid softening (its temperature and strain
-//! grow without bound once fluid, and would otherwise turn its neighbours fluid one `ℓ` at a
-//! time); so `W_j` is the intact volume and the weights are normalised over it.
+//! `ℓ ≥ 4 h` on the band path. What enters:
+//!
+//! * the temperature over the material present (intact and band fluid; an eroded point is
+//!   no material), as its rise clipped at full softening,
+//!   `S_j = Σ_{q ∈ j} w_q min(T_q − T₀, ΔT_sat)`, `W_j = Σ_{q ∈ j} w_q`
+//!   ([`Material::softening_limit`], 405 K): the heat of a band's fluid core softens the solid
+//!   beside it, as conduction would, but a core hotter than full softening softens it no
+//!   more (the core heats without bound, and would otherwise melt its neighbours one `ℓ` at a
+//!   time);
+//! * `ε̄` and `ε̄̇` over the intact points only: the fluid's strain and rate grow without bound
+//!   once it is fluid, and would turn every solid point within `ℓ` of a core fluid by
+//!   themselves, stressed or not.
 //!
 //! The averages are taken from the state at the start of the step (the end of the last), so
 //! they are derived each step from the checkpointed point state and need no checkpoint of
@@ -26,11 +33,16 @@
 //! thread count or target.
 //!
 //! [`Material::band_length`]: crate::Material::band_length
+//! [`Material::softening_limit`]: crate::Material::softening_limit
 //! [`material::update_nonlocal`]: crate::material::update_nonlocal
 
 use super::Sim;
 use crate::exec::{Executor, MAX_CHUNKS};
 use crate::material::{Nonlocal, Phase};
+
+/// Sums per cell: the material volume `Σ w` and `Σ w min(T − T₀, ΔT_sat)` over the points
+/// not eroded; the solid volume `Σ w`, `Σ w ε̄` and `Σ w ε̄̇` over the intact points.
+pub(crate) const NL_SUMS: usize = 5;
 
 /// Cells per chunk of the two averaging passes (grown for scenes of more than
 /// `MAX_CHUNKS` chunks).
@@ -85,6 +97,37 @@ fn chunks<'s>(
 }
 
 impl Sim<'_> {
+    /// The regularised band's averages `T̃, ε̃, ε̃̇` that Gauss point `q` read in the last step
+    /// (from the state at its start), or after [`Sim::refresh_nonlocal`] of the current
+    /// state; `None` without the regularised band.
+    pub fn nonlocal_average(&self, q: usize) -> Option<Nonlocal> {
+        self.nonlocal_on().then(|| {
+            NlView {
+                q_ncell: self.q_ncell,
+                avg: self.nl_avg,
+            }
+            .at(q)
+        })
+    }
+
+    /// The averages of the current state (what the next step will read): for inspection;
+    /// the step computes them itself.
+    pub fn refresh_nonlocal(&mut self) {
+        self.nonlocal_stage(&crate::exec::Serial);
+    }
+
+    /// The cells the averages of Gauss point `q`'s cell run over, as the first Gauss point of
+    /// each (empty without the regularised band).
+    pub fn nonlocal_cells(&self, q: usize) -> impl Iterator<Item = u32> + '_ {
+        let (a, b) = if self.nonlocal_on() {
+            let c = self.q_ncell[q] as usize;
+            (self.nl_off[c] as usize, self.nl_off[c + 1] as usize)
+        } else {
+            (0, 0)
+        };
+        self.nl_idx[a..b].iter().map(|&j| self.nl_q0[j as usize])
+    }
+
     /// Whether the regularised band is on (its lists are built).
     pub(crate) fn nonlocal_on(&self) -> bool {
         !self.nl_q0.is_empty()
@@ -160,22 +203,28 @@ impl Sim<'_> {
                 &*self.phase,
                 &*self.wq,
             );
-            let mut cs = chunks(&mut *self.nl_sum, 4, nc, size);
+            let sat = self.mat.softening_limit();
+            let mut cs = chunks(&mut *self.nl_sum, NL_SUMS, nc, size);
             let f: &(dyn Fn(&mut Chunk<'_>) + Sync) = &|ch| {
-                for (k, out) in ch.out.chunks_exact_mut(4).enumerate() {
+                for (k, out) in ch.out.chunks_exact_mut(NL_SUMS).enumerate() {
                     let i = ch.first + k;
-                    let (mut w, mut st, mut se, mut sr) = (0.0, 0.0, 0.0, 0.0);
+                    let (mut wm, mut st, mut w, mut se, mut sr) = (0.0, 0.0, 0.0, 0.0, 0.0);
                     for q in q0[i] as usize..q0[i + 1] as usize {
-                        if phase[q] != Phase::Intact as u32 {
+                        let p = phase[q];
+                        if p == Phase::Cleaved as u32 {
                             continue;
                         }
                         let wv = wq[q];
+                        wm += wv;
+                        st += wv * (temp[q] - t0).min(sat);
+                        if p != Phase::Intact as u32 {
+                            continue;
+                        }
                         w += wv;
-                        st += wv * (temp[q] - t0);
                         se += wv * ebar[q];
                         sr += wv * rate[q];
                     }
-                    out.copy_from_slice(&[w, st, se, sr]);
+                    out.copy_from_slice(&[wm, st, w, se, sr]);
                 }
             };
             exec.for_each(&mut cs, f);
@@ -192,12 +241,12 @@ impl Sim<'_> {
             for (k, out) in ch.out.chunks_exact_mut(3).enumerate() {
                 let i = ch.first + k;
                 // (a cell without intact points reads nothing: the values of material at rest)
-                if sum[4 * i] == 0.0 {
+                if sum[NL_SUMS * i + 2] == 0.0 {
                     out.copy_from_slice(&[t0, 0.0, 0.0]);
                     continue;
                 }
                 let (x, y, z) = (centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
-                let (mut w, mut st, mut se, mut sr) = (0.0, 0.0, 0.0, 0.0);
+                let (mut wm, mut st, mut w, mut se, mut sr) = (0.0, 0.0, 0.0, 0.0, 0.0);
                 for &j in &idx[off[i] as usize..off[i + 1] as usize] {
                     let j = j as usize;
                     let (dx, dy, dz) = (
@@ -207,13 +256,15 @@ impl Sim<'_> {
                     );
                     let u = 1.0 - (dx * dx + dy * dy + dz * dz) * inv_l2;
                     let kk = u * u;
-                    let s = &sum[4 * j..4 * j + 4];
-                    w += kk * s[0];
+                    let s = &sum[NL_SUMS * j..NL_SUMS * (j + 1)];
+                    wm += kk * s[0];
                     st += kk * s[1];
-                    se += kk * s[2];
-                    sr += kk * s[3];
+                    w += kk * s[2];
+                    se += kk * s[3];
+                    sr += kk * s[4];
                 }
-                out.copy_from_slice(&[t0 + st / w, se / w, sr / w]);
+                // (`w ≥` this cell's own intact volume `> 0`, and `wm ≥ w`)
+                out.copy_from_slice(&[t0 + st / wm, se / w, sr / w]);
             }
         };
         exec.for_each(&mut cs, f);

@@ -60,7 +60,7 @@ pub struct CaseArgs {
     #[arg(long)]
     height: Option<String>,
     /// Plate width across the impacted edge of the zrr presets (the ligament is width − 50
-    /// mm), e.g. 150mm (default 100 mm, an estimate; physics.md §5.2).
+    /// mm), e.g. 150mm (default 100 mm, an estimate; docs/model.md#the-zrr-plate).
     #[arg(long)]
     width: Option<String>,
     /// The loading of the notched presets' impact face: `clamp` (V to 47 µs, then held at
@@ -75,7 +75,7 @@ pub struct CaseArgs {
     /// Diameter of the projectile, e.g. 50mm (default 50 mm, an estimate).
     #[arg(long)]
     projectile_diameter: Option<String>,
-    /// Prescribe V/2 on the impact face (the elastic equal-impedance estimate, physics.md §6)
+    /// Prescribe V/2 on the impact face (the elastic equal-impedance estimate, docs/model.md#loadings)
     /// instead of V.
     #[arg(long)]
     half_velocity: bool,
@@ -84,7 +84,7 @@ pub struct CaseArgs {
     #[arg(long, conflicts_with = "release")]
     clamp: bool,
     /// Release the impact face (traction-free) after the contact time instead of clamping it:
-    /// the projectile separating, physics.md §10.
+    /// the projectile separating, docs/model.md#loadings.
     #[arg(long)]
     release: bool,
     /// How the velocity constraints correct the velocities: `projection` (the default, a

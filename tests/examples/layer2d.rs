@@ -1,0 +1,47 @@
+//! The 2D shear layer's convergence table (issue 39): band width, collapse time and work per
+//! unit band area against the spacing, for the regularised band at `ℓ` and the local model.
+//!
+//! `cargo run --release -p shearband-tests --example layer2d [RATE [ELL_MM [M [BUMP_K]]]]`
+//! (defaults 1e5 /s, 1 mm, 1, 20 K).
+
+use shearband_tests::layer2d::{run, Setup};
+
+fn main() {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    let rate: f64 = a.first().map_or(1e5, |s| s.parse().expect("RATE"));
+    let ell: f64 = a.get(1).map_or(1.0, |s| s.parse().expect("ELL_MM")) * 1e-3;
+    let m: f64 = a.get(2).map_or(1.0, |s| s.parse().expect("M"));
+    let bump: f64 = a.get(3).map_or(20.0, |s| s.parse().expect("BUMP_K"));
+    println!(
+        "2D shear layer, nominal rate {rate:e} /s, l = {} mm, m = {m}, bump {bump} K",
+        ell * 1e3
+    );
+    println!();
+    println!("| model | h (mm) | l/h | Gauss points | steps | peak (MPa) | t_c (us) | FWHM rate (mm) | FWHM dT (mm) | work (kJ/m^2) | first fluid (us) | wall (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (label, l) in [("regularised", ell), ("local", 0.0)] {
+        for k in [2.0, 4.0, 8.0] {
+            let h = ell / k;
+            let mut s = Setup::new(rate, h, l);
+            s.mat.nonlocal_m = m;
+            s.bump = bump;
+            let t = std::time::Instant::now();
+            let r = run(s);
+            let us = |v: Option<f64>| v.map_or("-".to_string(), |t| format!("{:.3}", t * 1e6));
+            println!(
+                "| {label} | {:.4} | {} | {} | {} | {:.0} | {} | {:.3} | {:.3} | {:.2} | {} | {:.1} |",
+                h * 1e3,
+                if l > 0.0 { format!("{k}") } else { "-".into() },
+                r.qpoints,
+                r.steps,
+                r.peak / 1e6,
+                us(r.collapse),
+                r.width_rate * 1e3,
+                r.width_temp * 1e3,
+                r.work / 1e3,
+                us(r.first_fluid),
+                t.elapsed().as_secs_f64()
+            );
+        }
+    }
+}

@@ -1,0 +1,275 @@
+//! The regularised band (`Material::band_length` ℓ > 0): its averages are the weighted means
+//! its definition states (recomputed here from the state and the scene's geometry), the notch
+//! hides its faces from each other, and the new model keeps every digest property the local
+//! one has: the same bits for any thread count or executor and across a checkpoint; the
+//! cross-target checks are in `wasm.rs` (wasm32) and `determinism.rs` (bare metal).
+
+use shearband_core::checkpoint::{Reader, Writer};
+use shearband_core::presets::{preset, PresetOptions};
+use shearband_core::{Executor, Material, Scene, SceneSpec, Sim};
+use shearband_host::{pool, Buffers, Rayon, Team};
+
+/// The graded zrr plate of the multi-rate tests (2 mm, band path at 0.5 mm) at 37 m/s with
+/// ℓ = 2 mm, four cells of the band path: 400 steps reach the band onset at the notch.
+fn regularised_zrr() -> SceneSpec {
+    let o = PresetOptions {
+        spacing: Some(2e-3),
+        velocity: Some(37.0),
+        refine: Some(4),
+        ..Default::default()
+    };
+    let mut spec = preset("zrr", o).unwrap();
+    spec.material.band_length = 2e-3;
+    spec
+}
+
+const STEPS: u64 = 400;
+
+fn run<E: Executor>(spec: SceneSpec, steps: u64, ex: Option<&E>) -> (u64, u64) {
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    for _ in 0..steps {
+        match ex {
+            None => sim.step().unwrap(),
+            Some(ex) => sim.step_with(ex).unwrap(),
+        }
+    }
+    sim.digest()
+}
+
+/// Whether the segment p-q crosses the segment a-b (strictly on a-b's line, inclusive at
+/// its ends): the notch's centre line hides what lies across it.
+fn crosses(p: [f64; 2], q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> bool {
+    let o = |u: [f64; 2], v: [f64; 2], w: [f64; 2]| {
+        (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+    };
+    let (d1, d2) = (o(a, b, p), o(a, b, q));
+    let (d3, d4) = (o(p, q, a), o(p, q, b));
+    d1 * d2 < 0.0 && d3 * d4 <= 0.0
+}
+
+/// After the band onset, every point's averages are `T₀ + Σ K S_T / Σ K W` over the material
+/// not eroded (the rise clipped at full softening, `κ ln((1 + δ)/δ)`) and `Σ K S_ε / Σ K W_s`
+/// over the intact material for ε̄ and ε̄̇, over the cells with a Gauss point whose centres lie
+/// within ℓ and are visible, `K = (1 − r²/ℓ²)²`: recomputed here from the point state, the
+/// cells' centres in the scene and the notch's centre line. The sums run in another order here, so they agree to
+/// rounding: 1e-12 relative (about 5000 ulps of a sum of a few hundred terms).
+#[test]
+fn averages_are_the_weighted_means_of_the_visible_intact_material() {
+    let spec = regularised_zrr();
+    let slots = spec.slots.clone();
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    // past the first band fluid (whose temperature enters the averages, its strain not)
+    let fluid = |sim: &Sim<'_>| sim.phases().iter().filter(|&&p| p == 1).count();
+    while sim.steps() < STEPS || (fluid(&sim) == 0 && sim.steps() < 4000) {
+        sim.step().unwrap();
+    }
+    assert!(fluid(&sim) > 0, "no band fluid by step {}", sim.steps());
+    sim.refresh_nonlocal();
+    let m = *sim.material();
+    let ell = m.band_length;
+    let nq = sim.qpoints();
+    let cells = sim.qp_cells().to_vec();
+    // each cell's first point and its sums: the volume and the temperature rise (clipped at
+    // full softening) of its points not eroded, the volume, ε̄ and ε̄̇ of its intact points
+    let sat = m.softening_temp * ((1.0 + m.softening) / m.softening).ln();
+    let mut first: Vec<usize> = Vec::new();
+    let mut sums: Vec<[f64; 5]> = Vec::new();
+    let mut cell_of = vec![0usize; nq];
+    for q in 0..nq {
+        if q == 0 || cells[q] != cells[q - 1] {
+            first.push(q);
+            sums.push([0.0; 5]);
+        }
+        let c = first.len() - 1;
+        cell_of[q] = c;
+        let (p, w) = (sim.phases()[q], sim.qp_weights()[q]);
+        let s = &mut sums[c];
+        if p != 2 {
+            s[0] += w;
+            s[1] += w * (sim.temperature()[q] - m.t0).min(sat);
+        }
+        if p == 0 {
+            s[2] += w;
+            s[3] += w * sim.eff_strain()[q];
+            s[4] += w * sim.strain_rate()[q];
+        }
+    }
+    let centre: Vec<[f64; 3]> = first
+        .iter()
+        .map(|&q| sim.scene().cell_centre(cells[q]))
+        .collect();
+    let hot: Vec<usize> = (0..nq)
+        .filter(|&q| sim.temperature()[q] > m.t0 + 5.0)
+        .collect();
+    assert!(
+        hot.len() > 20,
+        "the case has no band yet: {} hot points",
+        hot.len()
+    );
+    let mut checked = 0;
+    let mut across = 0;
+    for q in (0..nq).step_by(29).chain(hot.iter().copied()) {
+        let i = cell_of[q];
+        if sums[i][2] == 0.0 {
+            continue;
+        }
+        let ci = centre[i];
+        let mut acc = [0.0f64; 5];
+        // the largest cell mean of each variable over the list: a pair exactly ℓ apart on
+        // the lattice has K of rounding size (1e-30), computed differently here and there
+        let mut scale = [0.0f64; 5];
+        let mut seen: Vec<u32> = Vec::new();
+        for (j, cj) in centre.iter().enumerate() {
+            let r2 = (cj[0] - ci[0]).powi(2) + (cj[1] - ci[1]).powi(2) + (cj[2] - ci[2]).powi(2);
+            if r2 >= ell * ell {
+                continue;
+            }
+            let hidden = slots
+                .iter()
+                .any(|s| crosses([ci[0], ci[1]], [cj[0], cj[1]], s.a, s.b));
+            if hidden {
+                across += 1;
+                continue;
+            }
+            seen.push(first[j] as u32);
+            let k = (1.0 - r2 / (ell * ell)).powi(2);
+            for (a, s) in acc.iter_mut().zip(sums[j]) {
+                *a += k * s;
+            }
+            for (v, wv) in [(1, 0), (3, 2), (4, 2)] {
+                if sums[j][wv] > 0.0 {
+                    scale[v] = scale[v].max((sums[j][v] / sums[j][wv]).abs());
+                }
+            }
+        }
+        let mut listed: Vec<u32> = sim.nonlocal_cells(q).collect();
+        listed.sort_unstable();
+        assert_eq!(listed, seen, "point {q}: the cells its average runs over");
+        let got = sim.nonlocal_average(q).unwrap();
+        let want = [m.t0 + acc[1] / acc[0], acc[3] / acc[2], acc[4] / acc[2]];
+        for ((g, w), v) in [got.temp, got.ebar, got.rate]
+            .into_iter()
+            .zip(want)
+            .zip([1, 3, 4])
+        {
+            assert!(
+                (g - w).abs() <= 1e-12 * w.abs().max(scale[v]),
+                "point {q}: average {g} against {w}"
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 500, "{checked} points checked");
+    eprintln!(
+        "step {}: {checked} points checked, {} band-fluid points, {across} pairs hidden",
+        sim.steps(),
+        fluid(&sim)
+    );
+    assert!(
+        across > 0,
+        "no pair was hidden by the notch: the case does not test it"
+    );
+}
+
+/// Thread counts, a work-stealing pool and the serial executor give the same bits, and the
+/// regularised run's bits are not the local model's (the averages act).
+#[test]
+fn regularised_runs_are_thread_count_independent() {
+    let spec = regularised_zrr();
+    let d0 = run(spec.clone(), STEPS, None::<&Team>);
+    for t in [1, 2, 3] {
+        assert_eq!(
+            run(spec.clone(), STEPS, Some(&Team::new(t))),
+            d0,
+            "{t} threads"
+        );
+    }
+    let p = pool(2);
+    assert_eq!(
+        run(spec.clone(), STEPS, Some(&Rayon { pool: &p })),
+        d0,
+        "rayon"
+    );
+    let mut local = spec;
+    local.material.band_length = 0.0;
+    assert_ne!(
+        run(local, STEPS, None::<&Team>),
+        d0,
+        "ℓ = 2 mm changes the run"
+    );
+}
+
+/// A state saved mid-run and restored into a new solver goes on to the same bits: the
+/// averages are derived from the saved point state at each step's start.
+#[test]
+fn a_regularised_run_restarts_to_the_same_bits() {
+    let spec = regularised_zrr();
+    let d_end = run(spec.clone(), STEPS, None::<&Team>);
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene.clone(), &mut b.f64s, &mut b.u32s).unwrap();
+    for _ in 0..STEPS / 2 {
+        sim.step().unwrap();
+    }
+    let mut bytes = Vec::new();
+    let mut sink = |x: &[u8]| bytes.extend_from_slice(x);
+    sim.save_state(&mut Writer::new(&mut sink));
+    drop(sim);
+    let mut b2 = Buffers::for_scene(&scene);
+    let mut again = Sim::new(scene, &mut b2.f64s, &mut b2.u32s).unwrap();
+    again.restore_state(&mut Reader::new(&bytes)).unwrap();
+    for _ in STEPS / 2..STEPS {
+        again.step().unwrap();
+    }
+    assert_eq!(again.digest(), d_end);
+}
+
+/// The model's inputs are checked at the boundary: ℓ out of range, ℓ with the crack-band
+/// width, `m` out of range, and a split run of a regularised scene.
+#[test]
+fn bad_regularisation_inputs_are_refused() {
+    let ok = Material::c300();
+    for (l, w, m, field) in [
+        (5e-6, 0.0, 1.0, "band_length"),
+        (2e-2, 0.0, 1.0, "band_length"),
+        (1e-3, 1e-4, 1.0, "band_length"),
+        (f64::NAN, 0.0, 1.0, "band_length"),
+        (1e-3, 0.0, 0.5, "nonlocal_m"),
+        (1e-3, 0.0, f64::NAN, "nonlocal_m"),
+    ] {
+        let mut bad = ok;
+        bad.band_length = l;
+        bad.band_width = w;
+        bad.nonlocal_m = m;
+        assert_eq!(bad.validate(), Err(field), "ℓ {l}, w {w}, m {m}");
+    }
+    let scene = Scene::new_checked(regularised_zrr()).unwrap();
+    let mut scratch = vec![0u32; 2 * scene.sites() as usize];
+    let part = shearband_core::Part { rank: 0, ranks: 2 };
+    assert_eq!(
+        shearband_core::Plan::new_part(&scene, part, &mut scratch),
+        Err(shearband_core::BuildError::NonlocalSplit)
+    );
+}
+
+/// The 2D shear layer (`shearband_tests::layer2d`: a strip in simple shear at 1e5 /s with a
+/// 20 K temperature bump at mid-height): with ℓ = 1 mm the stress collapses at the same time
+/// at h = ℓ/4 and ℓ/8 (3 %: the measured difference is 0.3 %, the output resolution of `t_c`
+/// is one step, 0.5 % of it at ℓ/4), while the local model's collapse moves earlier with
+/// every halving of the spacing (the band is one cell wide: 2.49 → 2.11 µs measured, so more
+/// than 10 % apart).
+#[test]
+fn a_regularised_shear_layer_collapses_at_a_time_the_spacing_does_not_set() {
+    use shearband_tests::layer2d::{run, Setup};
+    let ell = 1e-3;
+    let t = |h: f64, l: f64| run(Setup::new(1e5, h, l)).collapse.expect("collapse");
+    let (a, b) = (t(ell / 4.0, ell), t(ell / 8.0, ell));
+    let (la, lb) = (t(ell / 4.0, 0.0), t(ell / 8.0, 0.0));
+    eprintln!("t_c regularised {a:e} {b:e}, local {la:e} {lb:e}");
+    assert!((a - b).abs() < 0.03 * b, "regularised: {a:e} vs {b:e}");
+    assert!((la - lb).abs() > 0.10 * lb, "local: {la:e} vs {lb:e}");
+}
