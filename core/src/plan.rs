@@ -77,12 +77,23 @@ pub fn nonlocal_counts(scene: &Scene) -> (u32, u64) {
         cells += 1;
         let c = scene.cell_centre(s);
         scene.for_cells_within(&c, ell, |t, ct| {
-            if scene.has_gauss(t) && !scene.blocked(&c, &ct) {
+            if scene.has_gauss(t) && !nonlocal_blocked(scene, s, &c, t, &ct) {
                 pairs += 1;
             }
         });
     }
     (cells, pairs)
+}
+
+/// Whether a cut hides cell `t` (centre `ct`) from cell `s` (centre `c`) in the averages:
+/// [`Scene::blocked`] of the segment taken from the lower site to the higher, so that the
+/// relation is symmetric to the bit (the lists are, which the set-up's skip relies on).
+pub fn nonlocal_blocked(scene: &Scene, s: u32, c: &[f64; 3], t: u32, ct: &[f64; 3]) -> bool {
+    if s <= t {
+        scene.blocked(c, ct)
+    } else {
+        scene.blocked(ct, c)
+    }
 }
 
 impl Plan {
@@ -266,8 +277,9 @@ impl Plan {
             + n // still
             + if self.multi_rate { q } else { 0 } // step ratios
             + if self.nl_cells > 0 {
-                // each point's cell, the cells' points and lists (offsets), the lists
-                q + 2 * (self.nl_cells as usize + 1) + self.nl_pairs as usize
+                // each point's cell, the cells' points and lists (offsets), the lists, each
+                // cell's mark
+                q + 2 * (self.nl_cells as usize + 1) + self.nl_pairs as usize + self.nl_cells as usize
             } else {
                 0
             }

@@ -203,6 +203,22 @@ fn regularised_runs_are_thread_count_independent() {
     );
 }
 
+/// Skipping the averages of cells whose neighbourhood has zero sums changes no bit.
+#[test]
+fn skipping_cold_neighbourhoods_keeps_the_bits() {
+    let run_with = |skip: bool| {
+        let scene = Scene::new_checked(regularised_zrr()).unwrap();
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        sim.set_nonlocal_skip(skip);
+        for _ in 0..STEPS {
+            sim.step().unwrap();
+        }
+        sim.digest()
+    };
+    assert_eq!(run_with(true), run_with(false));
+}
+
 /// A state saved mid-run and restored into a new solver goes on to the same bits: the
 /// averages are derived from the saved point state at each step's start.
 #[test]

@@ -168,6 +168,8 @@ impl<'a> Sim<'a> {
             nl_q0: cu.take(if nlc > 0 { nlc + 1 } else { 0 }),
             nl_off: cu.take(if nlc > 0 { nlc + 1 } else { 0 }),
             nl_idx: cu.take(plan.nl_pairs as usize),
+            nl_need: cu.take(nlc),
+            nl_skip: true,
             contact: Default::default(),
             plan,
             scene,

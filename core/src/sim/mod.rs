@@ -237,4 +237,10 @@ pub struct Sim<'a> {
     pub(crate) nl_off: &'a mut [u32],
     /// The cells each cell averages over, in increasing cell order (CSR).
     pub(crate) nl_idx: &'a mut [u32],
+    /// 1 for a cell whose averages this step are computed (a cell of nonzero sums is in its
+    /// list), else 0. Derived each step.
+    pub(crate) nl_need: &'a mut [u32],
+    /// Skip the averages of cells whose neighbourhood has zero sums (see
+    /// [`Sim::set_nonlocal_skip`]).
+    pub(crate) nl_skip: bool,
 }

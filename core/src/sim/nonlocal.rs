@@ -128,6 +128,12 @@ impl Sim<'_> {
         self.nl_idx[a..b].iter().map(|&j| self.nl_q0[j as usize])
     }
 
+    /// Switch the skip of the averages of cells whose neighbourhood has zero sums (on by
+    /// default; the same bits either way, only the work differs: for the determinism test).
+    pub fn set_nonlocal_skip(&mut self, on: bool) {
+        self.nl_skip = on;
+    }
+
     /// Whether the regularised band is on (its lists are built).
     pub(crate) fn nonlocal_on(&self) -> bool {
         !self.nl_q0.is_empty()
@@ -170,9 +176,13 @@ impl Sim<'_> {
             ];
             let start = off;
             let idx = &mut *self.nl_idx;
+            let si = self.qp_cell[self.nl_q0[i] as usize];
             scene.for_cells_within(&c, ell, |t, ct| {
                 let j = map[t as usize];
-                if j != u32::MAX && !scene.blocked(&c, &ct) && off < idx.len() {
+                if j != u32::MAX
+                    && !crate::plan::nonlocal_blocked(scene, si, &c, t, &ct)
+                    && off < idx.len()
+                {
                     idx[off] = j;
                     off += 1;
                 }
@@ -229,19 +239,34 @@ impl Sim<'_> {
             };
             exec.for_each(&mut cs, f);
         }
+        // Which cells need their averages computed: those with a cell of nonzero sums in their
+        // list. The lists are symmetric (`plan::nonlocal_blocked`), so marking the lists of
+        // the cells with nonzero sums marks exactly those; every other cell's averages are
+        // `(T₀, 0, 0)` to the bit (zero sums over a positive volume), and are written so.
+        self.nl_need.fill(if self.nl_skip { 0 } else { 1 });
+        for j in (0..nc).filter(|_| self.nl_skip) {
+            let s = &self.nl_sum[NL_SUMS * j..NL_SUMS * (j + 1)];
+            if s[1] != 0.0 || s[3] != 0.0 || s[4] != 0.0 {
+                for &i in &self.nl_idx[self.nl_off[j] as usize..self.nl_off[j + 1] as usize] {
+                    self.nl_need[i as usize] = 1;
+                }
+            }
+        }
         let inv_l2 = 1.0 / (self.mat.band_length * self.mat.band_length);
-        let (sum, centre, off, idx) = (
+        let (sum, centre, off, idx, need) = (
             &*self.nl_sum,
             &*self.nl_centre,
             &*self.nl_off,
             &*self.nl_idx,
+            &*self.nl_need,
         );
         let mut cs = chunks(&mut *self.nl_avg, 3, nc, size);
         let f: &(dyn Fn(&mut Chunk<'_>) + Sync) = &|ch| {
             for (k, out) in ch.out.chunks_exact_mut(3).enumerate() {
                 let i = ch.first + k;
-                // (a cell without intact points reads nothing: the values of material at rest)
-                if sum[NL_SUMS * i + 2] == 0.0 {
+                // (a cell without intact points reads nothing, and one whose neighbourhood has
+                // zero sums reads exactly the values of material at rest)
+                if sum[NL_SUMS * i + 2] == 0.0 || need[i] == 0 {
                     out.copy_from_slice(&[t0, 0.0, 0.0]);
                     continue;
                 }
