@@ -1,5 +1,7 @@
-//! Steps the tiny plane-wave case on a Cortex-M4F from static storage and prints
-//! `digest <count> <hex>` over semihosting, then exits with status 0 (101 on panic).
+//! Steps three tiny cases on a Cortex-M4F from static storage (the plane-wave strip, the same
+//! under multi-rate stepping, and a yielding strip under the regularised band) and prints
+//! `digest[-multi|-nonlocal] <count> <hex>` over semihosting, then exits with status 0 (101
+//! on panic).
 #![no_std]
 #![no_main]
 
@@ -8,7 +10,7 @@ use cortex_m as _;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hprintln};
 use shearband_core::presets::{preset, PresetOptions};
-use shearband_core::{Plan, Refine, Scene, Sim, TimeStepping};
+use shearband_core::{Plan, Refine, Scene, SceneSpec, Sim, TimeStepping};
 
 /// Storage for the two tiny cases (checked against the plan at run time).
 const F64_WORDS: usize = 64_000;
@@ -21,94 +23,55 @@ const STEPS: u64 = 20;
 
 #[entry]
 fn main() -> ! {
-    let spec = match preset("plane-wave", PresetOptions { spacing: Some(4e-3), ..PresetOptions::default() }) {
+    let strip = || match preset("plane-wave", PresetOptions { spacing: Some(4e-3), ..PresetOptions::default() }) {
         Some(s) => s,
         None => exit(2),
     };
-    let scene = match Scene::new_checked(spec) {
-        Ok(s) => s,
-        Err(_) => exit(3),
-    };
-    let plan = Plan::new(&scene);
-    hprintln!("plan f64 {} u32 {}", plan.f64_words(), plan.u32_words());
-    // The statics are taken here and again for the second case, after the first solver
-    // that borrowed them is gone.
-    #[allow(static_mut_refs)]
-    let (f, u) = unsafe { (&mut F64S[..], &mut U32S[..]) };
-    let mut sim = match Sim::new(scene, f, u) {
-        Ok(s) => s,
-        Err(_) => exit(4),
-    };
-    for _ in 0..STEPS {
-        if sim.step().is_err() {
-            exit(5);
-        }
-    }
-    let (n, d) = sim.digest();
-    hprintln!("digest {} {:016x}", n, d);
-    drop(sim);
+    // The tiny plane-wave case (`shearband_tests::cases::tiny`).
+    digest_of(strip(), "digest", 3);
     // The same strip with its middle row of cells from X = 48 mm refined 2× under multi-rate
-    // stepping
-    // (`shearband_tests::cases::tiny_multi`).
-    let mut spec = match preset("plane-wave", PresetOptions { spacing: Some(4e-3), ..PresetOptions::default() }) {
-        Some(s) => s,
-        None => exit(2),
-    };
+    // stepping (`shearband_tests::cases::tiny_multi`).
+    let mut spec = strip();
     let _ = spec.refine.push(Refine::new([48e-3, 8e-3], [100e-3, 12e-3], 2));
     spec.time_stepping = TimeStepping::Multi;
-    let scene = match Scene::new_checked(spec) {
-        Ok(s) => s,
-        Err(_) => exit(6),
-    };
-    let plan = Plan::new(&scene);
-    hprintln!("plan f64 {} u32 {}", plan.f64_words(), plan.u32_words());
-    #[allow(static_mut_refs)]
-    let (f, u) = unsafe { (&mut F64S[..], &mut U32S[..]) };
-    let mut sim = match Sim::new(scene, f, u) {
-        Ok(s) => s,
-        Err(e) => {
-            hprintln!("set-up: {}", e);
-            exit(7)
-        }
-    };
-    for _ in 0..STEPS {
-        if sim.step().is_err() {
-            exit(8);
-        }
-    }
-    let (n, d) = sim.digest();
-    hprintln!("digest-multi {} {:016x}", n, d);
-    drop(sim);
+    digest_of(spec, "digest-multi", 6);
     // The strip in the viscoplastic steel with a 200 MPa flow stress, under the regularised
     // band with an 8 mm length (`shearband_tests::cases::tiny_regularised`).
-    let mut spec = match preset("plane-wave", PresetOptions { spacing: Some(4e-3), ..PresetOptions::default() }) {
-        Some(s) => s,
-        None => exit(2),
-    };
+    let mut spec = strip();
     spec.material = shearband_core::Material::c300();
     spec.material.sigma0 = 2e8;
     spec.material.band_length = 8e-3;
+    digest_of(spec, "digest-nonlocal", 9);
+    exit(0)
+}
+
+/// Step `spec` [`STEPS`] times in the static storage and print `LABEL <count> <hex>`; exit
+/// with `code` if the scene is invalid, `code + 1` if the set-up fails, `code + 2` if a step
+/// does. The statics are taken anew for each case, after the previous solver that borrowed
+/// them is gone.
+fn digest_of(spec: SceneSpec, label: &str, code: u32) {
     let scene = match Scene::new_checked(spec) {
         Ok(s) => s,
-        Err(_) => exit(9),
+        Err(_) => exit(code),
     };
+    let plan = Plan::new(&scene);
+    hprintln!("plan f64 {} u32 {}", plan.f64_words(), plan.u32_words());
     #[allow(static_mut_refs)]
     let (f, u) = unsafe { (&mut F64S[..], &mut U32S[..]) };
     let mut sim = match Sim::new(scene, f, u) {
         Ok(s) => s,
         Err(e) => {
             hprintln!("set-up: {}", e);
-            exit(10)
+            exit(code + 1)
         }
     };
     for _ in 0..STEPS {
         if sim.step().is_err() {
-            exit(11);
+            exit(code + 2);
         }
     }
     let (n, d) = sim.digest();
-    hprintln!("digest-nonlocal {} {:016x}", n, d);
-    exit(0)
+    hprintln!("{} {} {:016x}", label, n, d);
 }
 
 fn exit(code: u32) -> ! {

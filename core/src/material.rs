@@ -606,15 +606,10 @@ pub fn update_cached(
     dim: usize,
     g_cache: &mut f64,
 ) -> (Path, Transition, Effort) {
-    let mut effort = Effort::default();
-    match s.phase {
-        Phase::Cleaved => return (Path::Eroded, Transition::None, effort),
-        Phase::Band => {
-            update_fluid(m, m.viscosity, s, d, jac, dt);
-            return (Path::Fluid, Transition::None, effort);
-        }
-        Phase::Intact => {}
+    if let Some(done) = not_solid(m, s, d, jac, dt) {
+        return done;
     }
+    let mut effort = Effort::default();
     let path = solid_update(m, s, d, w, dt, g_cache, &mut effort);
     if m.model == Model::Elastic {
         return (path, Transition::None, effort);
@@ -661,15 +656,10 @@ pub fn update_nonlocal(
     g_cache: &mut f64,
     nl: &Nonlocal,
 ) -> (Path, Transition, Effort) {
-    let mut effort = Effort::default();
-    match s.phase {
-        Phase::Cleaved => return (Path::Eroded, Transition::None, effort),
-        Phase::Band => {
-            update_fluid(m, m.viscosity, s, d, jac, dt);
-            return (Path::Fluid, Transition::None, effort);
-        }
-        Phase::Intact => {}
+    if let Some(done) = not_solid(m, s, d, jac, dt) {
+        return done;
     }
+    let mut effort = Effort::default();
     let k = m.nonlocal_m;
     let (t_n, e_n) = (s.temp, s.ebar);
     let shift = k * (nl.temp - t_n);
@@ -693,6 +683,25 @@ pub fn update_nonlocal(
     let rate = ((1.0 - k) * s.rate + k * nl.rate).max(0.0);
     let tr = failure(m, s, dim, ebar, rate, g_cache);
     (path, tr, effort)
+}
+
+/// The update of a point that is not solid: nothing for an eroded one, the fluid's for a
+/// band-fluid one (with the material's viscosity); `None` for an intact point.
+fn not_solid(
+    m: &Material,
+    s: &mut PointState,
+    d: &Sym,
+    jac: f64,
+    dt: f64,
+) -> Option<(Path, Transition, Effort)> {
+    match s.phase {
+        Phase::Cleaved => Some((Path::Eroded, Transition::None, Effort::default())),
+        Phase::Band => {
+            update_fluid(m, m.viscosity, s, d, jac, dt);
+            Some((Path::Fluid, Transition::None, Effort::default()))
+        }
+        Phase::Intact => None,
+    }
 }
 
 /// The failure checks after an intact point's update, in Li's order: the band test (71) on

@@ -94,6 +94,39 @@ pub mod cases {
         s
     }
 
+    /// The graded zrr plate (2 mm, band path at 0.5 mm) at 37 m/s with the regularised band
+    /// at ℓ = 2 mm, four cells of the band path: `tests/regularised.rs` and `tests/wasm.rs`
+    /// (400 steps reach the band onset at the notch).
+    pub fn regularised_zrr() -> SceneSpec {
+        let o = PresetOptions {
+            spacing: Some(2e-3),
+            velocity: Some(37.0),
+            refine: Some(4),
+            ..Default::default()
+        };
+        let mut spec = preset("zrr", o).unwrap();
+        spec.material.band_length = 2e-3;
+        spec
+    }
+
+    /// The digest after `steps` steps of `spec`: serially for `ex = None`, else on `ex`.
+    pub fn digest_on<E: shearband_core::Executor>(
+        spec: SceneSpec,
+        steps: u64,
+        ex: Option<&E>,
+    ) -> (u64, u64) {
+        let scene = shearband_core::Scene::new_checked(spec).unwrap();
+        let mut b = shearband_host::Buffers::for_scene(&scene);
+        let mut sim = shearband_core::Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+        for _ in 0..steps {
+            match ex {
+                None => sim.step().unwrap(),
+                Some(ex) => sim.step_with(ex).unwrap(),
+            }
+        }
+        sim.digest()
+    }
+
     /// [`tiny`] in the viscoplastic steel with its flow stress lowered to 200 MPa, so the
     /// 10 m/s push (a 460 MPa plane wave) yields and heats it, under the regularised band with
     /// ℓ = 8 mm (2 cells): the bare-metal program's third case (`baremetal/src/main.rs`

@@ -9,7 +9,7 @@
 //! still agrees with every other (the cross-target tests below compare against the same
 //! constant, so they all move together), and paste the printed pair into the constant.
 
-use shearband_core::{Executor, Scene, SceneSpec, Sim};
+use shearband_core::{Scene, SceneSpec, Sim};
 use shearband_host::{pool, Buffers, Rayon, Team};
 use std::path::PathBuf;
 use std::process::Command;
@@ -31,19 +31,6 @@ fn digest_after(spec: SceneSpec, steps: u64, threads: usize) -> (u64, u64) {
 fn digest_after_rayon(spec: SceneSpec, steps: u64, threads: usize) -> (u64, u64) {
     let p = pool(threads);
     digest_on(spec, steps, Some(&Rayon { pool: &p }))
-}
-
-fn digest_on<E: Executor>(spec: SceneSpec, steps: u64, ex: Option<&E>) -> (u64, u64) {
-    let scene = Scene::new_checked(spec).unwrap();
-    let mut b = Buffers::for_scene(&scene);
-    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-    for _ in 0..steps {
-        match ex {
-            None => sim.step().unwrap(),
-            Some(ex) => sim.step_with(ex).unwrap(),
-        }
-    }
-    sim.digest()
 }
 
 /// After one step on `threads` threads: the fusion groups, the particles left to the gather
@@ -268,6 +255,18 @@ fn one_flipped_input_bit_changes_the_digest() {
     assert_ne!(digest_after(spec, 20, 0), TINY_PLANE_WAVE);
 }
 
+/// The `(count, digest)` of the bare-metal program's line `LABEL <count> <hex>`.
+fn digest_line(text: &str, label: &str) -> (u64, u64) {
+    let line = text
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some(label))
+        .unwrap_or_else(|| panic!("no `{label}` line in: {text}"));
+    let mut it = line.split_whitespace().skip(1);
+    let n: u64 = it.next().unwrap().parse().unwrap();
+    let d = u64::from_str_radix(it.next().unwrap(), 16).unwrap();
+    (n, d)
+}
+
 /// The bare-metal program (thumbv7em, no allocator) under QEMU's Cortex-M4F prints the same
 /// digest. `.ci/run` installs Debian's qemu-system-arm and the thumb target.
 #[test]
@@ -311,26 +310,14 @@ fn bare_metal_under_qemu_matches() {
         .expect("qemu-system-arm is needed (apt-get install qemu-system-arm; .ci/run does this)");
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "qemu exit {:?}: {text}", out.status);
-    let line = text
-        .lines()
-        .find(|l| l.starts_with("digest "))
-        .expect("digest line");
-    let mut it = line.split_whitespace().skip(1);
-    let n: u64 = it.next().unwrap().parse().unwrap();
-    let d = u64::from_str_radix(it.next().unwrap(), 16).unwrap();
+    let (n, d) = digest_line(&text, "digest");
     assert_eq!(
         (n, d),
         TINY_PLANE_WAVE,
         "Cortex-M4F digest differs from native"
     );
     // the second case: multi-rate stepping, against the same case natively
-    let line = text
-        .lines()
-        .find(|l| l.starts_with("digest-multi "))
-        .expect("digest-multi line");
-    let mut it = line.split_whitespace().skip(1);
-    let n: u64 = it.next().unwrap().parse().unwrap();
-    let d = u64::from_str_radix(it.next().unwrap(), 16).unwrap();
+    let (n, d) = digest_line(&text, "digest-multi");
     let native = digest_after(tiny_multi(), 20, 0);
     assert_ne!(native, digest_after(tiny(), 20, 0));
     assert_eq!(
@@ -339,13 +326,7 @@ fn bare_metal_under_qemu_matches() {
         "Cortex-M4F multi-rate digest differs from native"
     );
     // the third case: the regularised band, against the same case natively
-    let line = text
-        .lines()
-        .find(|l| l.starts_with("digest-nonlocal "))
-        .expect("digest-nonlocal line");
-    let mut it = line.split_whitespace().skip(1);
-    let n: u64 = it.next().unwrap().parse().unwrap();
-    let d = u64::from_str_radix(it.next().unwrap(), 16).unwrap();
+    let (n, d) = digest_line(&text, "digest-nonlocal");
     let native = digest_after(tiny_regularised(), 20, 0);
     let mut local = tiny_regularised();
     local.material.band_length = 0.0;

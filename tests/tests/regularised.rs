@@ -5,37 +5,14 @@
 //! cross-target checks are in `wasm.rs` (wasm32) and `determinism.rs` (bare metal).
 
 use shearband_core::checkpoint::{Reader, Writer};
-use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Executor, Material, Scene, SceneSpec, Sim};
 use shearband_host::{pool, Buffers, Rayon, Team};
-
-/// The graded zrr plate of the multi-rate tests (2 mm, band path at 0.5 mm) at 37 m/s with
-/// ℓ = 2 mm, four cells of the band path: 400 steps reach the band onset at the notch.
-fn regularised_zrr() -> SceneSpec {
-    let o = PresetOptions {
-        spacing: Some(2e-3),
-        velocity: Some(37.0),
-        refine: Some(4),
-        ..Default::default()
-    };
-    let mut spec = preset("zrr", o).unwrap();
-    spec.material.band_length = 2e-3;
-    spec
-}
+use shearband_tests::cases::{digest_on, regularised_zrr};
 
 const STEPS: u64 = 400;
 
 fn run<E: Executor>(spec: SceneSpec, steps: u64, ex: Option<&E>) -> (u64, u64) {
-    let scene = Scene::new_checked(spec).unwrap();
-    let mut b = Buffers::for_scene(&scene);
-    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-    for _ in 0..steps {
-        match ex {
-            None => sim.step().unwrap(),
-            Some(ex) => sim.step_with(ex).unwrap(),
-        }
-    }
-    sim.digest()
+    digest_on(spec, steps, ex)
 }
 
 /// Whether the segment p-q crosses the segment a-b (strictly on a-b's line, inclusive at
@@ -288,4 +265,23 @@ fn a_regularised_shear_layer_collapses_at_a_time_the_spacing_does_not_set() {
     eprintln!("t_c regularised {a:e} {b:e}, local {la:e} {lb:e}");
     assert!((a - b).abs() < 0.03 * b, "regularised: {a:e} vs {b:e}");
     assert!((la - lb).abs() > 0.10 * lb, "local: {la:e} vs {lb:e}");
+}
+
+/// Under multi-rate stepping the averages are taken each step from the points' last states
+/// (a coarse point updated every 4 steps keeps its values between): the same bits for any
+/// thread count, and not the single-rate bits.
+#[test]
+fn regularised_multi_rate_runs_are_thread_count_independent() {
+    let mut spec = regularised_zrr();
+    spec.time_stepping = shearband_core::TimeStepping::Multi;
+    assert!(Scene::new_checked(spec.clone()).unwrap().max_step_ratio() > 1);
+    let d0 = run(spec.clone(), STEPS, None::<&Team>);
+    for t in [1, 2] {
+        assert_eq!(
+            run(spec.clone(), STEPS, Some(&Team::new(t))),
+            d0,
+            "{t} threads"
+        );
+    }
+    assert_ne!(run(regularised_zrr(), STEPS, None::<&Team>), d0);
 }

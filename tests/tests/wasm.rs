@@ -29,9 +29,13 @@ fn arena_lock() -> std::sync::MutexGuard<'static, ()> {
     L.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn node_digest(preset: &str, v: f64, spacing: f64, steps: u32, sigma_cr: f64, dim: u8) -> String {
+/// What the node package's expression `expr` (with the package as `m`) returns, as text.
+fn node_eval(expr: &str) -> String {
     let pkg = ws().join("target/wasm-pkg/node/shearband_wasm.js");
-    let js = format!("const m = require({:?}); process.stdout.write(m.digestAfterWith({preset:?}, {v}, {spacing}, {steps}, {sigma_cr}, {dim}));", pkg.display().to_string());
+    let js = format!(
+        "const m = require({:?}); process.stdout.write({expr});",
+        pkg.display().to_string()
+    );
     let o = Command::new("node")
         .args(["-e", &js])
         .output()
@@ -42,6 +46,12 @@ fn node_digest(preset: &str, v: f64, spacing: f64, steps: u32, sigma_cr: f64, di
         String::from_utf8_lossy(&o.stderr)
     );
     String::from_utf8(o.stdout).unwrap()
+}
+
+fn node_digest(preset: &str, v: f64, spacing: f64, steps: u32, sigma_cr: f64, dim: u8) -> String {
+    node_eval(&format!(
+        "m.digestAfterWith({preset:?}, {v}, {spacing}, {steps}, {sigma_cr}, {dim})"
+    ))
 }
 
 #[test]
@@ -82,21 +92,9 @@ fn wasm_under_node_gives_the_native_bits() {
 fn wasm_under_node_gives_the_native_multi_rate_bits() {
     build();
     let js_case = |multi: bool| {
-        let pkg = ws().join("target/wasm-pkg/node/shearband_wasm.js");
-        let js = format!(
-            "const m = require({:?}); process.stdout.write(m.digestAfterStepping('zrr', 37, 2, 400, 4, {multi}));",
-            pkg.display().to_string()
-        );
-        let o = Command::new("node")
-            .args(["-e", &js])
-            .output()
-            .expect("node");
-        assert!(
-            o.status.success(),
-            "node: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        String::from_utf8(o.stdout).unwrap()
+        node_eval(&format!(
+            "m.digestAfterStepping('zrr', 37, 2, 400, 4, {multi})"
+        ))
     };
     let native = |multi: bool| {
         let _g = arena_lock();
@@ -118,21 +116,7 @@ fn wasm_under_node_gives_the_native_multi_rate_bits() {
 #[test]
 fn wasm_under_node_gives_the_native_regularised_bits() {
     build();
-    let pkg = ws().join("target/wasm-pkg/node/shearband_wasm.js");
-    let js = format!(
-        "const m = require({:?}); process.stdout.write(m.digestAfterRegularised('zrr', 37, 2, 400, 4, 2));",
-        pkg.display().to_string()
-    );
-    let o = Command::new("node")
-        .args(["-e", &js])
-        .output()
-        .expect("node");
-    assert!(
-        o.status.success(),
-        "node: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let node = String::from_utf8(o.stdout).unwrap();
+    let node = node_eval("m.digestAfterRegularised('zrr', 37, 2, 400, 4, 2)");
     let native = {
         let _g = arena_lock();
         shearband_wasm::digestAfterRegularised("zrr", 37.0, 2.0, 400, 4, 2.0).unwrap()
@@ -143,22 +127,11 @@ fn wasm_under_node_gives_the_native_regularised_bits() {
     };
     assert_ne!(native, local, "ℓ = 2 mm changes the bits");
     let core = {
-        use shearband_core::presets::{preset, PresetOptions};
-        let o = PresetOptions {
-            spacing: Some(2e-3),
-            velocity: Some(37.0),
-            refine: Some(4),
-            ..Default::default()
-        };
-        let mut spec = preset("zrr", o).unwrap();
-        spec.material.band_length = 2e-3;
-        let scene = shearband_core::Scene::new_checked(spec).unwrap();
-        let mut b = shearband_host::Buffers::for_scene(&scene);
-        let mut sim = shearband_core::Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-        for _ in 0..400 {
-            sim.step().unwrap();
-        }
-        let (n, d) = sim.digest();
+        let (n, d) = shearband_tests::cases::digest_on(
+            shearband_tests::cases::regularised_zrr(),
+            400,
+            None::<&shearband_core::Serial>,
+        );
         format!("{n} {d:016x}")
     };
     assert_eq!(native, core, "the wasm crate natively vs the core");

@@ -356,22 +356,11 @@ pub fn digestAfterStepping(
     refine: u32,
     multi: bool,
 ) -> Result<String, String> {
-    let o = PresetOptions {
-        velocity: Some(velocity),
-        spacing: Some(spacingMm * 1e-3),
-        refine: (refine > 1).then_some(refine),
-        ..Default::default()
-    };
-    let mut spec = preset(name, o).ok_or_else(|| format!("unknown preset `{name}`"))?;
+    let mut spec = graded(name, velocity, spacingMm, refine)?;
     if multi {
         spec.time_stepping = shearband_core::TimeStepping::Multi;
     }
-    let mut s = Simulation::from_spec(name, velocity, spec)?;
-    let sim = s.sim.as_mut().ok_or("freed")?;
-    for _ in 0..steps {
-        sim.step().map_err(|e| e.to_string())?;
-    }
-    Ok(s.digest())
+    digest_of(name, velocity, spec, steps)
 }
 
 /// [`digestAfterStepping`] (single-rate) under the regularised band of length
@@ -385,14 +374,34 @@ pub fn digestAfterRegularised(
     refine: u32,
     bandLengthMm: f64,
 ) -> Result<String, String> {
+    let mut spec = graded(name, velocity, spacingMm, refine)?;
+    spec.material.band_length = bandLengthMm * 1e-3;
+    digest_of(name, velocity, spec, steps)
+}
+
+/// A preset with its band-path strip refined `refine` times (graded; 0 or 1: none).
+fn graded(
+    name: &str,
+    velocity: f64,
+    spacing_mm: f64,
+    refine: u32,
+) -> Result<shearband_core::SceneSpec, String> {
     let o = PresetOptions {
         velocity: Some(velocity),
-        spacing: Some(spacingMm * 1e-3),
+        spacing: Some(spacing_mm * 1e-3),
         refine: (refine > 1).then_some(refine),
         ..Default::default()
     };
-    let mut spec = preset(name, o).ok_or_else(|| format!("unknown preset `{name}`"))?;
-    spec.material.band_length = bandLengthMm * 1e-3;
+    preset(name, o).ok_or_else(|| format!("unknown preset `{name}`"))
+}
+
+/// The digest after `steps` steps of `spec`.
+fn digest_of(
+    name: &str,
+    velocity: f64,
+    spec: shearband_core::SceneSpec,
+    steps: u32,
+) -> Result<String, String> {
     let mut s = Simulation::from_spec(name, velocity, spec)?;
     let sim = s.sim.as_mut().ok_or("freed")?;
     for _ in 0..steps {
@@ -422,10 +431,5 @@ pub fn digestAfterWith(
     if sigmaCr > 0.0 {
         spec.material.sigma_cr = sigmaCr;
     }
-    let mut s = Simulation::from_spec(name, velocity, spec)?;
-    let sim = s.sim.as_mut().ok_or("freed")?;
-    for _ in 0..steps {
-        sim.step().map_err(|e| e.to_string())?;
-    }
-    Ok(s.digest())
+    digest_of(name, velocity, spec, steps)
 }
