@@ -509,6 +509,12 @@ fn bad_input_is_a_clear_error() {
             "use one",
         ),
         (vec!["check", "smoke", "--nonlocal-m", "5"], "--nonlocal-m"),
+        (vec!["check", "zrr", "--velocity=-5"], "above 0 m/s"),
+        (vec!["check", "kalthoff", "--velocity", "0"], "above 0 m/s"),
+        (
+            vec!["sweep", "zrr", "--velocities=-5,10"],
+            "must be above 0",
+        ),
         (
             vec![
                 "run",

@@ -224,6 +224,14 @@ fn quantities(c: &CaseArgs) -> Result<Quantities, Fail> {
         }
     }
     let notched = matches!(c.case.as_str(), "zrr" | "zrr-fatigue");
+    if let Some(v) = q.velocity {
+        if matches!(c.case.as_str(), "zrr" | "zrr-fatigue" | "kalthoff") && !(v > 0.0) {
+            return Err(Fail::input(format!(
+                "--velocity {}: the impact velocity of the notched presets must be above 0 m/s (a negative one would pull the face, not hit it; a case file's boundaries keep signed velocities)",
+                c.velocity.as_deref().unwrap_or_default()
+            )));
+        }
+    }
     if q.width.is_some() && !notched {
         return Err(Fail::input(format!(
             "--width is an option of the zrr and zrr-fatigue presets, not of `{}`",
