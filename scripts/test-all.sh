@@ -31,7 +31,7 @@ fi
 command -v cargo-nextest >/dev/null 2>&1 || { step "cargo-nextest"; cargo install --locked cargo-nextest; }
 
 # wasm-bindgen-cli must match the wasm-bindgen crate in Cargo.lock (a mismatch is a hard
-# error). Built from crates.io (~4 min once; `--locked` fails for this crate, TOOLCHAIN.md).
+# error). Built from crates.io (~4 min once; `--locked` fails for this crate).
 WB_VER=$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' Cargo.lock)
 if [ "$(wasm-bindgen --version 2>/dev/null | awk '{print $2}')" != "$WB_VER" ]; then
   step "wasm-bindgen-cli $WB_VER"

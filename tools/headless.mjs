@@ -1,5 +1,5 @@
 // What the browser tools share: a static server for the built page and Debian's Chromium,
-// headless, through playwright-core (no downloaded browser; TOOLCHAIN.md).
+// headless, through playwright-core (no downloaded browser: Debian's chromium).
 import { createServer } from "node:http";
 import { readFileSync, mkdtempSync } from "node:fs";
 import { join, extname } from "node:path";

@@ -75,7 +75,7 @@ fn digest_of(spec: SceneSpec, label: &str, code: u32) {
 }
 
 fn exit(code: u32) -> ! {
-    // SYS_EXIT_EXTENDED carries the status code on AArch32 (QEMU.md §2).
+    // SYS_EXIT_EXTENDED carries the status code on AArch32 (ARM's semihosting specification).
     let block = [0x20026u32, code];
     unsafe {
         cortex_m_semihosting::syscall1(0x20, block.as_ptr() as usize);

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Peer benchmark, side by side on the same machine in the same run: LAMMPS MACHDYN
 # (smd/tlsph, from the PyPI wheel `lammps[mpi]`) and shearband on the plane elastic wave
-# (docs/benchmarks.md, ../shared/PEERS.md for the problem, the decks' design and pitfalls).
+# (docs/benchmarks.md: the problem, the decks' design and their pitfalls).
 #
 #   bash benches/peers/run.sh [SPACINGS_MM...]      (default: 1 0.5, the peer's spacings)
 #
@@ -12,7 +12,7 @@
 #                                wave settings (b1 = 0.12, dilation 0.9, dt 0.8 h/c_d;
 #                                docs/benchmarks.md, "Whole-profile error")
 #   PEER_CFL="0.2 0.5"           the peer's time steps, c_d dt / dx (0.2: the MACHDYN
-#                                examples' default; 0.5: PEERS.md's faster setting)
+#                                examples' default; 0.5: the faster setting, docs/benchmarks.md)
 #
 # Installs the peer into benches/peers/.venv (not part of the main set-up, ~150 MB), writes
 # decks and dumps into target/peers/, prints one table (particles, steps, wall time of the
@@ -34,7 +34,7 @@ fi
 cargo build --quiet --release -p shearband-cli
 SB=$ROOT/target/release/shearband
 
-deck() { # dx(mm) cfl -> 2D deck with ghost piston columns and ghost roller rows (PEERS.md)
+deck() { # dx(mm) cfl -> 2D deck with ghost piston columns and ghost roller rows (docs/benchmarks.md)
 python3 - "$1" "$2" <<'PY'
 import sys
 dx, cfl = float(sys.argv[1]), float(sys.argv[2]); cd = 5.8638; L, H = 100.0, 20.0
@@ -101,7 +101,7 @@ want = cd * (t - 0.5 * rise)
 # profile_l1): evenly spaced columns, so the plain mean is the midpoint rule
 ramp = exact * np.clip((t - cols / cd) / rise, 0.0, 1.0)
 l1 = np.abs(prof - ramp).mean() / abs(exact)
-# this model's own converged plateau is off the linear value by +eps/4, eps = V/c_d (PEERS.md:
+# this model's own converged plateau is off the linear value by +eps/4, eps = V/c_d (docs/benchmarks.md:
 # +0.043 % at every spacing, its hypoelastic finite-strain departure), to O(eps^2) = 3e-6
 eps = 0.01 / cd
 own = pl / (exact * (1 + eps / 4)) - 1

@@ -2,7 +2,7 @@
 //!
 //! | name | what | source |
 //! |---|---|---|
-//! | `plane-wave` | 100 × 20 mm steel strip, left edge pushed at 10 m/s (0.5 µs ramp), rollers on the lateral faces: uniaxial strain, exact `σ_xx = −ρ c_d V` | docs/model.md#other-presets, PEERS.md |
+//! | `plane-wave` | 100 × 20 mm steel strip, left edge pushed at 10 m/s (0.5 µs ramp), rollers on the lateral faces: uniaxial strain, exact `σ_xx = −ρ c_d V` | docs/model.md#other-presets, docs/benchmarks.md (the LAMMPS peer) |
 //! | `zrr` | Zhou-Rosakis-Ravichandran single-notch plate, 100 × 100 mm, 50 mm × 0.3 mm notch at y = 50 mm, impact on x = 0 below the notch | docs/model.md#the-zrr-plate |
 //! | `zrr-fatigue` | `zrr` plus a 2 mm sharp crack ahead of the notch tip | docs/model.md#the-zrr-plate |
 //! | `kalthoff` | Kalthoff-Winkler half plate 100 × 100 mm, notch at y = 25 mm, symmetry rollers on y = 0, 16.5 m/s with a 1 µs ramp | docs/model.md#other-presets |

@@ -42,7 +42,7 @@ pub fn profile_xx(sim: &Sim<'_>) -> Vec<(f64, f64)> {
 }
 
 /// Ringing of a profile over `x0 ≤ X ≤ x1`: the standard deviation of its values there
-/// relative to the magnitude of their mean (the peer's "plateau std", PEERS.md). NaN if the
+/// relative to the magnitude of their mean (the LAMMPS peer's "plateau std", docs/benchmarks.md). NaN if the
 /// window holds no column.
 pub fn ringing(profile: &[(f64, f64)], x0: f64, x1: f64) -> f64 {
     let w: Vec<f64> = profile

@@ -29,7 +29,7 @@ pub struct WaveRow {
     /// Front position error (m) at 12 µs.
     pub front_err: f64,
     /// Ringing: standard deviation along X of the y-averaged τ_xx over 10-50 mm, relative
-    /// to its mean (the peer's "plateau std", PEERS.md).
+    /// to its mean (the LAMMPS peer's "plateau std", docs/benchmarks.md).
     pub ringing: f64,
     /// L1 error of the y-averaged τ_xx profile over the whole strip (0-100 mm) against the
     /// exact ramped wave (`analysis::ramped_wave`, finite strain), relative to the plateau.

@@ -3,7 +3,7 @@
 //!
 //! * Plane wave (uniaxial strain): behind the front `σ_xx = −ρ c_d V`, `σ_yy = ν/(1−ν) σ_xx`,
 //!   the front (half amplitude) moving at `c_d`. 2 % tolerances as the issue states; the
-//!   finite-strain departure of the hypoelastic law is ~ε/4 ≈ 0.04 % (PEERS.md), so they test
+//!   finite-strain departure of the hypoelastic law is ~ε/4 ≈ 0.04 % (docs/benchmarks.md), so they test
 //!   the discretisation, not the kinematics.
 //! * Smooth pulse: `σ_xx(X, t) = −ρ c_d v(t − X/c_d)` (d'Alembert); the error must fall with
 //!   refinement.
