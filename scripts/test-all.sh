@@ -5,6 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=never
+# every tool below is installed, so a test that finds one missing fails instead of skipping
+export SHEARBAND_REQUIRE_TOOLS=1
 t0=$SECONDS
 step() { echo "=== [$((SECONDS - t0))s] $*"; }
 

@@ -2,6 +2,7 @@
 //! errors, Ctrl-C, and the MCAP log decoded by Python's `mcap` and checked against
 //! Foxglove's official schemas (the tools in `tools/`, installed by `scripts/test-all.sh`).
 
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -148,6 +149,24 @@ fn python() -> PathBuf {
 }
 
 fn check_mcap(dir: &Path) {
+    let py = python();
+    let schemas = ws().join("tools/node_modules/ajv");
+    if !common::have(
+        "Python's mcap",
+        &py,
+        &["-c", "import mcap"],
+        "the MCAP decoding",
+    ) || !common::have(
+        "the node tools (npm ci in tools/)",
+        Path::new("node"),
+        &[
+            "-e",
+            &format!("require({:?})", schemas.display().to_string()),
+        ],
+        "the schema check",
+    ) {
+        return;
+    }
     let samples = dir.join("samples.json");
     let o = Command::new(python())
         .arg(ws().join("tools/check_mcap.py"))
@@ -1072,6 +1091,14 @@ fn projectile_run_writes_the_contact() {
     assert_eq!(p["length_mm"].as_f64(), Some(119.0));
     assert_eq!(p["contact_starts_us"].as_array().unwrap().len(), 1);
     assert!(p["contact_ends_us"].as_array().unwrap().is_empty());
+    if !common::have(
+        "Python's mcap",
+        &python(),
+        &["-c", "import mcap"],
+        "the /projectile count",
+    ) {
+        return;
+    }
     let o = Command::new(python())
         .args([
             "-c",

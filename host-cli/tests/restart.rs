@@ -9,6 +9,7 @@
 //! 10 000 particles), and 3D zrr at 2 mm with the strip refined 2× to 40 µs (cleavage from
 //! 29.0 µs, band cells from 29.8 µs, 12 204 particles).
 
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -204,6 +205,14 @@ fn a_killed_run_resumes_from_its_last_periodic_checkpoint() {
             .unwrap_or_else(|| {
                 PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python")
             });
+        if !common::have(
+            "Python's mcap",
+            &py,
+            &["-c", "import mcap"],
+            "the MCAP decoding",
+        ) {
+            continue;
+        }
         let o = Command::new(py)
             .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tools/check_mcap.py"))
             .arg(d.join("run.mcap"))

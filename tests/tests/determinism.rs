@@ -271,6 +271,20 @@ fn digest_line(text: &str, label: &str) -> (u64, u64) {
 /// digest. `.ci/run` installs Debian's qemu-system-arm and the thumb target.
 #[test]
 fn bare_metal_under_qemu_matches() {
+    let test = "bare_metal_under_qemu_matches";
+    if !shearband_tests::have("qemu-system-arm", "qemu-system-arm", &["--version"], test)
+        || !shearband_tests::have(
+            "the thumbv7em-none-eabihf target (rustup target add)",
+            "sh",
+            &[
+                "-c",
+                "rustup target list --installed | grep -qx thumbv7em-none-eabihf",
+            ],
+            test,
+        )
+    {
+        return;
+    }
     let ws = workspace();
     let st = Command::new(env!("CARGO"))
         .args([

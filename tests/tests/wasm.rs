@@ -14,13 +14,20 @@ fn ws() -> PathBuf {
         .to_path_buf()
 }
 
-/// Build web/pkg and target/wasm-pkg/node once per test binary.
-fn build() {
+/// Build web/pkg and target/wasm-pkg/node once per test binary; false (the test is skipped,
+/// see [`shearband_tests::have`]) without node or a wasm-bindgen CLI.
+fn build(test: &str) -> bool {
+    if !shearband_tests::have("node", "node", &["--version"], test)
+        || !shearband_tests::have("wasm-bindgen-cli", "wasm-bindgen", &["--version"], test)
+    {
+        return false;
+    }
     static BUILT: OnceLock<()> = OnceLock::new();
     BUILT.get_or_init(|| {
         let st = Command::new("bash").arg(ws().join("scripts/build-web.sh")).env_remove("RUSTFLAGS").status().expect("bash");
         assert!(st.success(), "scripts/build-web.sh failed (is wasm-bindgen-cli installed? scripts/test-all.sh does it)");
     });
+    true
 }
 
 /// The browser build has one static arena per process: native calls take turns.
@@ -56,7 +63,9 @@ fn node_digest(preset: &str, v: f64, spacing: f64, steps: u32, sigma_cr: f64, di
 
 #[test]
 fn wasm_under_node_gives_the_native_bits() {
-    build();
+    if !build("wasm_under_node_gives_the_native_bits") {
+        return;
+    }
     // The canonical cases of tests/determinism.rs, with the same pinned digests: the
     // elastic plane wave, the viscoplastic notched plate past band initiation, the erosion
     // path, and the 3D block.
@@ -90,7 +99,9 @@ fn wasm_under_node_gives_the_native_bits() {
 /// the same case run natively through the wasm crate (and unlike its single-rate bits).
 #[test]
 fn wasm_under_node_gives_the_native_multi_rate_bits() {
-    build();
+    if !build("wasm_under_node_gives_the_native_multi_rate_bits") {
+        return;
+    }
     let js_case = |multi: bool| {
         node_eval(&format!(
             "m.digestAfterStepping('zrr', 37, 2, 400, 4, {multi})"
@@ -115,7 +126,9 @@ fn wasm_under_node_gives_the_native_multi_rate_bits() {
 /// local model's bits).
 #[test]
 fn wasm_under_node_gives_the_native_regularised_bits() {
-    build();
+    if !build("wasm_under_node_gives_the_native_regularised_bits") {
+        return;
+    }
     let node = node_eval("m.digestAfterRegularised('zrr', 37, 2, 400, 4, 2)");
     let native = {
         let _g = arena_lock();
@@ -176,7 +189,31 @@ fn native_pair_case(c: PairCase) -> (String, String, f64) {
 /// penetrates, 25 m/s leaves its band arrested (docs/validation.md, "The failure-mode map").
 #[test]
 fn browser_demo_matches_native() {
-    build();
+    let test = "browser_demo_matches_native";
+    if !build(test)
+        || !shearband_tests::have(
+            "Debian's chromium",
+            "/usr/bin/chromium",
+            &["--version"],
+            test,
+        )
+        || !shearband_tests::have(
+            "the node tools (npm ci in tools/)",
+            "node",
+            &[
+                "-e",
+                &format!(
+                    "require({:?})",
+                    ws().join("tools/node_modules/playwright-core")
+                        .display()
+                        .to_string()
+                ),
+            ],
+            test,
+        )
+    {
+        return;
+    }
     let out = ws().join("target/test-output/browser");
     std::fs::create_dir_all(&out).unwrap();
     let digest = {

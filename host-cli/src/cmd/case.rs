@@ -225,7 +225,8 @@ fn quantities(c: &CaseArgs) -> Result<Quantities, Fail> {
     }
     let notched = matches!(c.case.as_str(), "zrr" | "zrr-fatigue");
     if let Some(v) = q.velocity {
-        if matches!(c.case.as_str(), "zrr" | "zrr-fatigue" | "kalthoff") && !(v > 0.0) {
+        if matches!(c.case.as_str(), "zrr" | "zrr-fatigue" | "kalthoff") && (v.is_nan() || v <= 0.0)
+        {
             return Err(Fail::input(format!(
                 "--velocity {}: the impact velocity of the notched presets must be above 0 m/s (a negative one would pull the face, not hit it; a case file's boundaries keep signed velocities)",
                 c.velocity.as_deref().unwrap_or_default()
