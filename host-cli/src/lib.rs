@@ -29,6 +29,7 @@ pub mod plot;
 pub mod profile;
 pub mod report;
 pub mod run;
+pub mod summary_file;
 pub mod sweep;
 pub mod table;
 pub mod team;
