@@ -130,6 +130,9 @@ fn run_from(
 ) -> Result<(Summary, Option<Outputs>), String> {
     let velocity = spec.impact_velocity();
     let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
+    if let Some(w) = crate::report::length_warning(&scene) {
+        eprintln!("warning: {w}");
+    }
     let t_setup = Instant::now();
     let mut buf = Buffers::for_plan(plan_within_memory(&scene)?);
     let bytes = buf.plan.bytes();

@@ -1226,3 +1226,31 @@ fn grid_sweep_runs_every_cell() {
         String::from_utf8_lossy(&o.stderr).contains("allowed are clamp, release and projectile")
     );
 }
+
+/// A regularised band shorter than 4 cells on the band path warns that it is under-resolved,
+/// and summary.json reports ℓ and ℓ/h.
+#[test]
+fn an_under_resolved_band_length_warns() {
+    let d = tmp("nl-warn");
+    let o = bin()
+        .args([
+            "run",
+            "smoke",
+            "--band-length",
+            "1mm",
+            "--end",
+            "0.5us",
+            "-q",
+            "--out-dir",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("under the 4 it needs"), "{err}");
+    let s = json(&d.join("summary.json"));
+    assert_eq!(s["regularisation_length_mm"].as_f64(), Some(1.0));
+    let r = s["regularisation_length_over_h"].as_f64().unwrap();
+    assert!(r > 0.0 && r < 4.0, "{r}");
+}

@@ -112,11 +112,6 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
             shearband_core::BuildError::NonlocalSplit
         )));
     }
-    if let Ok(scene) = shearband_core::Scene::new_checked(spec.clone()) {
-        if let Some(w) = shearband_host::report::length_warning(&scene) {
-            eprintln!("warning: {w}");
-        }
-    }
     let v = spec.impact_velocity();
     let dir = args.out_dir.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
