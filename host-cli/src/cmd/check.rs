@@ -46,6 +46,23 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
         (scene.spec().end_time / scene.dt()).ceil(),
         plan.bytes() as f64 / (1024.0 * 1024.0)
     );
+    if plan.nl_cells > 0 {
+        say!(
+            "regularised band: length {} mm, {:.1} cells on the band path; {} averaging cells, {} pairs ({:.1} per cell, {:.1} MiB of the storage)",
+            scene.spec().material.band_length * 1e3,
+            shearband_host::report::length_over_h(&scene),
+            plan.nl_cells,
+            plan.nl_pairs,
+            plan.nl_pairs as f64 / plan.nl_cells as f64,
+            (4 * plan.nl_pairs as usize
+                + 4 * (plan.qpoints as usize + 3 * plan.nl_cells as usize)
+                + 8 * shearband_core::plan::NL_CELL_F64 * plan.nl_cells as usize) as f64
+                / (1024.0 * 1024.0)
+        );
+        if let Some(w) = shearband_host::report::length_warning(&scene) {
+            say!("warning: {w}");
+        }
+    }
     if scene.blocks().len() > 1 {
         levels(&scene);
     }
