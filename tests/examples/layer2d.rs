@@ -17,10 +17,18 @@ fn main() {
         ell * 1e3
     );
     println!();
-    println!("| model | h (mm) | l/h | Gauss points | steps | peak (MPa) | t_c (us) | FWHM rate (mm) | FWHM dT (mm) | work (kJ/m^2) | first fluid (us) | wall (s) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| model | h (mm) | l/h | Gauss points | steps | peak (MPa) | t_c (us) | FWHM rate (mm) | FWHM dT (mm) | work (kJ/m^2) | first fluid (us) | at first fluid: FWHM rate / dT (mm) | wall (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (label, l) in [("regularised", ell), ("local", 0.0)] {
-        for k in [2.0, 4.0, 8.0] {
+        // (`LAYER2D_K=2,4,8,16` adds ℓ/16)
+        let ks: Vec<f64> = std::env::var("LAYER2D_K")
+            .map(|v| {
+                v.split(',')
+                    .map(|k| k.parse().expect("LAYER2D_K"))
+                    .collect()
+            })
+            .unwrap_or_else(|_| vec![2.0, 4.0, 8.0]);
+        for &k in &ks {
             let h = ell / k;
             let mut s = Setup::new(rate, h, l);
             s.mat.nonlocal_m = m;
@@ -29,7 +37,7 @@ fn main() {
             let r = run(s);
             let us = |v: Option<f64>| v.map_or("-".to_string(), |t| format!("{:.3}", t * 1e6));
             println!(
-                "| {label} | {:.4} | {} | {} | {} | {:.0} | {} | {:.3} | {:.3} | {:.2} | {} | {:.1} |",
+                "| {label} | {:.4} | {} | {} | {} | {:.0} | {} | {:.3} | {:.3} | {:.2} | {} | {:.3} / {:.3} | {:.1} |",
                 h * 1e3,
                 if l > 0.0 { format!("{k}") } else { "-".into() },
                 r.qpoints,
@@ -40,6 +48,8 @@ fn main() {
                 r.width_temp * 1e3,
                 r.work / 1e3,
                 us(r.first_fluid),
+                r.fluid_width_rate * 1e3,
+                r.fluid_width_temp * 1e3,
                 t.elapsed().as_secs_f64()
             );
         }

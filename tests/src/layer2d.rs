@@ -83,6 +83,10 @@ pub struct Measured {
     pub work: f64,
     /// First band-fluid point (s).
     pub first_fluid: Option<f64>,
+    /// FWHM of the plastic strain rate at the first band fluid: the solid band's width (m).
+    pub fluid_width_rate: f64,
+    /// FWHM of `ΔT` at the first band fluid (m).
+    pub fluid_width_temp: f64,
     /// Steps taken.
     pub steps: u64,
     /// Gauss points.
@@ -123,6 +127,44 @@ pub fn fwhm(f: &[f64], dy: f64) -> f64 {
         }
     }
     (hi - lo) * dy
+}
+
+/// Row profiles across the strip: the volume means of the plastic strain rate and of ΔT, the
+/// row's inelastic work and volume.
+struct Profiles {
+    rate: Vec<f64>,
+    temp: Vec<f64>,
+    work: Vec<f64>,
+    wrow: Vec<f64>,
+}
+
+fn profiles(
+    sim: &Sim<'_>,
+    xq: &[f64],
+    wq: &[f64],
+    rows: usize,
+    row_of: impl Fn(f64) -> usize,
+    t0: f64,
+) -> Profiles {
+    let mut p = Profiles {
+        rate: vec![0.0; rows],
+        temp: vec![0.0; rows],
+        work: vec![0.0; rows],
+        wrow: vec![0.0; rows],
+    };
+    for q in 0..wq.len() {
+        let r = row_of(xq[3 * q + 1]);
+        let w = wq[q];
+        p.rate[r] += w * sim.strain_rate()[q];
+        p.temp[r] += w * (sim.temperature()[q] - t0);
+        p.work[r] += sim.dissipation()[q];
+        p.wrow[r] += w;
+    }
+    for r in 0..rows {
+        p.rate[r] /= p.wrow[r];
+        p.temp[r] /= p.wrow[r];
+    }
+    p
 }
 
 /// Run the layer to its collapse (or `max_strain`).
@@ -201,6 +243,9 @@ pub fn run(s: Setup) -> Measured {
         m.steps += 1;
         if m.first_fluid.is_none() && sim.phases().contains(&1) {
             m.first_fluid = Some(sim.time());
+            let p = profiles(&sim, &xq, &wq, rows, row_of, t0);
+            m.fluid_width_rate = fwhm(&p.rate, s.height / rows as f64);
+            m.fluid_width_temp = fwhm(&p.temp, s.height / rows as f64);
         }
         let t = mean_shear(&sim);
         if t > m.peak {
@@ -211,22 +256,12 @@ pub fn run(s: Setup) -> Measured {
         }
     }
     // profiles across the strip
-    let mut rate = vec![0.0; rows];
-    let mut temp = vec![0.0; rows];
-    let mut work = vec![0.0; rows];
-    let mut wrow = vec![0.0; rows];
-    for q in 0..nq {
-        let r = row_of(xq[3 * q + 1]);
-        let w = wq[q];
-        rate[r] += w * sim.strain_rate()[q];
-        temp[r] += w * (sim.temperature()[q] - t0);
-        work[r] += sim.dissipation()[q];
-        wrow[r] += w;
-    }
-    for r in 0..rows {
-        rate[r] /= wrow[r];
-        temp[r] /= wrow[r];
-    }
+    let Profiles {
+        rate,
+        temp,
+        work,
+        wrow,
+    } = profiles(&sim, &xq, &wq, rows, row_of, t0);
     if std::env::var("LAYER2D_PROFILE").is_ok() {
         for r in 0..rows {
             eprintln!(

@@ -285,3 +285,24 @@ fn regularised_multi_rate_runs_are_thread_count_independent() {
     }
     assert_ne!(run(regularised_zrr(), STEPS, None::<&Team>), d0);
 }
+
+/// The regularised solid band (the layer's plastic strain-rate profile when its first point
+/// turns fluid, before the one-cell fluid core forms) has a width the spacing does not set:
+/// at 1e4 /s with ℓ = 1 mm its FWHM is 0.452 mm at h = ℓ/8 and 0.448 mm at ℓ/16 (measured;
+/// asserted within 5 %), while the local band's narrows with h (0.182 → 0.143 mm: more than
+/// 15 % apart). About 50 s in release.
+#[test]
+fn the_regularised_solid_band_has_a_width_the_spacing_does_not_set() {
+    use shearband_tests::layer2d::{run, Setup};
+    let ell = 1e-3;
+    let w = |h: f64, l: f64| {
+        let m = run(Setup::new(1e4, h, l));
+        assert!(m.first_fluid.is_some(), "no fluid at h = {h:e}, ℓ = {l:e}");
+        m.fluid_width_rate
+    };
+    let (a, b) = (w(ell / 8.0, ell), w(ell / 16.0, ell));
+    let (la, lb) = (w(ell / 8.0, 0.0), w(ell / 16.0, 0.0));
+    eprintln!("solid band width: regularised {a:e} {b:e}, local {la:e} {lb:e}");
+    assert!((a - b).abs() < 0.05 * b, "regularised: {a:e} vs {b:e}");
+    assert!((la - lb).abs() > 0.15 * lb, "local: {la:e} vs {lb:e}");
+}
