@@ -266,75 +266,117 @@ fn release() -> String {
     "release".into()
 }
 
-/// Material constants, SI. Missing keys take the C-300 defaults.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct MaterialFile {
-    /// `viscoplastic` or `elastic`.
-    pub model: String,
+/// The material's fields, each once: the macro writes [`MaterialFile`] with them (their docs,
+/// units and serde attributes) and its conversions from and to [`Material`], so a field added
+/// to the material is added here alone (`model` is the one field the file writes as a word).
+macro_rules! material_file {
+    ($($(#[$m:meta])* $name:ident: $ty:ty,)*) => {
+        /// Material constants, SI. Missing keys take the C-300 defaults.
+        #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct MaterialFile {
+            /// `viscoplastic` or `elastic`.
+            pub model: String,
+            $($(#[$m])* pub $name: $ty,)*
+        }
+
+        impl From<&Material> for MaterialFile {
+            fn from(m: &Material) -> Self {
+                MaterialFile {
+                    model: match m.model {
+                        Model::Elastic => "elastic",
+                        Model::Viscoplastic => "viscoplastic",
+                    }
+                    .into(),
+                    $($name: m.$name,)*
+                }
+            }
+        }
+
+        impl MaterialFile {
+            /// The material.
+            fn to_material(&self) -> Result<Material, String> {
+                let model = pick(
+                    "material.model",
+                    &self.model,
+                    &[
+                        ("viscoplastic", Model::Viscoplastic),
+                        ("elastic", Model::Elastic),
+                    ],
+                )?;
+                Ok(Material {
+                    model,
+                    $($name: self.$name,)*
+                })
+            }
+        }
+    };
+}
+
+material_file! {
     /// Pa.
-    pub young: f64,
+    young: f64,
     /// –.
-    pub poisson: f64,
+    poisson: f64,
     /// kg/m³.
-    pub density: f64,
+    density: f64,
     /// J/(kg K).
-    pub specific_heat: f64,
+    specific_heat: f64,
     /// –.
-    pub taylor_quinney: f64,
+    taylor_quinney: f64,
     /// 1/K.
-    pub expansion: f64,
+    expansion: f64,
     /// Pa.
-    pub sigma0: f64,
+    sigma0: f64,
     /// –.
-    pub eps0: f64,
+    eps0: f64,
     /// –.
-    pub hardening: f64,
+    hardening: f64,
     /// –.
-    pub rate_exponent: f64,
+    rate_exponent: f64,
     /// 1/s.
-    pub rate_ref: f64,
+    rate_ref: f64,
     /// –.
-    pub softening: f64,
+    softening: f64,
     /// K.
-    pub softening_temp: f64,
+    softening_temp: f64,
     /// K.
-    pub t0: f64,
+    t0: f64,
     /// –.
-    pub theta: f64,
+    theta: f64,
     /// Pa.
-    pub backstress: f64,
+    backstress: f64,
     /// –.
-    pub elastic_ratio: f64,
+    elastic_ratio: f64,
     /// – (0: one step per Δt, the paper's scheme).
-    pub substep_tol: f64,
+    substep_tol: f64,
     /// Pa (`inf`: no cleavage).
-    pub sigma_cr: f64,
+    sigma_cr: f64,
     /// Band damage on.
-    pub band_damage: bool,
+    band_damage: bool,
     /// –.
-    pub eps1: f64,
+    eps1: f64,
     /// –.
-    pub eps2: f64,
+    eps2: f64,
     /// 1/s.
-    pub rate_r: f64,
+    rate_r: f64,
     /// –.
-    pub gamma: f64,
+    gamma: f64,
     /// Pa s.
-    pub viscosity: f64,
+    viscosity: f64,
     /// – (largest band-fluid viscous step ratio; 0: no cap).
-    pub fluid_ratio_cap: f64,
+    fluid_ratio_cap: f64,
     /// m (the band width the damage constants describe; 0: the paper's local criterion,
     /// not written).
     #[serde(skip_serializing_if = "is_off")]
-    pub band_width: f64,
+    band_width: f64,
     /// m (the regularised band's length ℓ; 0: the paper's local model, not written).
     #[serde(skip_serializing_if = "is_off")]
-    pub band_length: f64,
+    band_length: f64,
     /// – (the over-nonlocal factor of the regularised band; 1, not written: the plain
     /// average).
     #[serde(skip_serializing_if = "is_unit")]
-    pub nonlocal_m: f64,
+    nonlocal_m: f64,
 }
 
 fn is_unit(v: &f64) -> bool {
@@ -344,47 +386,6 @@ fn is_unit(v: &f64) -> bool {
 impl Default for MaterialFile {
     fn default() -> Self {
         MaterialFile::from(&Material::c300())
-    }
-}
-
-impl From<&Material> for MaterialFile {
-    fn from(m: &Material) -> Self {
-        MaterialFile {
-            model: match m.model {
-                Model::Elastic => "elastic",
-                Model::Viscoplastic => "viscoplastic",
-            }
-            .into(),
-            young: m.young,
-            poisson: m.poisson,
-            density: m.density,
-            specific_heat: m.specific_heat,
-            taylor_quinney: m.taylor_quinney,
-            expansion: m.expansion,
-            sigma0: m.sigma0,
-            eps0: m.eps0,
-            hardening: m.hardening,
-            rate_exponent: m.rate_exponent,
-            rate_ref: m.rate_ref,
-            softening: m.softening,
-            softening_temp: m.softening_temp,
-            t0: m.t0,
-            theta: m.theta,
-            backstress: m.backstress,
-            elastic_ratio: m.elastic_ratio,
-            substep_tol: m.substep_tol,
-            sigma_cr: m.sigma_cr,
-            band_damage: m.band_damage,
-            eps1: m.eps1,
-            eps2: m.eps2,
-            rate_r: m.rate_r,
-            gamma: m.gamma,
-            viscosity: m.viscosity,
-            fluid_ratio_cap: m.fluid_ratio_cap,
-            band_width: m.band_width,
-            band_length: m.band_length,
-            nonlocal_m: m.nonlocal_m,
-        }
     }
 }
 
@@ -539,52 +540,6 @@ impl BoundaryFile {
             shape,
             hold_until: self.hold_until_us * US,
             after,
-        })
-    }
-}
-
-impl MaterialFile {
-    /// The material.
-    fn to_material(&self) -> Result<Material, String> {
-        let model = pick(
-            "material.model",
-            &self.model,
-            &[
-                ("viscoplastic", Model::Viscoplastic),
-                ("elastic", Model::Elastic),
-            ],
-        )?;
-        Ok(Material {
-            model,
-            young: self.young,
-            poisson: self.poisson,
-            density: self.density,
-            specific_heat: self.specific_heat,
-            taylor_quinney: self.taylor_quinney,
-            expansion: self.expansion,
-            sigma0: self.sigma0,
-            eps0: self.eps0,
-            hardening: self.hardening,
-            rate_exponent: self.rate_exponent,
-            rate_ref: self.rate_ref,
-            softening: self.softening,
-            softening_temp: self.softening_temp,
-            t0: self.t0,
-            theta: self.theta,
-            backstress: self.backstress,
-            elastic_ratio: self.elastic_ratio,
-            substep_tol: self.substep_tol,
-            sigma_cr: self.sigma_cr,
-            band_damage: self.band_damage,
-            eps1: self.eps1,
-            eps2: self.eps2,
-            rate_r: self.rate_r,
-            gamma: self.gamma,
-            viscosity: self.viscosity,
-            fluid_ratio_cap: self.fluid_ratio_cap,
-            band_width: self.band_width,
-            band_length: self.band_length,
-            nonlocal_m: self.nonlocal_m,
         })
     }
 }
