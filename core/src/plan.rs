@@ -61,12 +61,14 @@ pub struct Plan {
 pub const NL_CELL_F64: usize = 11;
 
 /// The cells and pairs of the regularised band's averages (`(0, 0)` when the material's
-/// `band_length` is 0): every cell with a Gauss point, paired with every such cell (itself
+/// `band_length` is 0, or the material is elastic): every cell with a Gauss point, paired with every such cell (itself
 /// included) whose centre lies closer than `ℓ` and is visible from its own (the segment
 /// between the centres crosses no cut). The set-up (`sim/nonlocal.rs`) builds the same lists.
 pub fn nonlocal_counts(scene: &Scene) -> (u32, u64) {
-    let ell = scene.spec().material.band_length;
-    if !(ell > 0.0) {
+    let m = &scene.spec().material;
+    let ell = m.band_length;
+    // (an elastic material has no softening to average)
+    if !(ell > 0.0) || m.model == crate::material::Model::Elastic {
         return (0, 0);
     }
     let (mut cells, mut pairs) = (0u32, 0u64);

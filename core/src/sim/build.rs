@@ -42,6 +42,14 @@ impl<'a> Sim<'a> {
     ) -> Result<Sim<'a>, BuildError> {
         check(Storage::F64Words, plan.f64_words(), f64s.len())?;
         check(Storage::U32Words, plan.u32_words(), u32s.len())?;
+        // (the averages' list offsets are u32)
+        if plan.nl_pairs > u32::MAX as u64 {
+            return Err(BuildError::Capacity {
+                what: Storage::SlotIndex,
+                needed: plan.nl_pairs,
+                available: u32::MAX as u64,
+            });
+        }
         if plan.pairs >= (IN_GROUP as u64) || plan.width as usize > MAX_WIDTH {
             return Err(BuildError::Capacity {
                 what: Storage::SlotIndex,

@@ -32,11 +32,16 @@
 //! index order, cell chunks of a size fixed by the scene: the same bits for any executor,
 //! thread count or target.
 //!
+//! A limitation: a cell is the unit of the averages, so a cut through a cell's interior
+//! narrower than its Gauss points' spacing would pool the points on its two sides (the
+//! presets' notches lie on cell boundaries).
+//!
 //! [`Material::band_length`]: crate::Material::band_length
 //! [`Material::softening_limit`]: crate::Material::softening_limit
 //! [`material::update_nonlocal`]: crate::material::update_nonlocal
 
 use super::Sim;
+use crate::error::{BuildError, Storage};
 use crate::exec::{Executor, MAX_CHUNKS};
 use crate::material::{Nonlocal, Phase};
 
@@ -73,7 +78,7 @@ impl NlView<'_> {
 struct Chunk<'s> {
     /// First cell.
     first: usize,
-    /// This chunk's slice of the output (`4` or `3` words a cell).
+    /// This chunk's slice of the output ([`NL_SUMS`] or 3 words a cell).
     out: &'s mut [f64],
 }
 
@@ -140,12 +145,20 @@ impl Sim<'_> {
     }
 
     /// Build the averaging cells and their lists (after the Gauss points: `qi` of them). The
-    /// same cells and pairs as [`crate::plan::nonlocal_counts`], which sized the arrays.
-    /// Uses `scratch` as the site-to-cell map (free during set-up).
-    pub(super) fn set_nonlocal(&mut self, qi: usize) {
+    /// same cells and pairs as [`crate::plan::nonlocal_counts`], which sized the arrays; a
+    /// plan that does not match is refused ([`BuildError::Capacity`]) rather than building
+    /// truncated lists. Uses `scratch` as the site-to-cell map (free during set-up). The
+    /// averages start as those of material at rest, `(T₀, 0, 0)`.
+    pub(super) fn set_nonlocal(&mut self, qi: usize) -> Result<(), BuildError> {
         if self.plan.nl_cells == 0 {
-            return;
+            return Ok(());
         }
+        let cap = self.nl_q0.len() - 1;
+        let mismatch = |needed: usize, available: usize| BuildError::Capacity {
+            what: Storage::U32Words,
+            needed: needed as u64,
+            available: available as u64,
+        };
         let sites = self.scene.sites() as usize;
         let map = &mut self.scratch[..sites];
         map.fill(u32::MAX);
@@ -154,6 +167,9 @@ impl Sim<'_> {
         for q in 0..qi {
             let s = self.qp_cell[q];
             if s != last {
+                if nc == cap {
+                    return Err(mismatch(nc + 1, cap));
+                }
                 map[s as usize] = nc as u32;
                 self.nl_q0[nc] = q as u32;
                 let c = self.scene.cell_centre(s);
@@ -163,10 +179,14 @@ impl Sim<'_> {
             }
             self.q_ncell[q] = (nc - 1) as u32;
         }
+        if nc != cap {
+            return Err(mismatch(nc, cap));
+        }
         self.nl_q0[nc] = qi as u32;
         let ell = self.mat.band_length;
         let scene = &self.scene;
         let mut off = 0usize;
+        let mut over = 0usize;
         self.nl_off[0] = 0;
         for i in 0..nc {
             let c = [
@@ -179,12 +199,13 @@ impl Sim<'_> {
             let si = self.qp_cell[self.nl_q0[i] as usize];
             scene.for_cells_within(&c, ell, |t, ct| {
                 let j = map[t as usize];
-                if j != u32::MAX
-                    && !crate::plan::nonlocal_blocked(scene, si, &c, t, &ct)
-                    && off < idx.len()
-                {
-                    idx[off] = j;
-                    off += 1;
+                if j != u32::MAX && !crate::plan::nonlocal_blocked(scene, si, &c, t, &ct) {
+                    if off < idx.len() {
+                        idx[off] = j;
+                        off += 1;
+                    } else {
+                        over += 1;
+                    }
                 }
             });
             // increasing cell order: the block-by-block search is not (a finer block's
@@ -192,8 +213,16 @@ impl Sim<'_> {
             idx[start..off].sort_unstable();
             self.nl_off[i + 1] = off as u32;
         }
+        if over > 0 || off != self.nl_idx.len() {
+            return Err(mismatch(off + over, self.nl_idx.len()));
+        }
         // (the scratch is the band tracker's from here on)
         map.fill(0);
+        let t0 = self.mat.t0;
+        for a in self.nl_avg.chunks_exact_mut(3) {
+            a.copy_from_slice(&[t0, 0.0, 0.0]);
+        }
+        Ok(())
     }
 
     /// The averages of every cell from the current point state (the start of the step).

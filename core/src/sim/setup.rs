@@ -82,7 +82,7 @@ impl Sim<'_> {
         self.init_rod();
         self.set_boundaries(whole)?;
         self.set_chunks(qi);
-        self.set_nonlocal(qi);
+        self.set_nonlocal(qi)?;
         Ok(())
     }
 
