@@ -523,37 +523,6 @@ impl Drop for Outputs {
 
 pub use crate::summary_file::summary_json;
 
-/// `text` (JSON written with `{}` for numbers) with every bare `NaN`, `inf` and `-inf` outside
-/// strings replaced by `null`: a failed run's non-finite energies stay valid JSON.
-pub fn json_nulls(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let (mut in_str, mut escaped) = (false, false);
-    let mut rest = text;
-    while let Some(c) = rest.chars().next() {
-        if in_str {
-            if escaped {
-                escaped = false;
-            } else if c == '\\' {
-                escaped = true;
-            } else if c == '"' {
-                in_str = false;
-            }
-        } else if c == '"' {
-            in_str = true;
-        } else if let Some(tok) = ["-inf", "inf", "NaN"]
-            .iter()
-            .find(|t| rest.starts_with(**t))
-        {
-            out.push_str("null");
-            rest = &rest[tok.len()..];
-            continue;
-        }
-        out.push(c);
-        rest = &rest[c.len_utf8()..];
-    }
-    out
-}
-
 /// A ParaView `.vtu` of the particles (vertex cells) with their fields, ASCII.
 pub fn write_vtu(p: &Path, f: &ParticleFields, g: &DiskGuard) -> std::io::Result<()> {
     let n = f.dtemp.len();
@@ -603,25 +572,4 @@ pub fn write_vtu(p: &Path, f: &ParticleFields, g: &DiskGuard) -> std::io::Result
         "\n        </DataArray>\n      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>"
     )?;
     w.flush()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::json_nulls;
-
-    #[test]
-    fn non_finite_numbers_become_null_outside_strings() {
-        let j = format!(
-            "{{\"a\": {}, \"b\": [{}, {}], \"c\": \"failed: value NaN, inf \\\" -inf\", \"d\": 1e300}}",
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY
-        );
-        assert_eq!(
-            json_nulls(&j),
-            "{\"a\": null, \"b\": [null, null], \"c\": \"failed: value NaN, inf \\\" -inf\", \"d\": 1e300}"
-        );
-        let v: serde_json::Value = serde_json::from_str(&json_nulls(&j)).unwrap();
-        assert!(v["a"].is_null() && v["d"].as_f64() == Some(1e300));
-    }
 }

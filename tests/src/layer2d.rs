@@ -262,17 +262,6 @@ pub fn run(s: Setup) -> Measured {
         work,
         wrow,
     } = profiles(&sim, &xq, &wq, rows, row_of, t0);
-    if std::env::var("LAYER2D_PROFILE").is_ok() {
-        for r in 0..rows {
-            eprintln!(
-                "{:.4} {:.4e} {:.3} {:.4e}",
-                (r as f64 + 0.5) * s.height / rows as f64 * 1e3,
-                rate[r],
-                temp[r],
-                work[r] / wrow[r]
-            );
-        }
-    }
     let dy = s.height / rows as f64;
     m.width_rate = fwhm(&rate, dy);
     m.width_temp = fwhm(&temp, dy);

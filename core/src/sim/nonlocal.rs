@@ -62,7 +62,12 @@ pub(super) struct NlView<'s> {
     pub(super) avg: &'s [f64],
 }
 
-impl NlView<'_> {
+impl<'s> NlView<'s> {
+    /// The view over a solver's arrays, `None` when they are empty (no regularised band).
+    pub(super) fn of(q_ncell: &'s [u32], avg: &'s [f64]) -> Option<Self> {
+        (!q_ncell.is_empty()).then_some(NlView { q_ncell, avg })
+    }
+
     /// The averages point `q` reads.
     #[inline(always)]
     pub(super) fn at(&self, q: usize) -> Nonlocal {
@@ -106,13 +111,7 @@ impl Sim<'_> {
     /// (from the state at its start), or after [`Sim::refresh_nonlocal`] of the current
     /// state; `None` without the regularised band.
     pub fn nonlocal_average(&self, q: usize) -> Option<Nonlocal> {
-        self.nonlocal_on().then(|| {
-            NlView {
-                q_ncell: self.q_ncell,
-                avg: self.nl_avg,
-            }
-            .at(q)
-        })
+        NlView::of(self.q_ncell, self.nl_avg).map(|v| v.at(q))
     }
 
     /// The averages of the current state (what the next step will read): for inspection;

@@ -325,11 +325,6 @@ fn reduce(
     r
 }
 
-/// The averages the point stage reads (`None` when the arrays are empty: no regularised band).
-fn nl_view<'s>(q_ncell: &'s [u32], avg: &'s [f64]) -> Option<super::nonlocal::NlView<'s>> {
-    (!q_ncell.is_empty()).then_some(super::nonlocal::NlView { q_ncell, avg })
-}
-
 impl Sim<'_> {
     /// The point stage of the step to `t_new` on `exec`: the chunks run in the fusion groups
     /// ([`Sim::fuse_for`]) when the solver sums forces as the points finish, else alone (a
@@ -359,7 +354,7 @@ impl Sim<'_> {
                 * self.scene.spec().bulk_viscosity
                 * self.mat.dilatational_speed(),
             step: self.step + 1,
-            nl: nl_view(self.q_ncell, self.nl_avg),
+            nl: super::nonlocal::NlView::of(self.q_ncell, self.nl_avg),
         };
         let has_alpha = !self.alpha.is_empty();
         let mut rest = PointArrays {
