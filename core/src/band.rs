@@ -4,24 +4,28 @@
 //! 50 K) or, with [`Criterion::Strain`], `ε̄ ≥ 12.5 %`; with [`TrackParams::fluid`] also
 //! when it is band fluid. A background cell is in the band when
 //! any of its points is. The band is the set of band cells connected (through the 8 or 26
-//! lattice neighbours) to the cells within two spacings of the notch tip; its tip is the
+//! lattice neighbours) to the cells within `seed` (1 mm) of the notch tip; its tip is the
 //! band cell farthest from the notch tip, the band length that distance. The tip speed is the
 //! slope of the length over a trailing window (default 2 µs).
 //!
 //! Classification, decided once and kept:
-//! * `brittle`: cleavage within `near` of the notch tip before a band has grown longer
-//!   than `near`, and no band longer than `near` by the end (decided by
-//!   [`BandTracker::finish`]: a notch-flank crack followed by a running band is not brittle);
+//! * `brittle`: a crack within `near` of the notch tip, before a band has grown longer than
+//!   `near`, **that grows** `grow` from its first cell, and no band longer than `near` by the
+//!   end (decided by [`BandTracker::finish`]: a notch-flank crack followed by a running band is
+//!   not brittle, and a single notch-root cell is not a crack);
 //! * `mode-switch`: a band longer than `near` has arrested (tip speed below `arrest_speed`
 //!   after running), cleavage starts within `near` of its tip (and nearer to it than to the
-//!   notch tip), **and that crack grows** `grow` (default 2 mm) from its first cell before the
-//!   band has run on `near` past the tip it had when the crack started. Until then the crack
+//!   notch tip), **and that crack grows** `grow` (default 2 mm) from its first cell, **away from
+//!   the band's line** (its growth direction 30-150° off the band's direction at its tip: not
+//!   back along the band, not straight on), before the band has run on `near` past the tip it
+//!   had when the crack started. A band whose tip is nearer than `near` to the far edge starts
+//!   no tip crack (the ligament left is no longer than "at the tip"). Until then the crack
 //!   is *pending* ([`BandTracker::pending_crack`]); a band that runs on drops it
 //!   ([`BandTracker::passed_crack`]). A crack that pauses and grows again is the same crack
 //!   (its cells are connected). Cleavage at the tip of a band that is still running is recorded
 //!   (`running_tip_cleavage`) and starts nothing, since the band goes on, except in the speed
 //!   window before an arrest is seen (those cells came as the tip stopped);
-//! * `penetrates`: the band tip comes within two spacings of the far edge;
+//! * `penetrates`: the band tip comes within `edge` (1 mm) of the far edge;
 //! * `undecided`: none of these by the end of the run (a pending crack that never grew, at a
 //!   band that never ran on, leaves the run undecided).
 //!
@@ -30,8 +34,13 @@
 //! and at 0.0875 mm, 37 m/s, σ_cr 7 GPa, a crack near a paused tip was passed by the band
 //! 6 µs later (docs/validation.md).
 //!
-//! A crack is the cleavage events linked to its first one (each within `link` = 4 spacings of
-//! one already linked: eroded cells next to each other; up to [`CRACK_CAP`] events in all).
+//! A crack is the cleavage events linked to its first one (each within `link` = 0.5 mm of one
+//! already linked, and at least two finest spacings, so that eroded cells next to each other
+//! link on any grid; up to [`CRACK_CAP`] events in all).
+//!
+//! Every reach and growth is a length, the same on every grid; the spacing enters only as a
+//! floor where a length shorter than a cell could not be seen (`seed` and `edge` at least one
+//! finest spacing, `link` two).
 //! After the mode switch the tracker goes on linking events and reports the crack's reach from
 //! the band tip and its direction (the farthest linked event).
 
@@ -66,6 +75,22 @@ pub struct TrackParams {
     /// erode in a tip's stress concentration and stop (docs/validation.md, where 1 and 3 mm
     /// are compared by `shearband classify`).
     pub grow: f64,
+    /// Band cells within this distance of the notch tip (plus half a finest spacing, and at
+    /// least one finest spacing) start the band (m). Default 1 mm.
+    pub seed: f64,
+    /// The band penetrates when its tip comes within this distance of the far edge (m; at
+    /// least one finest spacing). Default 1 mm: the regularised band's width at its default
+    /// length (docs/model.md#tracker-constants).
+    pub edge: f64,
+    /// Cleavage events within this distance of an event of a crack belong to it (m; at least
+    /// two finest spacings). Default 0.5 mm.
+    pub link: f64,
+    /// A tip crack is the mode switch only if its growth (from its first event to its
+    /// farthest) runs between `kink_min_deg` and `kink_max_deg` off the band's direction at
+    /// its tip (degrees, 0 = straight on, 180 = back along the band). Defaults 30 and 150.
+    pub kink_min_deg: f64,
+    /// See [`TrackParams::kink_min_deg`].
+    pub kink_max_deg: f64,
     /// Also count the band-fluid points (those the damage model has turned fluid) as band
     /// points, whatever their temperature. Default false: the band is the temperature (or
     /// strain) contour alone, as in the paper's Fig. 15. A regularised critical strain
@@ -82,6 +107,11 @@ impl Default for TrackParams {
             near: 3e-3,
             arrest_speed: 100.0,
             grow: 2e-3,
+            seed: 1e-3,
+            edge: 1e-3,
+            link: 0.5e-3,
+            kink_min_deg: 30.0,
+            kink_max_deg: 150.0,
             fluid: false,
         }
     }
@@ -127,7 +157,8 @@ pub const PENDING_CAP: usize = 16;
 /// starts as the band stops, seen before the arrest is; older ones are dropped first).
 const TIP_EVENTS: usize = 64;
 
-/// A crack that started at an arrested band tip and has not yet grown `grow`.
+/// A crack that started at an arrested band tip (or at the notch tip before any band) and has
+/// not yet grown `grow`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TipCrack {
     /// Time and position of its first cleavage event.
@@ -140,8 +171,34 @@ pub struct TipCrack {
     pub growth: f64,
     /// Time of its latest event (s).
     pub last: f64,
+    /// Its farthest linked event from the first (m).
+    pub far: [f64; 2],
+    /// The band's direction at its tip when the crack started (a unit vector; zero for a
+    /// notch crack).
+    pub line: [f64; 2],
+    /// A crack at the notch tip before any band grew (a brittle candidate), not at a band tip.
+    pub notch: bool,
     id: u32,
 }
+
+impl TipCrack {
+    /// The angle between the crack's growth (first event to farthest) and the band's line at
+    /// the tip it started at, in degrees (0 straight on, 180 back along the band); `None`
+    /// before it has grown or for a notch crack.
+    pub fn kink_deg(&self) -> Option<f64> {
+        let g = [self.far[0] - self.start.1[0], self.far[1] - self.start.1[1]];
+        let n = libm::hypot(g[0], g[1]);
+        let m = libm::hypot(self.line[0], self.line[1]);
+        if n == 0.0 || m == 0.0 {
+            return None;
+        }
+        let c = (g[0] * self.line[0] + g[1] * self.line[1]) / (n * m);
+        Some(libm::acos(c.clamp(-1.0, 1.0)) * 180.0 / core::f64::consts::PI)
+    }
+}
+
+/// How many (length, tip) samples of the band's path are kept for its direction at the tip.
+const PATH: usize = 32;
 
 /// The band state and what was decided, updated at output steps.
 #[derive(Clone, Debug)]
@@ -197,6 +254,20 @@ pub struct BandTracker {
     /// Number of pending cracks dropped to make room for another (the one grown least
     /// first) when [`PENDING_CAP`] cracks or [`CRACK_CAP`] events were already kept.
     pub evicted_cracks: u32,
+    /// The latest tip crack that had grown `grow` but along the band's line (straight on or
+    /// back along it, outside the kink range): not a mode switch, still pending.
+    pub off_line_crack: Option<TipCrack>,
+    /// The notch crack that grew `grow` before any band grew (`brittle` at the end if no band
+    /// grows longer than `near`).
+    pub notch_crack: Option<TipCrack>,
+    /// First cleavage within `near` of the tip of a band whose tip was nearer than `near` to
+    /// the far edge (starts nothing: the ligament left is no longer than "at the tip").
+    pub edge_tip_cleavage: Option<(f64, [f64; 3])>,
+    /// The deciding crack's angle off the band's line (degrees), for a mode switch.
+    pub kink_deg: Option<f64>,
+    /// (length, tip) samples along the band's path, one each `near`/4 of growth, for its
+    /// direction at the tip.
+    path: heapless::Deque<(f64, [f64; 2]), PATH>,
     /// The latest cleavage events at the tip of the running band, within the speed window:
     /// the arrest is seen only at output steps over that window, so a crack that starts as
     /// the band stops arrives first.
@@ -208,6 +279,7 @@ pub struct BandTracker {
     next_id: u32,
     link: f64,
     far_x: f64,
+    edge_x: f64,
     reach: f64,
 }
 
@@ -253,14 +325,20 @@ impl BandTracker {
             pending: heapless::Vec::new(),
             crack: heapless::Vec::new(),
             next_id: 0,
-            link: 4.0 * scene.h_min_plane(),
-            far_x: spec.origin[0] + spec.size[0] - 2.0 * scene.h_min_plane(),
-            reach: 2.0 * scene.h_min_plane(),
+            link: params.link.max(2.0 * scene.h_min_plane()),
+            far_x: spec.origin[0] + spec.size[0] - params.edge.max(scene.h_min_plane()),
+            edge_x: spec.origin[0] + spec.size[0],
+            reach: params.seed.max(scene.h_min_plane()),
             notch_cleavage: None,
             running_tip_cleavage: None,
             passed_crack: None,
             passed_cracks: 0,
             evicted_cracks: 0,
+            off_line_crack: None,
+            notch_crack: None,
+            edge_tip_cleavage: None,
+            kink_deg: None,
+            path: heapless::Deque::new(),
             tip_events: heapless::Deque::new(),
         }
     }
@@ -290,17 +368,26 @@ impl BandTracker {
         let d_tip = libm::hypot(e.at[0] - self.tip[0], e.at[1] - self.tip[1]);
         let grown = self.initiation.is_some() && self.length > self.params.near;
         if !grown && d_notch <= self.params.near {
-            // A crack at the notch before a band has grown: brittle, unless a band grows
-            // after all (decided in `finish`).
+            // A crack at the notch before a band has grown: brittle once it has grown, unless
+            // a band grows after all (decided in `finish`).
             if self.notch_cleavage.is_none() {
                 self.notch_cleavage = Some((e.time, e.at));
+            }
+            if self.notch_crack.is_none() {
+                self.start_crack(e.time, e.at, true);
             }
             return;
         }
         if grown && d_tip <= self.params.near && d_tip < d_notch {
-            if self.arrest.is_some() {
+            if self.edge_x - self.tip[0] < self.params.near {
+                // the band has all but run through: what is left of the ligament is no
+                // longer than "at the tip"
+                if self.edge_tip_cleavage.is_none() {
+                    self.edge_tip_cleavage = Some((e.time, e.at));
+                }
+            } else if self.arrest.is_some() {
                 // A crack at the tip of a grown band that has arrested: pending until it grows.
-                self.start_crack(e.time, e.at);
+                self.start_crack(e.time, e.at, false);
             } else {
                 // A crack at the tip of a band still running: cells erode in the tip's stress
                 // concentration but the band goes on (seen at 0.125 mm, 37 m/s); recorded,
@@ -366,9 +453,9 @@ impl BandTracker {
         true
     }
 
-    /// A new pending crack at the current (arrested) band tip; when the stores are full, the
-    /// pending crack that has grown least makes room.
-    fn start_crack(&mut self, t: f64, at: [f64; 3]) {
+    /// A new pending crack at the current (arrested) band tip, or at the notch tip (`notch`);
+    /// when the stores are full, the pending crack that has grown least makes room.
+    fn start_crack(&mut self, t: f64, at: [f64; 3], notch: bool) {
         if self.pending.is_full() || self.crack.is_full() {
             self.evict(None);
         }
@@ -378,6 +465,9 @@ impl BandTracker {
             length: self.length,
             growth: 0.0,
             last: t,
+            far: [at[0], at[1]],
+            line: if notch { [0.0, 0.0] } else { self.line() },
+            notch,
             id: self.next_id,
         };
         if self.pending.push(c).is_err() || self.crack.push(([at[0], at[1]], c.id)).is_err() {
@@ -411,11 +501,27 @@ impl BandTracker {
         let g = libm::hypot(p[0] - k.start.1[0], p[1] - k.start.1[1]);
         if g > k.growth {
             k.growth = g;
+            k.far = p;
         }
         if k.growth < self.params.grow {
             return;
         }
         let k = *k;
+        if k.notch {
+            // a grown crack at the notch: brittle at the end unless a band grows
+            self.notch_crack = Some(k);
+            self.pending.retain(|c| c.id != id);
+            self.crack.retain(|&(_, cid)| cid != id);
+            return;
+        }
+        let kink = k.kink_deg();
+        if !kink.is_some_and(|a| a >= self.params.kink_min_deg && a <= self.params.kink_max_deg) {
+            // grown, but straight on or back along the band: not the mode switch (it stays
+            // pending and may turn)
+            self.off_line_crack = Some(k);
+            return;
+        }
+        self.kink_deg = kink;
         self.outcome = Outcome::ModeSwitch;
         self.decided_at = Some(t);
         self.deciding_crack = Some(k.start);
@@ -451,6 +557,11 @@ impl BandTracker {
         }
     }
 
+    /// The far edge's x (m): the band penetrates within `edge` of it.
+    pub fn far_edge(&self) -> f64 {
+        self.edge_x
+    }
+
     /// The crack's direction after a mode switch: degrees from +x (the notch direction) from
     /// the band tip the crack started at to the farthest linked cleavage event.
     pub fn crack_angle(&self) -> Option<f64> {
@@ -466,7 +577,7 @@ impl BandTracker {
             return None;
         }
         let mut best: Option<TipCrack> = None;
-        for k in self.pending.iter() {
+        for k in self.pending.iter().filter(|k| !k.notch) {
             if best.is_none_or(|b| k.growth > b.growth) {
                 best = Some(*k);
             }
@@ -480,20 +591,56 @@ impl BandTracker {
         self.decided_at.is_some()
     }
 
-    /// Close the classification at the end of a run: a crack at the notch with no band
-    /// grown beyond `near` is `brittle`.
+    /// Close the classification at the end of a run: a crack at the notch that has grown
+    /// `grow`, with no band grown beyond `near`, is `brittle`, decided when it started; its
+    /// angle is from the notch tip to its farthest event.
     pub fn finish(&mut self) {
         if self.outcome != Outcome::Undecided {
             return;
         }
-        if let Some((t, at)) = self.notch_cleavage {
+        if let Some(k) = self.notch_crack {
             if self.length <= self.params.near {
+                let (t, at) = k.start;
                 self.outcome = Outcome::Brittle;
                 self.decided_at = Some(t);
                 self.deciding_crack = Some((t, at));
-                let (dx, dy) = (at[0] - self.origin[0], at[1] - self.origin[1]);
+                let (dx, dy) = (k.far[0] - self.origin[0], k.far[1] - self.origin[1]);
                 self.cleavage_angle = Some(libm::atan2(dy, dx) * 180.0 / core::f64::consts::PI);
             }
+        }
+    }
+
+    /// The band's direction at its tip (a unit vector): from where the tip was when the band
+    /// was `near` shorter (the notch tip if it never was) to the tip now.
+    fn line(&self) -> [f64; 2] {
+        let back = self.length - self.params.near;
+        let mut from = self.origin;
+        for &(l, p) in self.path.iter() {
+            if l <= back {
+                from = p;
+            }
+        }
+        let d = [self.tip[0] - from[0], self.tip[1] - from[1]];
+        let n = libm::hypot(d[0], d[1]);
+        if n == 0.0 {
+            [1.0, 0.0]
+        } else {
+            [d[0] / n, d[1] / n]
+        }
+    }
+
+    /// Keep the band's path: drop samples beyond the current length (the band shrank), add one
+    /// each `near`/4 of growth.
+    fn record_path(&mut self, length: f64, tip: [f64; 2]) {
+        while self.path.back().is_some_and(|&(l, _)| l > length) {
+            self.path.pop_back();
+        }
+        let step = 0.25 * self.params.near;
+        if self.path.back().is_none_or(|&(l, _)| length >= l + step) && length > 0.0 {
+            if self.path.is_full() {
+                self.path.pop_front();
+            }
+            let _ = self.path.push_back((length, tip));
         }
     }
 }
@@ -510,6 +657,7 @@ impl BandTracker {
         }
         self.length = best;
         self.tip = tip;
+        self.record_path(best, tip);
         if self.history.is_full() {
             self.history.pop_front();
         }
@@ -560,10 +708,13 @@ impl BandTracker {
     /// `near` than when they started).
     fn drop_passed(&mut self, length: f64) {
         let near = self.params.near;
-        let passed = |k: &TipCrack| length >= k.length + near;
+        // a notch crack goes once a band has grown (it can no longer be brittle)
+        let passed = |k: &TipCrack| length >= k.length + near || (k.notch && length > near);
         let mut dropped = false;
         for k in self.pending.iter() {
-            if passed(k) {
+            if k.notch && passed(k) {
+                dropped = true;
+            } else if passed(k) {
                 self.passed_crack = Some(*k);
                 self.passed_cracks += 1;
                 dropped = true;
@@ -681,6 +832,9 @@ impl crate::checkpoint::Field for TipCrack {
         w.put(&self.length);
         w.put(&self.growth);
         w.put(&self.last);
+        w.put(&self.far);
+        w.put(&self.line);
+        w.put(&self.notch);
         w.put(&self.id);
     }
     fn get(
@@ -692,6 +846,9 @@ impl crate::checkpoint::Field for TipCrack {
             length: r.get()?,
             growth: r.get()?,
             last: r.get()?,
+            far: r.get()?,
+            line: r.get()?,
+            notch: r.get()?,
             id: r.get()?,
         })
     }
@@ -745,6 +902,11 @@ impl BandTracker {
         w.put(&self.passed_crack);
         w.put(&self.passed_cracks);
         w.put(&self.evicted_cracks);
+        w.put(&self.off_line_crack);
+        w.put(&self.notch_crack);
+        w.put(&self.edge_tip_cleavage);
+        w.put(&self.kink_deg);
+        w.put(&self.path);
         w.put(&self.tip_events);
         w.put(&self.history);
         w.put(&self.pending);
@@ -780,6 +942,11 @@ impl BandTracker {
         t.passed_crack = r.get()?;
         t.passed_cracks = r.get()?;
         t.evicted_cracks = r.get()?;
+        t.off_line_crack = r.get()?;
+        t.notch_crack = r.get()?;
+        t.edge_tip_cleavage = r.get()?;
+        t.kink_deg = r.get()?;
+        t.path = r.get()?;
         t.tip_events = r.get()?;
         t.history = r.get()?;
         t.pending = r.get()?;

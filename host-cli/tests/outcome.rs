@@ -146,7 +146,13 @@ fn reduced_zrr_at_35_m_s_mode_switches() {
     let dist = ((cx - tx).powi(2) + (cy - ty).powi(2)).sqrt();
     assert!(dist <= 3.0, "crack {dist} mm from the band tip: {s}");
     // ... and runs off the band's line, by tens of degrees (docs/model.md#what-the-paper-reports:
-    // the kink at an arrested tip is expected to be tens of degrees; the band runs along x)
+    // the kink at an arrested tip is expected to be tens of degrees). The tracker now requires
+    // it (docs/model.md#outcomes); here it is also read from +x, along which the band runs.
+    let kink = f("crack_kink_deg");
+    assert!(
+        (30.0..=150.0).contains(&kink),
+        "crack {kink} deg off the band"
+    );
     let angle = f("crack_angle_deg");
     assert!(
         angle.abs() >= 30.0 && angle.abs() <= 150.0,

@@ -14,7 +14,7 @@ fn cleavage(t: f64, x: f64, y: f64) -> Event {
 }
 
 /// A tracker with the default settings on the `zrr` plate at `spacing` (cracks link within
-/// 4 spacings).
+/// 0.5 mm, and at least two spacings).
 fn tracker(spacing: f64) -> BandTracker {
     let spec = preset(
         "zrr",
@@ -30,7 +30,7 @@ fn tracker(spacing: f64) -> BandTracker {
     tr
 }
 
-/// On the 2 mm plate (links within 8 mm).
+/// On the 2 mm plate (links within 4 mm, two spacings).
 fn with_tracker(f: impl FnOnce(&mut BandTracker)) {
     f(&mut tracker(2e-3));
 }
@@ -44,13 +44,28 @@ fn arrested_at_12_mm(tr: &mut BandTracker) {
 }
 
 #[test]
-fn crack_at_the_notch_with_no_band_is_brittle() {
+fn crack_at_the_notch_with_no_band_is_brittle_once_it_grows() {
+    // one notch-root cell is not a crack
     with_tracker(|tr| {
         tr.on_event(&cleavage(20e-6, 50.5e-3, 50.6e-3));
+        tr.finish();
+        assert_eq!(tr.outcome, Outcome::Undecided, "one cell");
+        assert_eq!(tr.notch_cleavage.unwrap().0, 20e-6);
+        assert!(tr.notch_crack.is_none());
+    });
+    // the same cell, then the crack grows 2.2 mm up the notch flank: brittle at the end,
+    // decided when it started
+    with_tracker(|tr| {
+        tr.on_event(&cleavage(20e-6, 50.5e-3, 50.6e-3));
+        tr.on_event(&cleavage(21e-6, 50.5e-3, 52.8e-3));
         assert_eq!(tr.outcome, Outcome::Undecided, "decided only at the end");
+        assert!((tr.notch_crack.unwrap().growth - 2.2e-3).abs() < 1e-12);
         tr.finish();
         assert_eq!(tr.outcome, Outcome::Brittle);
         assert_eq!(tr.decided_at, Some(20e-6));
+        // its angle from the notch tip (50, 50) mm to its farthest cell
+        let want = 2.8f64.atan2(0.5).to_degrees();
+        assert!((tr.cleavage_angle.unwrap() - want).abs() < 1e-9);
     });
 }
 
@@ -58,6 +73,7 @@ fn crack_at_the_notch_with_no_band_is_brittle() {
 fn crack_at_the_notch_then_a_running_band_is_not_brittle() {
     with_tracker(|tr| {
         tr.on_event(&cleavage(20e-6, 50.5e-3, 50.6e-3));
+        tr.on_event(&cleavage(21e-6, 50.5e-3, 52.8e-3));
         tr.initiation = Some(22e-6);
         tr.length = 20e-3;
         tr.tip = [70e-3, 48e-3];
@@ -92,15 +108,26 @@ fn a_crack_at_an_arrested_tip_that_grows_is_the_mode_switch() {
         tr.on_event(&cleavage(61e-6, 64.5e-3, 50e-3));
         assert_eq!(tr.outcome, Outcome::Undecided);
         assert!((tr.pending_crack().unwrap().growth - 1.5e-3).abs() < 1e-12);
-        // 2.5 mm from its first cell: the mode switch, decided now, on the crack that started
-        // at 60 µs; its direction from the band tip to the farthest cell, atan2(1, 3.5) up-ahead
+        // 2.5 mm from its first cell, but straight on along the band's line (the band runs
+        // from the notch tip (50, 50) to (62, 49) mm: the crack's +x is 4.8° off it): grown,
+        // not the mode switch
         tr.on_event(&cleavage(62e-6, 65.5e-3, 50e-3));
+        assert_eq!(tr.outcome, Outcome::Undecided, "along the band's line");
+        let off = tr.off_line_crack.expect("grown off the kink range");
+        let line = (-1.0f64).atan2(12.0).to_degrees();
+        assert!((off.kink_deg().unwrap() - (0.0 - line).abs()).abs() < 1e-9);
+        // it turns down: 3.5 mm from its first cell at -45°, 40° off the band's line: the mode
+        // switch, decided now, on the crack that started at 60 µs; its direction from the band
+        // tip to the farthest cell
+        tr.on_event(&cleavage(63e-6, 65.5e-3, 47.5e-3));
         assert_eq!(tr.outcome, Outcome::ModeSwitch);
-        assert_eq!(tr.decided_at, Some(62e-6));
+        assert_eq!(tr.decided_at, Some(63e-6));
         assert_eq!(tr.deciding_crack, Some((60e-6, [63e-3, 50e-3, 0.0])));
-        let want = 1.0f64.atan2(3.5).to_degrees();
+        let want_kink = (-2.5f64).atan2(2.5).to_degrees() - line;
+        assert!((tr.kink_deg.unwrap() - want_kink.abs()).abs() < 1e-9);
+        let want = (-1.5f64).atan2(3.5).to_degrees();
         assert!((tr.cleavage_angle.unwrap() - want).abs() < 1e-9);
-        assert!((tr.crack_far.unwrap().0 - 3.5e-3f64.hypot(1e-3)).abs() < 1e-12);
+        assert!((tr.crack_far.unwrap().0 - 3.5e-3f64.hypot(1.5e-3)).abs() < 1e-12);
         assert!(tr.pending_crack().is_none());
         assert!(tr.settled());
         assert_eq!(tr.first_cleavage.unwrap().0, 40e-6);
@@ -179,7 +206,7 @@ fn a_crack_the_band_runs_past_is_not_the_mode_switch() {
 #[test]
 fn a_growing_crack_makes_room_when_the_store_is_full() {
     let us = 1e-6;
-    // on the 0.5 mm plate (links within 2 mm)
+    // on the 0.5 mm plate (links within 1 mm)
     let fresh = || {
         let mut tr = tracker(0.5e-3);
         arrested_at_12_mm(&mut tr);
@@ -198,15 +225,17 @@ fn a_growing_crack_makes_room_when_the_store_is_full() {
         assert_eq!(tr.pending_crack().unwrap().start.0, 60.0 * us);
     };
     let n = shearband_core::band::CRACK_CAP;
-    // the store full of A: crack B (2.7 mm from the tip, > 2 mm from A's cells) takes A's room
+    // the store full of A: crack B (2.7 mm from the tip, > 1 mm from A's cells) takes A's room;
+    // it grows up, 85° off the band's line, in steps of 0.75 mm
     let mut tr = fresh();
     patch(&mut tr, n);
     assert_eq!(tr.evicted_cracks, 0);
     tr.on_event(&cleavage(61.0 * us, 63.0e-3, 51.5e-3));
     assert_eq!(tr.evicted_cracks, 1);
     assert_eq!(tr.pending_crack().unwrap().start.0, 61.0 * us);
-    tr.on_event(&cleavage(61.2 * us, 63.0e-3, 53.0e-3));
-    tr.on_event(&cleavage(61.4 * us, 63.0e-3, 54.0e-3));
+    tr.on_event(&cleavage(61.2 * us, 63.0e-3, 52.25e-3));
+    tr.on_event(&cleavage(61.3 * us, 63.0e-3, 53.0e-3));
+    tr.on_event(&cleavage(61.4 * us, 63.0e-3, 53.75e-3));
     assert_eq!(tr.outcome, Outcome::ModeSwitch);
     assert_eq!(tr.deciding_crack.unwrap().0, 61.0 * us);
     // one cell of room left: B starts in it, and its first growth takes A's room, not its own
@@ -214,20 +243,21 @@ fn a_growing_crack_makes_room_when_the_store_is_full() {
     patch(&mut tr, n - 1);
     tr.on_event(&cleavage(61.0 * us, 63.0e-3, 51.5e-3));
     assert_eq!(tr.evicted_cracks, 0, "B fits");
-    tr.on_event(&cleavage(61.2 * us, 63.0e-3, 53.0e-3));
+    tr.on_event(&cleavage(61.2 * us, 63.0e-3, 52.25e-3));
     assert_eq!(
         tr.evicted_cracks, 1,
         "B grows: A, which grew least of the others, goes"
     );
     let k = tr.pending_crack().unwrap();
     assert_eq!(k.start.0, 61.0 * us);
-    assert!((k.growth - 1.5e-3).abs() < 1e-12);
-    tr.on_event(&cleavage(61.4 * us, 63.0e-3, 54.0e-3));
+    assert!((k.growth - 0.75e-3).abs() < 1e-12);
+    tr.on_event(&cleavage(61.3 * us, 63.0e-3, 53.0e-3));
+    tr.on_event(&cleavage(61.4 * us, 63.0e-3, 53.75e-3));
     assert_eq!(tr.outcome, Outcome::ModeSwitch);
 }
 
 /// Two cracks at one arrested tip: the one that grows decides, and only its cells give the
-/// reach and direction. On a 0.5 mm plate, so that cells link within 2 mm (4 spacings).
+/// reach and direction. On a 0.5 mm plate, so that cells link within 1 mm (two spacings).
 #[test]
 fn of_two_cracks_the_one_that_grows_decides() {
     let us = 1e-6;
@@ -241,9 +271,11 @@ fn of_two_cracks_the_one_that_grows_decides() {
     let k = tr.pending_crack().unwrap();
     assert_eq!(k.start.0, 60.0 * us, "A has grown more");
     assert!((k.growth - 0.4e-3).abs() < 1e-12);
-    // B grows 1.5 mm, then 2.5 mm: the mode switch, on B
+    // B grows down 1.5 mm, then 2.5 mm (85° off the band's line): the mode switch, on B
+    tr.on_event(&cleavage(61.2 * us, 63.5e-3, 48.25e-3));
     tr.on_event(&cleavage(61.3 * us, 63.5e-3, 47.5e-3));
     assert_eq!(tr.outcome, Outcome::Undecided);
+    tr.on_event(&cleavage(61.4 * us, 63.5e-3, 47.2e-3));
     tr.on_event(&cleavage(61.5 * us, 63.5e-3, 46.5e-3));
     assert_eq!(tr.outcome, Outcome::ModeSwitch);
     assert_eq!(tr.decided_at, Some(61.5 * us));
@@ -253,12 +285,12 @@ fn of_two_cracks_the_one_that_grows_decides() {
     assert_eq!(p, [63.5e-3, 46.5e-3]);
     assert!((d - 1.5e-3f64.hypot(2.5e-3)).abs() < 1e-12, "{d}");
     // a later cell next to A only is not followed
-    tr.on_event(&cleavage(62.0 * us, 60.5e-3, 50.5e-3));
-    tr.on_event(&cleavage(62.1 * us, 60.5e-3, 52.0e-3));
+    tr.on_event(&cleavage(62.0 * us, 60.5e-3, 50.2e-3));
+    tr.on_event(&cleavage(62.1 * us, 60.5e-3, 51.0e-3));
     assert_eq!(tr.crack_far.unwrap().1, [63.5e-3, 46.5e-3]);
     // and one next to B is
-    tr.on_event(&cleavage(62.2 * us, 63.6e-3, 45.0e-3));
-    assert_eq!(tr.crack_far.unwrap().1, [63.6e-3, 45.0e-3]);
+    tr.on_event(&cleavage(62.2 * us, 63.6e-3, 45.8e-3));
+    assert_eq!(tr.crack_far.unwrap().1, [63.6e-3, 45.8e-3]);
 }
 
 /// Several cells cleave at the tip while it is still seen running, then the arrest is seen
@@ -345,8 +377,8 @@ fn a_tip_crack_just_before_the_arrest_is_seen_starts_a_crack() {
 
 /// After the mode switch the tip can still move (cells next to it erode and the farthest hot
 /// cell changes): the arrest the decision rests on and the deciding crack stay reported, and
-/// the crack is followed through linked events (within 4 spacings of one already in it; the
-/// test plate has 2 mm spacing, so 8 mm).
+/// the crack is followed through linked events (within 0.5 mm, at least two spacings, of one
+/// already in it; the test plate has 2 mm spacing, so 4 mm).
 #[test]
 fn the_arrest_and_the_deciding_crack_are_kept_after_a_mode_switch() {
     let us = 1e-6;
@@ -372,13 +404,13 @@ fn the_arrest_and_the_deciding_crack_are_kept_after_a_mode_switch() {
         );
         // far from the crack: not linked
         tr.on_event(&cleavage(61.5 * us, 90e-3, 90e-3));
-        // 5.5 mm below the last crack cell: linked; 8.03 mm from the tip the crack started at
-        // ((62, 49) mm), at atan2(-8, 0.5)
-        tr.on_event(&cleavage(62.0 * us, 62.5e-3, 41.0e-3));
+        // 3.5 mm below the last crack cell: linked; 6.02 mm from the tip the crack started at
+        // ((62, 49) mm), at atan2(-6, 0.5)
+        tr.on_event(&cleavage(62.0 * us, 62.5e-3, 43.0e-3));
         let (d, p) = tr.crack_far.unwrap();
-        assert!((d - 0.5e-3f64.hypot(8e-3)).abs() < 1e-12, "{d}");
-        assert_eq!(p, [62.5e-3, 41.0e-3]);
-        let want = (-8.0f64).atan2(0.5).to_degrees();
+        assert!((d - 0.5e-3f64.hypot(6e-3)).abs() < 1e-12, "{d}");
+        assert_eq!(p, [62.5e-3, 43.0e-3]);
+        let want = (-6.0f64).atan2(0.5).to_degrees();
         assert!((tr.crack_angle().unwrap() - want).abs() < 1e-9);
         assert_eq!(tr.outcome, Outcome::ModeSwitch);
         assert_eq!(tr.decided_at, Some(60.8 * us));
@@ -447,4 +479,66 @@ fn a_recorded_band_that_runs_past_its_tip_crack_is_not_a_mode_switch() {
     assert!(tr.passed_cracks >= 1);
     let k = tr.passed_crack.unwrap();
     assert!(tr.length >= k.length + tr.params.near);
+}
+
+/// A crack at an arrested tip that grows back along the band (more than 150° off its line) is
+/// not the mode switch: the 1 mm map's 200 mm plate at 25 m/s "mode-switched" on one that grew
+/// at +157° from +x toward the notch (docs/validation.md, "The failure-mode map").
+#[test]
+fn a_crack_that_grows_back_along_the_band_is_not_the_mode_switch() {
+    let us = 1e-6;
+    with_tracker(|tr| {
+        arrested_at_12_mm(tr);
+        // 1 mm behind the tip, growing back toward the notch and a little up: 2.6 mm at 170°
+        // from +x, 175° off the band's line (from (50, 50) to (62, 49) mm)
+        tr.on_event(&cleavage(60.0 * us, 61.0e-3, 49.0e-3));
+        tr.on_event(&cleavage(60.5 * us, 59.7e-3, 49.2e-3));
+        tr.on_event(&cleavage(61.0 * us, 58.44e-3, 49.45e-3));
+        assert_eq!(tr.outcome, Outcome::Undecided);
+        let k = tr.off_line_crack.expect("grown, off the kink range");
+        assert!(k.growth >= tr.params.grow);
+        assert!(k.kink_deg().unwrap() > tr.params.kink_max_deg);
+        assert!(!tr.settled());
+        tr.finish();
+        assert_eq!(tr.outcome, Outcome::Undecided);
+    });
+}
+
+/// A band whose tip is nearer than `near` (3 mm) to the far edge starts no tip crack: what is
+/// left of the ligament is no longer than "at the tip" (the 0.125 mm 200 mm plate at 25 m/s
+/// stopped 1.9 mm short and was counted a mode switch).
+#[test]
+fn a_crack_ahead_of_a_band_that_all_but_ran_through_starts_nothing() {
+    let us = 1e-6;
+    with_tracker(|tr| {
+        tr.initiation = Some(15e-6);
+        tr.length = 48.1e-3;
+        tr.tip = [98.1e-3, 49e-3];
+        tr.arrest = Some((67e-6, 48.1e-3));
+        tr.on_event(&cleavage(68.0 * us, 98.5e-3, 48.0e-3));
+        tr.on_event(&cleavage(68.5 * us, 98.5e-3, 46.0e-3));
+        tr.on_event(&cleavage(69.0 * us, 98.5e-3, 44.0e-3));
+        assert_eq!(tr.outcome, Outcome::Undecided);
+        assert!(tr.pending_crack().is_none());
+        assert_eq!(tr.edge_tip_cleavage.unwrap().0, 68.0 * us);
+    });
+}
+
+/// The penetration reach is a length (`edge`, 1 mm), not two spacings: the same tip position
+/// decides on the 0.25 mm and the 0.5 mm plate; on the 2 mm plate the reach is one spacing,
+/// since no cell centre comes nearer than half a spacing to the edge.
+#[test]
+fn the_penetration_reach_is_a_length() {
+    let us = 1e-6;
+    for (spacing, reach) in [(0.25e-3, 1e-3), (0.5e-3, 1e-3), (2e-3, 2e-3)] {
+        let mut tr = tracker(spacing);
+        tr.initiation = Some(15e-6);
+        let x = 100e-3 - reach - 0.05e-3;
+        tr.advance(60.0 * us, 10, x - 50e-3, [x, 49e-3]);
+        assert_eq!(tr.outcome, Outcome::Undecided, "h {spacing}: 0.05 mm short");
+        let x = 100e-3 - reach + 0.05e-3;
+        tr.advance(61.0 * us, 10, x - 50e-3, [x, 49e-3]);
+        assert_eq!(tr.outcome, Outcome::Penetrates, "h {spacing}");
+        assert_eq!(tr.decided_at, Some(61.0 * us));
+    }
 }

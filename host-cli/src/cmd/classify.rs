@@ -19,6 +19,16 @@ pub struct Args {
     /// Tip speed below which a grown band counts as arrested, e.g. 100 (m/s).
     #[arg(long)]
     arrest_speed: Option<f64>,
+    /// The band penetrates within this distance of the far edge, e.g. 1mm.
+    #[arg(long)]
+    edge: Option<String>,
+    /// Cleavage events within this distance of a crack's belong to it, e.g. 0.5mm.
+    #[arg(long)]
+    link: Option<String>,
+    /// The kink range of a mode-switch crack off the band's line, in degrees, e.g. 30,150
+    /// (0,180 accepts any direction).
+    #[arg(long)]
+    kink: Option<String>,
 }
 
 /// Replay the tracker over the run's histories and print the classification.
@@ -26,12 +36,16 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     let p = track_params(&args)?;
     let r = shearband_host::classify::replay(&args.dir, p).map_err(Fail::input)?;
     say!(
-        "replayed    {} output steps to {:.1} us, {} cleavage events (grow {:.1} mm, near {:.1} mm, arrest below {:.0} m/s)",
+        "replayed    {} output steps to {:.1} us, {} cleavage events (grow {:.1} mm, near {:.1} mm, edge {:.1} mm, link {:.2} mm, kink {:.0}-{:.0} deg, arrest below {:.0} m/s)",
         r.rows,
         r.end * 1e6,
         r.cleavages,
         p.grow * 1e3,
         p.near * 1e3,
+        p.edge * 1e3,
+        p.link * 1e3,
+        p.kink_min_deg,
+        p.kink_max_deg,
         p.arrest_speed
     );
     print_band(&r.band);
@@ -64,6 +78,29 @@ fn track_params(args: &Args) -> Result<shearband_core::TrackParams, Fail> {
             )));
         }
         p.arrest_speed = s;
+    }
+    if let Some(e) = &args.edge {
+        p.edge = len("edge", e)?;
+    }
+    if let Some(l) = &args.link {
+        p.link = len("link", l)?;
+    }
+    if let Some(k) = &args.kink {
+        let bad = || {
+            Fail::input(format!(
+                "--kink {k}: must be two angles in degrees, MIN,MAX with 0 <= MIN <= MAX <= 180"
+            ))
+        };
+        let (a, b) = k.split_once(',').ok_or_else(bad)?;
+        let (a, b): (f64, f64) = (
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        );
+        if !(0.0..=180.0).contains(&a) || !(a..=180.0).contains(&b) {
+            return Err(bad());
+        }
+        p.kink_min_deg = a;
+        p.kink_max_deg = b;
     }
     Ok(p)
 }

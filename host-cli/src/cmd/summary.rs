@@ -115,11 +115,48 @@ pub fn print_band(b: &shearband_core::BandTracker) {
             at[1] * 1e3,
             match (b.crack_far, b.crack_angle()) {
                 (Some((d, _)), Some(a)) => format!(
-                    "; the crack reaches {:.1} mm from the band tip, at {a:.0} deg",
-                    d * 1e3
+                    "; the crack reaches {:.1} mm from the band tip, at {a:.0} deg{}",
+                    d * 1e3,
+                    b.kink_deg
+                        .map(|k| format!(" ({k:.0} deg off the band's line)"))
+                        .unwrap_or_default()
                 ),
                 _ => String::new(),
             }
+        );
+    }
+    if b.outcome == shearband_core::Outcome::Undecided {
+        if let Some(k) = b.off_line_crack {
+            say!(
+                "            a crack from {:.1} us, ({:.1}, {:.1}) mm, grew {:.2} mm but {:.0} deg off the band's line (a mode switch runs {:.0}-{:.0} deg off it)",
+                k.start.0 * 1e6,
+                k.start.1[0] * 1e3,
+                k.start.1[1] * 1e3,
+                k.growth * 1e3,
+                k.kink_deg().unwrap_or(0.0),
+                b.params.kink_min_deg,
+                b.params.kink_max_deg
+            );
+        }
+        let short = b.length <= b.params.near;
+        if let (Some((t, at)), None, true) = (b.notch_cleavage, b.notch_crack, short) {
+            say!(
+                "            cleavage at the notch from {:.1} us, ({:.1}, {:.1}) mm, that did not grow {:.1} mm (not brittle)",
+                t * 1e6,
+                at[0] * 1e3,
+                at[1] * 1e3,
+                b.params.grow * 1e3
+            );
+        }
+    }
+    if let Some((t, at)) = b.edge_tip_cleavage {
+        say!(
+            "            at the tip of a band {:.1} mm from the far edge from {:.1} us, ({:.1}, {:.1}) mm (starts nothing: the ligament left is within {:.1} mm)",
+            (b.far_edge() - b.tip[0]) * 1e3,
+            t * 1e6,
+            at[0] * 1e3,
+            at[1] * 1e3,
+            b.params.near * 1e3
         );
     }
     if let Some((t, at)) = b.running_tip_cleavage {
