@@ -155,12 +155,14 @@ impl McapLog {
         let ctx = |q: &Path, e: std::io::Error| {
             std::io::Error::new(e.kind(), format!("{}: {e}", q.display()))
         };
-        let old = match std::fs::read(p) {
-            Ok(b) => {
-                std::fs::rename(p, &old_path).map_err(|e| ctx(p, e))?;
-                b
-            }
-            Err(_) => Vec::new(),
+        // the old log is streamed from its kept copy, never read whole (a 3D log is gigabytes)
+        let old = if p.exists() {
+            std::fs::rename(p, &old_path).map_err(|e| ctx(p, e))?;
+            Some(std::io::BufReader::new(
+                std::fs::File::open(&old_path).map_err(|e| ctx(&old_path, e))?,
+            ))
+        } else {
+            None
         };
         let mut log = McapLog::create(p, guard)?;
         log.header(case, case_toml, sim)?;
@@ -175,9 +177,9 @@ impl McapLog {
         .into_iter()
         .collect();
         let mut copied = 0u64;
-        if let Ok(stream) = mcap::MessageStream::new(&old) {
+        if let Some(old) = old {
             // (a log cut short by a kill ends in an error: what came before it is kept)
-            for m in stream.map_while(Result::ok) {
+            for m in mcap::io::MessageReader::new(old).map_while(Result::ok) {
                 if copied == messages {
                     break;
                 }

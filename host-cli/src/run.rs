@@ -5,7 +5,7 @@ use crate::checkpoint::{Checkpoint, Ended, Ident, LoopState};
 use crate::output::Outputs;
 use crate::report::Record;
 use crate::{Buffers, Team};
-use shearband_core::{BandTracker, BuildError, Event, Scene, SceneSpec, Sim, TrackParams};
+use shearband_core::{BandTracker, BuildError, Event, Scene, Sim, TrackParams};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -75,33 +75,33 @@ impl Default for RunOptions {
 /// Set by the Ctrl-C handler; checked between steps.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-/// Build and run `spec`, feeding output steps to `out`. Output failures stop the run with
+/// Run the checked `scene`, feeding output steps to `out`. Output failures stop the run with
 /// the error; what was written stays valid (the caller finishes the outputs).
 pub fn run(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     out: &mut Outputs,
 ) -> Result<Summary, String> {
-    run_from(case, spec, opts, Some(out), None).map(|r| r.0)
+    run_from(case, scene, opts, Some(out), None).map(|r| r.0)
 }
 
 /// The outputs of a resumed run, opened once its solver is restored.
 pub type OpenOutputs<'o> = dyn FnMut(&Sim<'_>) -> std::io::Result<Outputs> + 'o;
 
-/// Build `spec`, restore the state of checkpoint `ck` into it and run on from there. The
+/// Build the solver of `scene`, restore the state of checkpoint `ck` into it and run on from there. The
 /// checkpoint must be of this case (the caller checks its case hash). The outputs are
 /// opened by `open` (with [`Outputs::resume`]) only once the restore has succeeded: a
 /// checkpoint that cannot be restored is refused before anything in the run directory
 /// changes. The summary and the outputs.
 pub fn resume(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     ck: &Checkpoint,
     open: &mut OpenOutputs<'_>,
 ) -> Result<(Summary, Outputs), String> {
-    let (s, out) = run_from(case, spec, opts, None, Some((ck, open)))?;
+    let (s, out) = run_from(case, scene, opts, None, Some((ck, open)))?;
     Ok((s, out.ok_or("the checkpoint is of a run that ended")?))
 }
 
@@ -110,7 +110,7 @@ pub fn resume(
 /// output is written.
 pub fn ended_summary(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     ck: &Checkpoint,
 ) -> Result<Summary, String> {
@@ -118,18 +118,17 @@ pub fn ended_summary(
         return Err("the checkpoint is of a run that has not ended".into());
     }
     let mut open = |_: &Sim<'_>| Err(std::io::Error::other("an ended run opens no outputs"));
-    run_from(case, spec, opts, None, Some((ck, &mut open))).map(|r| r.0)
+    run_from(case, scene, opts, None, Some((ck, &mut open))).map(|r| r.0)
 }
 
 fn run_from(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     given: Option<&mut Outputs>,
     ck: Option<(&Checkpoint, &mut OpenOutputs<'_>)>,
 ) -> Result<(Summary, Option<Outputs>), String> {
-    let velocity = spec.impact_velocity();
-    let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
+    let velocity = scene.spec().impact_velocity();
     if let Some(w) = crate::report::length_warning(&scene) {
         eprintln!("warning: {w}");
     }

@@ -79,6 +79,8 @@ fn one(case: &str, spec: &SceneSpec, v: f64, dir: &Path, resume: bool) -> Result
     let mut s = spec.clone();
     s.set_impact_velocity(v);
     let case_toml = CaseFile::from(&s).to_toml();
+    // each velocity is a case of its own, checked once here
+    let s = shearband_core::Scene::new_checked(s).map_err(|e| format!("invalid case: {e}"))?;
     let run_dir = dir.join(format!("v{v}"));
     let ospec = OutputSpec {
         dir: run_dir.clone(),
@@ -88,7 +90,7 @@ fn one(case: &str, spec: &SceneSpec, v: f64, dir: &Path, resume: bool) -> Result
         mcap: None,
         summary_json: None,
         case_toml: case_toml.clone(),
-        dim3: s.dim == 3,
+        dim3: s.spec().dim == 3,
     };
     let opts = RunOptions {
         threads: 1,

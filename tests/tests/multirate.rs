@@ -214,7 +214,13 @@ fn zrr_keeps_its_balance_band_and_cleavage_under_multi_rate() {
             dim3: false,
         })
         .unwrap();
-        let s = run::run("zrr", spec.clone(), &RunOptions::default(), &mut out).unwrap();
+        let s = run::run(
+            "zrr",
+            shearband_core::Scene::new_checked(spec.clone()).unwrap(),
+            &RunOptions::default(),
+            &mut out,
+        )
+        .unwrap();
         assert_eq!(s.stop, run::Stop::Finished, "{ts:?}");
         let hist = std::fs::read_to_string(d.join("history.csv")).unwrap();
         let mut worst = 0.0f64;

@@ -173,8 +173,8 @@ fn a_split_run_reports_what_the_single_process_run_reports() {
     let dir = std::env::temp_dir().join(format!("sb-split-{}", std::process::id()));
     let mut out = no_outputs(&dir.join("single"));
     let opts = RunOptions::default();
-    let one = run::run("zrr", spec.clone(), &opts, &mut out).unwrap();
-    let three = dist::run_local("zrr", spec, &opts, 3, Some(&dir), Some(20e-6)).unwrap();
+    let one = run::run("zrr", checked(spec.clone()), &opts, &mut out).unwrap();
+    let three = dist::run_local("zrr", checked(spec), &opts, 3, Some(&dir), Some(20e-6)).unwrap();
     assert_eq!(one.digest, three.digest);
     assert_eq!(one.steps, three.steps);
     assert_eq!(one.band.outcome, three.band.outcome);
@@ -243,12 +243,12 @@ fn a_failing_split_run_stops_where_the_single_process_does() {
     let dir = std::env::temp_dir().join(format!("sb-split-fail-{}", std::process::id()));
     let mut out = no_outputs(&dir.join("single"));
     let opts = RunOptions::default();
-    let one = run::run("smoke", spec.clone(), &opts, &mut out).unwrap();
+    let one = run::run("smoke", checked(spec.clone()), &opts, &mut out).unwrap();
     let run::Stop::Failed(e1) = &one.stop else {
         panic!("the case must fail: {:?}", one.stop)
     };
     for n in [2, 3] {
-        let s = dist::run_local("smoke", spec.clone(), &opts, n, None, None).unwrap();
+        let s = dist::run_local("smoke", checked(spec.clone()), &opts, n, None, None).unwrap();
         let run::Stop::Failed(e) = &s.stop else {
             panic!("{n} parts: {:?}", s.stop)
         };
@@ -256,10 +256,10 @@ fn a_failing_split_run_stops_where_the_single_process_does() {
         assert_eq!((s.steps, s.digest), (one.steps, one.digest), "{n} parts");
     }
     spec.material.fluid_ratio_cap = 0.5;
-    let one = run::run("smoke", spec.clone(), &opts, &mut out).unwrap();
+    let one = run::run("smoke", checked(spec.clone()), &opts, &mut out).unwrap();
     assert!(matches!(one.stop, run::Stop::Finished), "{:?}", one.stop);
     assert!(one.fluid.capped_updates > 0, "{:?}", one.fluid);
-    let s = dist::run_local("smoke", spec, &opts, 2, None, None).unwrap();
+    let s = dist::run_local("smoke", checked(spec), &opts, 2, None, None).unwrap();
     assert_eq!((s.steps, s.digest), (one.steps, one.digest));
     assert_eq!(s.fluid, one.fluid);
     let _ = std::fs::remove_dir_all(&dir);
@@ -274,8 +274,15 @@ fn an_output_error_on_one_rank_ends_the_split_run() {
     std::fs::create_dir_all(dir.join("history.csv")).unwrap();
     let mut spec = zrr33();
     spec.end_time = 1e-6;
-    let e = dist::run_local("zrr", spec, &RunOptions::default(), 2, Some(&dir), None)
-        .expect_err("the run cannot write its history");
+    let e = dist::run_local(
+        "zrr",
+        checked(spec),
+        &RunOptions::default(),
+        2,
+        Some(&dir),
+        None,
+    )
+    .expect_err("the run cannot write its history");
     assert!(e.contains("history.csv"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -413,4 +420,9 @@ fn multi_rate_split_matches_the_single_process_run() {
             }
         }
     }
+}
+
+/// The scene of a case the test builds (valid by construction).
+fn checked(spec: shearband_core::SceneSpec) -> shearband_core::Scene {
+    shearband_core::Scene::new_checked(spec).unwrap()
 }

@@ -150,8 +150,15 @@ struct Quantities {
 }
 
 /// The case `c` names with its options applied, and its name (the preset's, or the case
-/// file's stem), checked as `run` would build it.
-pub fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
+/// file's stem), checked once: the scene is what `run`, `check` and the others go on with.
+pub fn load(c: &CaseArgs) -> Result<(String, shearband_core::Scene), Fail> {
+    let (name, spec) = load_spec(c)?;
+    Ok((name, checked(c, spec)?))
+}
+
+/// The case `c` names with its options applied, not yet checked: for a caller that changes it
+/// further (`resume`) and then checks it with [`checked`].
+pub fn load_spec(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
     let q = quantities(c)?;
     let (name, mut spec) = if c.case.ends_with(".toml") || std::path::Path::new(&c.case).is_file() {
         from_file(c)?
@@ -159,9 +166,12 @@ pub fn load(c: &CaseArgs) -> Result<(String, SceneSpec), Fail> {
         (c.case.clone(), from_preset(c, &q)?)
     };
     apply(c, &q, &mut spec)?;
-    shearband_core::Scene::new_checked(spec.clone())
-        .map_err(|e| Fail::input(format!("{}: {e}", c.case)))?;
     Ok((name, spec))
+}
+
+/// `spec` checked as `run` would build it, the error naming the case `c`.
+pub fn checked(c: &CaseArgs, spec: SceneSpec) -> Result<shearband_core::Scene, Fail> {
+    shearband_core::Scene::new_checked(spec).map_err(|e| Fail::input(format!("{}: {e}", c.case)))
 }
 
 /// Parse the quantity options and check the options that do not need the case.

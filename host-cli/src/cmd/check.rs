@@ -12,8 +12,7 @@ pub struct Args {
 
 /// Check the case and print its size, step and storage.
 pub fn exec(args: Args) -> Result<Exit, Fail> {
-    let (name, spec) = load(&args.case)?;
-    let scene = shearband_core::Scene::new_checked(spec).map_err(|e| Fail::input(e.to_string()))?;
+    let (name, scene) = load(&args.case)?;
     // A case too big for this machine is still checked (it may be meant for a bigger
     // one): a huge one by the lattice estimate only, as counting its exact plan would
     // take long; otherwise counted, with a note when `run` would refuse it here.

@@ -23,7 +23,7 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
             presets::NAMES.join(", ")
         )));
     }
-    let (name, spec) = load(&case)?;
-    say_raw!("# shearband case file: preset `{name}`\n# lengths in mm, times in us, velocities in m/s, material in SI\n{}", CaseFile::from(&spec).to_toml());
+    let (name, scene) = load(&case)?;
+    say_raw!("# shearband case file: preset `{name}`\n# lengths in mm, times in us, velocities in m/s, material in SI\n{}", CaseFile::from(scene.spec()).to_toml());
     Ok(Exit::Done)
 }

@@ -1,7 +1,7 @@
 //! `shearband resume RUN_DIR`: continue an interrupted run from its newest checkpoint, with
 //! the run's own case and options, to the same bits and summary as a run that never stopped.
 
-use crate::cmd::case::load;
+use crate::cmd::case::{checked, load};
 use crate::cmd::on_interrupt;
 use crate::cmd::run::{
     check_outputs, checkpoint_options, finish_report, output_spec, run_options, split_run,
@@ -87,7 +87,8 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
     if let Some(t) = a.threads {
         args.threads = t;
     }
-    let (name, mut spec) = load(&args.case).map_err(|f| refused(f.msg))?;
+    let (name, scene) = load(&args.case).map_err(|f| refused(f.msg))?;
+    let mut spec = scene.spec().clone();
     if fnv(CaseFile::from(&spec).to_toml().as_bytes()) != ck.ident.case_hash {
         return Err(refused(format!(
             "the case `{}` no longer loads as it did when the run started (its case file changed?), so the checkpoint does not fit it",
@@ -123,9 +124,7 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
         }
         // (every point must have been updated at the checkpoint's step: a multiple of the
         // largest step ratio, as every output step of a multi-rate run is)
-        let sync = shearband_core::Scene::new_checked(spec.clone())
-            .map(|s| s.max_step_ratio() as u64)
-            .unwrap_or(1);
+        let sync = scene.max_step_ratio() as u64;
         if !ck.step.is_multiple_of(sync) {
             return Err(refused(format!(
                 "--time-stepping single: {} is at step {} (t = {:.3} us), between two synchronised steps of the multi-rate run (every {sync} steps), where its points were updated at different steps; switch from a checkpoint written at an output step (--checkpoint-every or --keep-checkpoint; Ctrl-C and --stop-at stop at any step)",
@@ -161,6 +160,12 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
     // has been restored into it, so a failed restore leaves the directory as it was
     let new_case = (a.end.is_some() || switch).then(|| CaseFile::from(&spec).to_toml());
     let case_path = dir.join("case.toml");
+    // the loaded case was checked; a changed one (a later end, single-rate) is a new case
+    let scene = if &spec == scene.spec() {
+        scene
+    } else {
+        checked(&args.case, spec.clone()).map_err(|f| refused(f.msg))?
+    };
     if ck.parts > 1 {
         // a split run: every part reads its own checkpoint (and checks it) before anything
         // in the directory changes
@@ -190,7 +195,7 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
         on_interrupt();
         let code = split_run(
             &name,
-            &spec,
+            &scene,
             &opts,
             ck.parts as usize,
             &dir,
@@ -219,7 +224,7 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
     }
     on_interrupt();
     let (s, outputs) =
-        shearband_host::run::resume(&name, spec, &opts, &ck, &mut open).map_err(Fail::run)?;
+        shearband_host::run::resume(&name, scene, &opts, &ck, &mut open).map_err(Fail::run)?;
     finish_report(&s, &outputs)
 }
 

@@ -104,7 +104,8 @@ const OWN_OUTPUTS: [&str; 12] = [
 
 /// Check the options, then run the case split or in one process.
 pub fn exec(args: Args) -> Result<Exit, Fail> {
-    let (name, spec) = load(&args.case)?;
+    let (name, scene) = load(&args.case)?;
+    let spec = scene.spec();
     if spec.material.band_length > 0.0 && args.ranks > 1 {
         return Err(Fail::input(format!(
             "--ranks {}: {}",
@@ -122,12 +123,12 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     let mut opts = run_options(&args);
     let vtu = check_outputs(&args, &dir)?;
     let argv: Vec<String> = std::env::args().skip(2).collect();
-    opts.checkpoint = Some(checkpoint_options(&args, &spec, &dir, argv)?);
+    opts.checkpoint = Some(checkpoint_options(&args, spec, &dir, argv)?);
     // (a new run's directory holds no checkpoint of an earlier one)
     remove_checkpoints(&dir);
     if let Some(code) = split_run(
         &name,
-        &spec,
+        &scene,
         &opts,
         args.ranks,
         &dir,
@@ -137,10 +138,10 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     )? {
         return Ok(code);
     }
-    let ospec = output_spec(&args, &spec, dir, vtu);
+    let ospec = output_spec(&args, spec, dir, vtu);
     let mut outputs = Outputs::new(ospec).map_err(|e| Fail::output(e.to_string()))?;
     on_interrupt();
-    let s = run(&name, spec, &opts, &mut outputs).map_err(Fail::run)?;
+    let s = run(&name, scene, &opts, &mut outputs).map_err(Fail::run)?;
     finish_report(&s, &outputs)
 }
 
@@ -351,7 +352,7 @@ pub fn under_mpirun() -> bool {
 #[allow(clippy::too_many_arguments)]
 pub fn split_run(
     name: &str,
-    spec: &SceneSpec,
+    scene: &shearband_core::Scene,
     opts: &RunOptions,
     ranks: usize,
     dir: &Path,
@@ -363,12 +364,12 @@ pub fn split_run(
         on_interrupt();
     }
     let (s, reports) = if under_mpirun() {
-        mpi_run(name, spec, opts, dir, vtu_every, resume)?
+        mpi_run(name, scene, opts, dir, vtu_every, resume)?
     } else if ranks > 1 {
         let s = if resume {
-            shearband_host::dist::resume_local(name, spec.clone(), opts, ranks, dir, vtu_every)
+            shearband_host::dist::resume_local(name, scene.clone(), opts, ranks, dir, vtu_every)
         } else {
-            shearband_host::dist::run_local(name, spec.clone(), opts, ranks, Some(dir), vtu_every)
+            shearband_host::dist::run_local(name, scene.clone(), opts, ranks, Some(dir), vtu_every)
         };
         (s.map_err(Fail::run)?, true)
     } else {
@@ -403,7 +404,7 @@ pub fn split_run(
 #[cfg(feature = "mpi")]
 fn mpi_run(
     name: &str,
-    spec: &SceneSpec,
+    scene: &shearband_core::Scene,
     opts: &RunOptions,
     dir: &Path,
     vtu_every: Option<f64>,
@@ -415,9 +416,9 @@ fn mpi_run(
     let mut o = opts.clone();
     o.progress &= comm.rank() == 0;
     let s = if resume {
-        dist::resume(name, spec.clone(), &o, &comm, dir, vtu_every)
+        dist::resume(name, scene.clone(), &o, &comm, dir, vtu_every)
     } else {
-        dist::run(name, spec.clone(), &o, &comm, Some(dir), vtu_every)
+        dist::run(name, scene.clone(), &o, &comm, Some(dir), vtu_every)
     };
     let s = s.map_err(Fail::run)?;
     Ok((s, comm.rank() == 0))
@@ -427,7 +428,7 @@ fn mpi_run(
 #[cfg(not(feature = "mpi"))]
 fn mpi_run(
     _name: &str,
-    _spec: &SceneSpec,
+    _scene: &shearband_core::Scene,
     _opts: &RunOptions,
     _dir: &Path,
     _vtu_every: Option<f64>,

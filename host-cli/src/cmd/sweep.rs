@@ -42,7 +42,8 @@ pub struct Args {
 
 /// Run the sweep, print its table and write its files.
 pub fn exec(args: Args) -> Result<Exit, Fail> {
-    let (name, spec) = load(&args.case)?;
+    let (name, scene) = load(&args.case)?;
+    let spec = scene.spec().clone();
     let vs = sweep::parse_velocities(&args.velocities).map_err(Fail::input)?;
     let jobs = if args.jobs == 0 {
         std::thread::available_parallelism()
@@ -133,7 +134,8 @@ fn grid(
     for h in &heights {
         for l in &loadings {
             let c = args.case.with_cell(h.as_deref(), l.as_deref());
-            let (_, spec) = load(&c)?;
+            let (_, scene) = load(&c)?;
+            let spec = scene.spec().clone();
             let label = l.clone().unwrap_or_else(|| "default".into());
             let sub = format!("h{}-{label}", (spec.size[1] * 1e3 * 1e6).round() / 1e6);
             keys.push((label, spec.size[1]));

@@ -417,7 +417,7 @@ pub fn first_error<T>(results: Vec<Option<Result<T, String>>>) -> Result<T, Stri
 /// thread): rank 0's summary.
 pub fn run_local(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     n: usize,
     dir: Option<&Path>,
@@ -426,7 +426,7 @@ pub fn run_local(
     let mut opts = opts.clone();
     opts.threads = 1;
     first_error(on_local_ranks(n, |c| {
-        run(case, spec.clone(), &opts, c, dir, vtu_every)
+        run(case, scene.clone(), &opts, c, dir, vtu_every)
     }))
 }
 
@@ -434,7 +434,7 @@ pub fn run_local(
 /// `dir` (see [`split::resume`]): rank 0's summary.
 pub fn resume_local(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     n: usize,
     dir: &Path,
@@ -443,7 +443,7 @@ pub fn resume_local(
     let mut opts = opts.clone();
     opts.threads = 1;
     first_error(on_local_ranks(n, |c| {
-        split::resume(case, spec.clone(), &opts, c, dir, vtu_every)
+        split::resume(case, scene.clone(), &opts, c, dir, vtu_every)
     }))
 }
 

@@ -7,7 +7,7 @@ use crate::report::{DistInfo, FluidStats, Stop, Summary};
 use crate::run::{CheckpointOptions, RunOptions};
 use crate::Team;
 use shearband_core::{
-    BandTracker, Energy, Event, EventKind, Part, Plan, Quantity, Scene, SceneSpec, Sim, StepError,
+    BandTracker, Energy, Event, EventKind, Part, Plan, Quantity, Scene, Sim, StepError,
 };
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -64,13 +64,13 @@ fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<
 /// rank K) at the same steps.
 pub fn run(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     comm: &dyn Comm,
     dir: Option<&Path>,
     vtu_every: Option<f64>,
 ) -> Result<Summary, String> {
-    run_from(case, spec, opts, comm, dir, vtu_every, false)
+    run_from(case, scene, opts, comm, dir, vtu_every, false)
 }
 
 /// Continue a split run from its parts' checkpoints in `dir` (each rank reads its own; they
@@ -79,13 +79,13 @@ pub fn run(
 /// `dir` changes.
 pub fn resume(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     comm: &dyn Comm,
     dir: &Path,
     vtu_every: Option<f64>,
 ) -> Result<Summary, String> {
-    run_from(case, spec, opts, comm, Some(dir), vtu_every, true)
+    run_from(case, scene, opts, comm, Some(dir), vtu_every, true)
 }
 
 /// This rank's checkpoint in `dir`, checked against the run (`case_hash`, the rank count).
@@ -115,17 +115,16 @@ fn read_part(dir: Option<&Path>, comm: &dyn Comm, case_hash: u64) -> Result<Chec
 #[allow(clippy::too_many_arguments)]
 fn run_from(
     case: &str,
-    spec: SceneSpec,
+    scene: Scene,
     opts: &RunOptions,
     comm: &dyn Comm,
     dir: Option<&Path>,
     vtu_every: Option<f64>,
     resume: bool,
 ) -> Result<Summary, String> {
-    let velocity = spec.impact_velocity();
-    let case_toml = crate::case::CaseFile::from(&spec).to_toml();
+    let velocity = scene.spec().impact_velocity();
+    let case_toml = crate::case::CaseFile::from(scene.spec()).to_toml();
     let case_hash = checkpoint::fnv(case_toml.as_bytes());
-    let scene = Scene::new_checked(spec).map_err(|e| format!("invalid case: {e}"))?;
     let t_setup = Instant::now();
     let plan = plan_part(&scene, comm)?;
     let bytes = plan.bytes();
