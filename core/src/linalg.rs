@@ -10,26 +10,28 @@ pub type M3 = [[f64; 3]; 3];
 /// The identity.
 pub const I3: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
-/// `a · b`.
+/// `a · b`, through glam's `DMat3`: `c[i][j] = (a[i][0] b[0][j] + a[i][1] b[1][j]) + a[i][2] b[2][j]`.
+///
+/// glam stores columns, so the row-major `a` read as columns is `aᵀ`, and `bᵀ aᵀ = (a b)ᵀ`,
+/// whose columns are the rows of `a b`. glam's product forms each column as
+/// `(x_axis r.x + y_axis r.y) + z_axis r.z` (plain `×` and `+`, no fused multiply-add), the
+/// order above term by term (a product's two factors commute exactly), so the bits are those
+/// of the hand-written loop this replaced; the pinned digests check it on every target.
 #[inline]
 pub fn mul(a: &M3, b: &M3) -> M3 {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
-        }
-    }
-    c
+    let (ga, gb) = (
+        glam::DMat3::from_cols_array_2d(a),
+        glam::DMat3::from_cols_array_2d(b),
+    );
+    (gb * ga).to_cols_array_2d()
 }
 
-/// Transpose.
+/// Transpose (glam's, a copy of entries).
 #[inline]
 pub fn transpose(a: &M3) -> M3 {
-    [
-        [a[0][0], a[1][0], a[2][0]],
-        [a[0][1], a[1][1], a[2][1]],
-        [a[0][2], a[1][2], a[2][2]],
-    ]
+    glam::DMat3::from_cols_array_2d(a)
+        .transpose()
+        .to_cols_array_2d()
 }
 
 /// Determinant.
