@@ -103,7 +103,7 @@ fn build_and_run_with(
             if n >= s {
                 break;
             }
-        } else if sim.time() >= end - 0.5 * sim.dt() {
+        } else if sim.reached(end) {
             break;
         }
         sim.step_with(&ex)
@@ -488,10 +488,9 @@ pub fn stepping_pair(
         let mut sim =
             Sim::new(scene, &mut b.f64s, &mut b.u32s).map_err(|e| format!("bench set-up: {e}"))?;
         let ex = Team::new(threads);
-        let end = sim.scene().spec().end_time;
         let t0 = Instant::now();
         let (mut n, mut updates) = (0u64, 0u64);
-        while sim.time() < end - 0.5 * sim.dt() || !sim.synced() {
+        while !sim.at_end() {
             sim.step_with(&ex)
                 .map_err(|e| format!("bench run stopped: {e}"))?;
             n += 1;

@@ -348,7 +348,7 @@ impl Outputs {
             && self
                 .spec
                 .vtu_every
-                .is_some_and(|_| t + 0.5 * sim.dt() >= self.next_vtu);
+                .is_some_and(|_| sim.due(self.next_vtu));
         let want_mcap = self.mcap.is_some();
         if want_vtu || want_mcap || self.spec.plots || self.layers.is_some() {
             let f = particle_fields(sim);

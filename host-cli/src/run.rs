@@ -293,11 +293,10 @@ fn step_loop(
     let steps0 = sim.steps();
     let ck = opts.checkpoint.as_ref();
     let stop = loop {
-        let half = 0.5 * sim.dt();
         // output at t = 0, every `every`, and at the end, at the first step where every point
         // is up to date (multi-rate; every step under single-rate stepping)
         let synced = sim.synced();
-        if synced && (sim.time() + half >= st.next_out || sim.time() >= end - half) {
+        if synced && (sim.due(st.next_out) || sim.reached(end)) {
             match output_step(sim, tracker, out, events) {
                 Ok(w) => st.worst = st.worst.max(w),
                 // a write that failed after the disk filled up: stop and close what can be
@@ -313,21 +312,19 @@ fn step_loop(
             }
             // a periodic checkpoint, at an output step (the events just drained)
             // (none at the end: there is nothing left to resume)
-            let due = sim.time() + half >= st.next_checkpoint && sim.time() < end - half;
+            let due = sim.due(st.next_checkpoint) && !sim.reached(end);
             if let Some(c) = ck.filter(|_| due) {
                 let step = c.every.unwrap_or(f64::INFINITY);
-                while st.next_checkpoint <= sim.time() + half {
+                while sim.due(st.next_checkpoint) {
                     st.next_checkpoint += step;
                 }
                 checkpoint(c, &st, sim, tracker, out, opts.progress);
             }
         }
-        if synced && sim.time() >= end - half {
+        if sim.at_end() {
             break Stop::Finished;
         }
-        let halt = ck
-            .and_then(|c| c.stop_at)
-            .is_some_and(|t| sim.time() + half >= t);
+        let halt = ck.and_then(|c| c.stop_at).is_some_and(|t| sim.due(t));
         if INTERRUPTED.load(Ordering::Relaxed) || halt {
             // (before the interrupted run's extra output step: a resumed run goes on as if
             // there had been none)

@@ -21,7 +21,7 @@ fn run<R>(spec: SceneSpec, f: impl FnOnce(&mut Sim<'_>) -> R) -> R {
 }
 
 fn run_until(sim: &mut Sim<'_>, t: f64) {
-    while sim.time() < t - 0.5 * sim.dt() {
+    while !sim.reached(t) {
         sim.step().unwrap();
     }
 }

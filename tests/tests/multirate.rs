@@ -87,7 +87,7 @@ fn plateaus(spec: SceneSpec) -> (f64, f64, f64, u64) {
     let exact = -m.density * m.dilatational_speed() * 10.0;
     let end = sim.scene().spec().end_time;
     let mut updates = 0u64;
-    while sim.time() < end - 0.5 * sim.dt() || !sim.synced() {
+    while !(sim.reached(end) && sim.synced()) {
         sim.step().unwrap();
         let p = sim.path_counts();
         updates += p.elastic + p.viscoplastic + p.fluid;

@@ -60,7 +60,7 @@ fn history(spec: SceneSpec) -> (Vec<Rec>, Vec<(f64, bool)>, f64, shearband_core:
     let end = sim.scene().spec().end_time;
     let p0 = sim.projectile_state().unwrap().momentum;
     let mut out = Vec::new();
-    while sim.time() < end - 0.5 * sim.dt() {
+    while !sim.reached(end) {
         sim.step().unwrap();
         let c = sim.projectile_state().unwrap();
         let (m, v) = (sim.masses(), sim.velocities());

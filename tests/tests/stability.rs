@@ -13,7 +13,7 @@ fn run_to(spec: SceneSpec, t_end: f64) -> (Result<(), StepError>, f64, f64, u64)
     let exact = -m.density * m.dilatational_speed() * 10.0;
     let mut r = Ok(());
     let mut worst_bal = 0.0f64;
-    while sim.time() < t_end - 0.5 * sim.dt() {
+    while !sim.reached(t_end) {
         if let Err(e) = sim.step() {
             r = Err(e);
             break;
@@ -153,7 +153,7 @@ fn zrr_2mm(c: f64, end: f64) -> Result<(u64, shearband_core::Energy), StepError>
     let scene = Scene::new_checked(s).unwrap();
     let mut b = Buffers::for_scene(&scene);
     let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-    while sim.time() < end - 0.5 * sim.dt() {
+    while !sim.reached(end) {
         sim.step()?;
     }
     Ok((sim.steps(), sim.energy()))
@@ -296,7 +296,7 @@ fn extreme_impacts() {
         let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
         let mut tr = shearband_core::BandTracker::new(&sim, Default::default());
         let mut res = Ok(());
-        while sim.time() < 60e-6 - 0.5 * sim.dt() {
+        while !sim.reached(60e-6) {
             if let Err(e) = sim.step() {
                 res = Err(e);
                 break;

@@ -180,9 +180,9 @@ impl Simulation {
     /// Returns an error message if a step failed.
     pub fn step(&mut self, n: u32) -> Result<(), String> {
         let sim = self.sim.as_mut().ok_or("freed")?;
-        let end = sim.scene().spec().end_time;
         for _ in 0..n {
-            if sim.time() >= end - 0.5 * sim.dt() {
+            // (multi-rate: the end only at a step where every point is up to date)
+            if sim.at_end() {
                 break;
             }
             sim.step().map_err(|e| e.to_string())?;
@@ -190,7 +190,7 @@ impl Simulation {
         let band = &mut self.band;
         sim.drain_events(|e| band.on_event(&e));
         sim.track_band(band);
-        if sim.time() >= end - 0.5 * sim.dt() {
+        if sim.at_end() {
             band.finish();
         }
         Ok(())
@@ -198,8 +198,7 @@ impl Simulation {
 
     /// Whether the end time is reached.
     pub fn finished(&self) -> bool {
-        let s = self.s();
-        s.time() >= s.scene().spec().end_time - 0.5 * s.dt()
+        self.s().at_end()
     }
     /// Simulated time (µs).
     pub fn timeUs(&self) -> f64 {

@@ -43,6 +43,22 @@ impl Sim<'_> {
     pub fn synced(&self) -> bool {
         self.step.is_multiple_of(self.sync_steps())
     }
+    /// The end rule every loop uses: the time has reached `t` to within half a step,
+    /// `time ≥ t − Δt/2`, so the step that would pass it is not taken (a time reached by
+    /// summing steps is off by rounding, never by half a step).
+    pub fn reached(&self, t: f64) -> bool {
+        self.time >= t - 0.5 * self.dt
+    }
+    /// Whether something scheduled at `t` (an output, a checkpoint, a stop) is due:
+    /// `time + Δt/2 ≥ t`, the same half-step margin as [`Sim::reached`].
+    pub fn due(&self, t: f64) -> bool {
+        self.time + 0.5 * self.dt >= t
+    }
+    /// The run's end: the scene's end time [`Sim::reached`] at a [`Sim::synced`] step
+    /// (multi-rate: where every point is up to date; every step under single-rate stepping).
+    pub fn at_end(&self) -> bool {
+        self.synced() && self.reached(self.scene.spec().end_time)
+    }
     /// Override the time step (s); for stability studies. Must be positive and finite, and
     /// with a projectile at most the rod's stable step `Δx / c₀` (else refused).
     pub fn set_dt(&mut self, dt: f64) -> bool {

@@ -207,8 +207,7 @@ impl Sim<'_> {
         let sync = self.sync_steps();
         let periodic =
             self.step >= ENERGY_GRACE && self.step.is_multiple_of(ENERGY_EVERY.max(sync));
-        let last = self.time >= self.scene.spec().end_time - 0.5 * self.dt
-            && self.step.is_multiple_of(sync);
+        let last = self.reached(self.scene.spec().end_time) && self.step.is_multiple_of(sync);
         periodic || (last && (ENERGY_EVERY..ENERGY_GRACE).contains(&self.step))
     }
 

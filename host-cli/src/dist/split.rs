@@ -366,7 +366,7 @@ impl<'d> SplitOutputs<'d> {
         comm: &dyn Comm,
     ) -> Result<(), String> {
         if let (Some(d), Some(every)) = (self.dir, self.vtu_every) {
-            if sim.time() + 0.5 * sim.dt() >= self.next_vtu {
+            if sim.due(self.next_vtu) {
                 let idx = write_pieces(sim, d, self.snaps.len(), comm)?;
                 self.snaps.push((sim.time(), idx));
                 self.next_vtu += every;
@@ -493,30 +493,26 @@ impl Rank<'_, '_> {
         let steps0 = self.sim.steps();
         let mut last_print = Instant::now();
         let stop = loop {
-            let (t, dt) = (self.sim.time(), self.sim.dt());
-            let half = 0.5 * dt;
             // (multi-rate: at the steps where every point is up to date, the same on every
             // part)
             let synced = self.sim.synced();
-            if synced && (t + half >= next_out || t >= end - half) {
+            if synced && (self.sim.due(next_out) || self.sim.reached(end)) {
                 self.output_step()?;
                 next_out += every;
                 if self.opts.stop_when_decided && self.tracker.settled() {
                     break Stop::Decided;
                 }
-                if let Some(c) = ck.filter(|_| t + half >= next_ck && t < end - half) {
-                    while next_ck <= t + half {
+                if let Some(c) = ck.filter(|_| self.sim.due(next_ck) && !self.sim.reached(end)) {
+                    while self.sim.due(next_ck) {
                         next_ck += c.every.unwrap_or(f64::INFINITY);
                     }
                     self.checkpoint(c, next_out, next_ck)?;
                 }
             }
-            if synced && self.sim.time() >= end - half {
+            if self.sim.at_end() {
                 break Stop::Finished;
             }
-            let halt = ck
-                .and_then(|c| c.stop_at)
-                .is_some_and(|s| self.sim.time() + half >= s);
+            let halt = ck.and_then(|c| c.stop_at).is_some_and(|s| self.sim.due(s));
             if self.interrupted() || halt {
                 if let Some(c) = ck {
                     self.checkpoint(c, next_out, next_ck)?;
