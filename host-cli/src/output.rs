@@ -344,11 +344,8 @@ impl Outputs {
         }
         self.record_events(r.events)?;
         self.series.push([t, b.length, b.speed, b.peak_temperature]);
-        let want_vtu = !self.guard.tripped()
-            && self
-                .spec
-                .vtu_every
-                .is_some_and(|_| sim.due(self.next_vtu));
+        let want_vtu =
+            !self.guard.tripped() && self.spec.vtu_every.is_some_and(|_| sim.due(self.next_vtu));
         let want_mcap = self.mcap.is_some();
         if want_vtu || want_mcap || self.spec.plots || self.layers.is_some() {
             let f = particle_fields(sim);
