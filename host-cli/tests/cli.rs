@@ -158,7 +158,7 @@ fn check_mcap(dir: &Path) {
         "the MCAP decoding",
     ) || !common::have(
         "the node tools (npm ci in tools/)",
-        Path::new("node"),
+        "node",
         &[
             "-e",
             &format!("require({:?})", schemas.display().to_string()),
@@ -1093,7 +1093,7 @@ fn projectile_run_writes_the_contact() {
     assert!(p["contact_ends_us"].as_array().unwrap().is_empty());
     if !common::have(
         "Python's mcap",
-        &python(),
+        python(),
         &["-c", "import mcap"],
         "the /projectile count",
     ) {

@@ -143,22 +143,6 @@ pub mod cases {
 pub mod layer1d;
 pub mod layer2d;
 
-/// Whether `cmd args…` runs and exits 0. When it does not, a test that needs it is skipped
-/// with a line naming the tool, unless `SHEARBAND_REQUIRE_TOOLS` is set
-/// (`scripts/test-all.sh` sets it, and installs every tool), where it fails instead.
-pub fn have(tool: &str, cmd: &str, args: &[&str], test: &str) -> bool {
-    let ok = std::process::Command::new(cmd)
-        .args(args)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if !ok {
-        assert!(
-            std::env::var_os("SHEARBAND_REQUIRE_TOOLS").is_none(),
-            "{test} needs {tool} (`{cmd}`), which is missing; scripts/test-all.sh installs it"
-        );
-        eprintln!("SKIPPED {test}: needs {tool} (`{cmd}`); scripts/test-all.sh installs it");
-    }
-    ok
-}
+#[path = "../../host-cli/tests/common/mod.rs"]
+mod common;
+pub use common::have;

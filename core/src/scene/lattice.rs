@@ -314,30 +314,21 @@ impl Scene {
     /// `nonlocal.rs`); it does not test for Gauss points or visibility.
     pub fn for_cells_within(&self, x: &[f64; 3], r: f64, mut f: impl FnMut(u32, [f64; 3])) {
         let dim = self.dim();
-        for (bi, b) in self.blocks.iter().enumerate() {
-            // (the box a rounding wider, so that the distance test alone decides: a cell at
-            // `r` on the lattice's own spacing is in or out by its computed distance)
-            let Some((lo, hi)) = self.cell_range(b, x, |_| r * (1.0 + 1e-9)) else {
-                continue;
-            };
-            for k in lo[2]..=hi[2] {
-                for j in lo[1]..=hi[1] {
-                    for i in lo[0]..=hi[0] {
-                        if self.in_hole(bi, [i, j, k]) {
-                            continue;
-                        }
-                        let c = self.centre_at(bi, [i, j, k]);
-                        let mut r2 = 0.0;
-                        for d in 0..dim {
-                            r2 += (c[d] - x[d]) * (c[d] - x[d]);
-                        }
-                        if r2 < r * r {
-                            f(b.first + b.offset(i, j, k), c);
-                        }
-                    }
+        // (the box a rounding wider, so that the distance test alone decides: a cell at
+        // `r` on the lattice's own spacing is in or out by its computed distance)
+        self.for_cells_in_boxes(
+            x,
+            |_, _| r * (1.0 + 1e-9),
+            |t, c| {
+                let mut r2 = 0.0;
+                for d in 0..dim {
+                    r2 += (c[d] - x[d]) * (c[d] - x[d]);
                 }
-            }
-        }
+                if r2 < r * r {
+                    f(t, c);
+                }
+            },
+        );
     }
 
     /// Calls `f(site)` for the cells adjacent to the cell of site `s` (sharing a face, edge or
@@ -345,20 +336,35 @@ impl Scene {
     pub fn for_adjacent(&self, s: u32, mut f: impl FnMut(u32)) {
         let c = self.cell_centre(s);
         let hs = self.cell_size(s);
+        self.for_cells_in_boxes(
+            &c,
+            |b, d| 0.5 * (hs[d] + b.h[d]) * (1.0 + 1e-9),
+            |t, _| {
+                if t != s {
+                    f(t);
+                }
+            },
+        );
+    }
+
+    /// Calls `f(site, centre)` for every cell of every block (not in its hole) in the box
+    /// about `x` of half-width `half(block, axis)` (`cell_range`), block by block and
+    /// within a block in (k, j, i) order.
+    fn for_cells_in_boxes(
+        &self,
+        x: &[f64; 3],
+        half: impl Fn(&Block, usize) -> f64,
+        mut f: impl FnMut(u32, [f64; 3]),
+    ) {
         for (bi, b) in self.blocks.iter().enumerate() {
-            let Some((lo, hi)) = self.cell_range(b, &c, |d| 0.5 * (hs[d] + b.h[d]) * (1.0 + 1e-9))
-            else {
+            let Some((lo, hi)) = self.cell_range(b, x, |d| half(b, d)) else {
                 continue;
             };
             for k in lo[2]..=hi[2] {
                 for j in lo[1]..=hi[1] {
                     for i in lo[0]..=hi[0] {
-                        if self.in_hole(bi, [i, j, k]) {
-                            continue;
-                        }
-                        let t = b.first + b.offset(i, j, k);
-                        if t != s {
-                            f(t);
+                        if !self.in_hole(bi, [i, j, k]) {
+                            f(b.first + b.offset(i, j, k), self.centre_at(bi, [i, j, k]));
                         }
                     }
                 }
