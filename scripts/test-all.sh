@@ -55,6 +55,9 @@ fi
 step "format"
 cargo fmt --all -- --check
 
+step "no import cycles between modules (tools/imports.py)"
+python3 tools/imports.py
+
 step "clippy (host crates with the mpi feature, -D warnings)"
 cargo clippy --workspace --all-targets --features shearband-cli/mpi --quiet -- -D warnings
 

@@ -65,10 +65,8 @@ fn digest_of(spec: SceneSpec, label: &str, code: u32) {
             exit(code + 1)
         }
     };
-    for _ in 0..STEPS {
-        if sim.step().is_err() {
-            exit(code + 2);
-        }
+    if shearband_core::drive::step_count(&mut sim, STEPS).is_err() {
+        exit(code + 2);
     }
     let (n, d) = sim.digest();
     hprintln!("{} {} {:016x}", label, n, d);

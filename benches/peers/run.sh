@@ -97,7 +97,7 @@ half = 0.5 * exact
 k = np.where(prof <= half)[0].max()
 front = cols[k] + (half - prof[k]) * (cols[k + 1] - cols[k]) / (prof[k + 1] - prof[k]) if k + 1 < len(cols) else cols[k]
 want = cd * (t - 0.5 * rise)
-# the whole strip against the linear ramped wave (host-cli/src/analysis.rs, ramped_wave and
+# the whole strip against the linear ramped wave (host-cli/src/studies/analysis.rs, ramped_wave and
 # profile_l1): evenly spaced columns, so the plain mean is the midpoint rule
 ramp = exact * np.clip((t - cols / cd) / rise, 0.0, 1.0)
 l1 = np.abs(prof - ramp).mean() / abs(exact)

@@ -92,7 +92,7 @@ impl core::fmt::Display for BuildError {
             BuildError::Partition { ranks, chunks } => write!(
                 f,
                 "cannot split the scene into {ranks} parts: a part owns whole blocks of {} particles and this scene has {chunks} blocks (use at most {chunks} parts)",
-                crate::part::BLOCK
+                crate::exec::PARTICLE_CHUNK
             ),
             BuildError::NonlocalSplit => write!(
                 f,

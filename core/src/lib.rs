@@ -12,7 +12,17 @@
 //! 3. [`Sim::new`] (carves the caller's two arenas, builds neighbour tables, shape-function
 //!    gradients, lumped masses and the boundary blocks once, in the reference configuration);
 //! 4. [`Sim::step`] / [`Sim::step_with`] (central-difference steps; chunks run on any
-//!    [`Executor`] with identical bits).
+//!    [`Executor`] with identical bits), scheduled by a [`Drive`]: the output steps, the
+//!    checkpoints, the end and the stop when decided, the same for every front end.
+//!
+//! The modules come in two groups. **Physics**, what is computed: [`scene`] (the case and its
+//! checks), [`rk`] (the reproducing kernel), [`material`] (the solid, the cleavage and the band
+//! fluid), [`band`] (the band tracker and the outcome rules), [`projectile`], [`event`],
+//! [`linalg`], [`sim`] (the solver and its step), [`point`] (one material point) and
+//! [`presets`]. **Machinery**, how it is stored, scheduled, split, checked and kept: [`plan`]
+//! and [`arena`] (storage), [`drive`] (the run's schedule), [`exec`] and [`balance`] (chunks
+//! and their borders), [`part`] (split runs), [`checkpoint`], [`digest`], [`error`] and
+//! [`prefetch`].
 //!
 //! Determinism rules (see `docs/determinism.md`): all transcendental math through `libm`,
 //! no fused multiply-add, fixed summation order (each particle's terms in point order, whether
@@ -25,28 +35,33 @@
 // is true for NaN, which is how the checks catch non-finite values.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod arena;
-pub mod balance;
+// The modules in two groups. Physics: what is computed.
 pub mod band;
-pub mod checkpoint;
-pub mod digest;
-pub mod error;
 pub mod event;
-pub mod exec;
 pub mod linalg;
 pub mod material;
-pub mod part;
-pub mod plan;
 pub mod point;
-pub mod prefetch;
 pub mod presets;
 pub mod projectile;
 pub mod rk;
 pub mod scene;
 pub mod sim;
 
+// Machinery: how it is stored, scheduled, split, checked and kept.
+pub mod arena;
+pub mod balance;
+pub mod checkpoint;
+pub mod digest;
+pub mod drive;
+pub mod error;
+pub mod exec;
+pub mod part;
+pub mod plan;
+pub mod prefetch;
+
 pub use band::{BandTracker, Criterion, Outcome, TrackParams};
 pub use checkpoint::CheckpointError;
+pub use drive::{Cadence, Drive, Due};
 pub use error::{BuildError, Quantity, StepError, Storage};
 pub use event::{Event, EventKind};
 pub use exec::{Executor, Serial};

@@ -11,7 +11,7 @@
 //! | 130 | interrupted by Ctrl-C or SIGTERM (outputs finished) |
 //! | 141 | stdout was closed (e.g. by `\| head`), as a shell reports a process ended by SIGPIPE |
 
-use shearband_host::report::Stop;
+use shearband_cli::records::Stop;
 use std::process::ExitCode;
 
 /// How the program ends.

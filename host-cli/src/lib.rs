@@ -3,39 +3,35 @@
 //! scene, the executors (a spinning [`Team`] for runs, rayon for comparison), and the analysis
 //! of runs.
 //!
-//! The modules by role (the CLI itself, one module per command, is in `src/cmd/` of the
+//! The rooms by role (the CLI itself, one module per command, is in `src/cmd/` of the
 //! `shearband` binary):
 //!
-//! - step loops: [`run`] (one process), [`dist`] (split into parts over a [`dist::Comm`]);
-//! - what they hand the outputs: [`report`] (the output step's [`report::Record`], how a run
-//!   stopped, its summary) and [`fields`] (per-particle snapshot fields);
-//! - outputs: [`output`] (CSV, VTU, JSON, plots), [`mcaplog`], [`plot`], [`guard`] (the disk
-//!   reserve). They read records and summaries and never name the step loops;
-//! - drivers and readers: [`sweep`], [`classify`], [`profile`], [`bench`](mod@bench), [`analysis`],
-//!   [`case`] (case files), [`table`], [`units`];
-//! - executors: [`team`], [`Rayon`].
+//! - [`records`]: what a run hands its outputs (an output step's [`records::Record`], how a
+//!   run stopped, its summary; [`records::fields`]: per-particle fields);
+//! - [`plot`]: the figures (SVG charts, PNG maps), from records;
+//! - [`outputs`]: what a run writes (CSV, VTU, JSON, the MCAP log in [`outputs::log`]) from
+//!   records, never naming the run loops; [`outputs::guard`] keeps the disk reserve,
+//!   [`outputs::state`] says where the outputs stood at a checkpoint;
+//! - [`run`]: a single-process run's loop (the core's `Drive` schedules it), its checkpoints
+//!   ([`run::checkpoint`]) and the step's thread team ([`run::team`], [`Team`]; [`Rayon`] for
+//!   comparison);
+//! - [`dist`]: split runs, the plate in parts over a [`dist::Comm`] (threads or MPI);
+//! - [`studies`]: what runs many cases or reads finished ones (sweeps, the classifier,
+//!   profiles, benchmarks, the plane-wave analysis, the CSV reader);
+//! - [`case`]: case files (TOML) and units.
+//!
+//! Each room depends only on those above it in this list (and on `case`);
+//! `python3 tools/imports.py` fails on an import cycle.
 
-pub mod analysis;
-pub mod bench;
 pub mod case;
-pub mod checkpoint;
-pub mod classify;
 pub mod dist;
-pub mod fields;
-pub mod guard;
-pub mod mcaplog;
-pub mod output;
+pub mod outputs;
 pub mod plot;
-pub mod profile;
-pub mod report;
+pub mod records;
 pub mod run;
-pub mod summary_file;
-pub mod sweep;
-pub mod table;
-pub mod team;
-pub mod units;
+pub mod studies;
 
-pub use team::Team;
+pub use run::team::Team;
 
 use shearband_core::{Executor, Plan, Scene};
 

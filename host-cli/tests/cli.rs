@@ -328,12 +328,12 @@ fn preset_toml_round_trips_and_runs() {
         let o = ok(&bin().args(["check"]).arg(&p).output().unwrap());
         assert!(o.contains("valid"), "{o}");
         // the parsed file equals the preset
-        let file = shearband_host::case::CaseFile::parse(&text).unwrap();
+        let file = shearband_cli::case::CaseFile::parse(&text).unwrap();
         let spec = file.to_spec().unwrap();
         let want = shearband_core::presets::preset(name, Default::default()).unwrap();
         assert_eq!(
-            shearband_host::case::CaseFile::from(&spec),
-            shearband_host::case::CaseFile::from(&want),
+            shearband_cli::case::CaseFile::from(&spec),
+            shearband_cli::case::CaseFile::from(&want),
             "{name}"
         );
     }
@@ -350,7 +350,7 @@ fn preset_toml_round_trips_and_runs() {
     std::fs::write(&p, &text).unwrap();
     let o = ok(&bin().args(["check"]).arg(&p).output().unwrap());
     assert!(o.contains("valid"), "{o}");
-    let spec = shearband_host::case::CaseFile::parse(&text)
+    let spec = shearband_cli::case::CaseFile::parse(&text)
         .unwrap()
         .to_spec()
         .unwrap();
@@ -367,8 +367,8 @@ fn preset_toml_round_trips_and_runs() {
     )
     .unwrap();
     assert_eq!(
-        shearband_host::case::CaseFile::from(&spec),
-        shearband_host::case::CaseFile::from(&want)
+        shearband_cli::case::CaseFile::from(&spec),
+        shearband_cli::case::CaseFile::from(&want)
     );
     assert_eq!(spec.refine.len(), 3);
     assert_eq!(spec.layers, 2);
@@ -383,7 +383,7 @@ fn preset_toml_round_trips_and_runs() {
     std::fs::write(&p, &text).unwrap();
     let o = ok(&bin().args(["check"]).arg(&p).output().unwrap());
     assert!(o.contains("valid"), "{o}");
-    let spec = shearband_host::case::CaseFile::parse(&text)
+    let spec = shearband_cli::case::CaseFile::parse(&text)
         .unwrap()
         .to_spec()
         .unwrap();
@@ -594,10 +594,6 @@ fn bad_input_is_a_clear_error() {
                 "/tmp/sb-own/history.csv",
             ],
             "own output files",
-        ),
-        (
-            vec!["run", "smoke", "--ranks", "2", "--out", "/tmp/sb-x.mcap"],
-            "no MCAP log",
         ),
         (
             vec!["sweep", "smoke", "--velocities", "30,30"],
@@ -1187,7 +1183,7 @@ fn grid_sweep_runs_every_cell() {
     ] {
         let case = std::fs::read_to_string(d.join(cell).join("v30/case.toml")).unwrap();
         assert_eq!(case.contains("[projectile]"), rod, "{cell}");
-        let spec = shearband_host::case::CaseFile::parse(&case)
+        let spec = shearband_cli::case::CaseFile::parse(&case)
             .unwrap()
             .to_spec()
             .unwrap();

@@ -6,12 +6,12 @@
 //! Set `SHEARBAND_FIGURES_DIR` to keep the figures there for a look
 //! (`SHEARBAND_FIGURES_DIR=/tmp/figs cargo test --release -p shearband-cli --test figures`).
 
+use shearband_cli::plot::{self, RunLabel};
+use shearband_cli::records::fields::{particle_fields, Layer, ParticleFields};
+use shearband_cli::studies::profile::{Profile, Profiles};
+use shearband_cli::Buffers;
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{BandTracker, Scene, Sim, TrackParams};
-use shearband_host::fields::{particle_fields, Layer, ParticleFields};
-use shearband_host::plot::{self, RunLabel};
-use shearband_host::profile::{Profile, Profiles};
-use shearband_host::Buffers;
 use std::collections::HashSet;
 use std::path::PathBuf;
 use std::process::Command;
@@ -134,7 +134,9 @@ fn a_2d_map_has_axes_scale_cracks_and_a_zoom() {
     };
     let w = with_plate("zrr", o, |sim, mut f, mut t| {
         band_fields(sim, &mut f, &mut t, 50e-3, [50e-3, 62e-3], 420.0);
-        plot::temperature_map(sim, &f, &t).png(&label()).unwrap()
+        plot::temperature_map(sim.scene(), &f, &t)
+            .png(&label())
+            .unwrap()
     });
     // the band is small against the 100 mm plate: the zoom panel is drawn beside it
     assert!(check_map(&w, "map-2d-zrr.png", true) >= 1800);
@@ -144,7 +146,9 @@ fn a_2d_map_has_axes_scale_cracks_and_a_zoom() {
 fn a_map_of_a_small_plate_has_no_zoom() {
     let w = with_plate("smoke", PresetOptions::default(), |sim, mut f, mut t| {
         band_fields(sim, &mut f, &mut t, 5e-3, [5e-3, 8e-3], 120.0);
-        plot::temperature_map(sim, &f, &t).png(&label()).unwrap()
+        plot::temperature_map(sim.scene(), &f, &t)
+            .png(&label())
+            .unwrap()
     });
     assert!(check_map(&w, "map-2d-smoke.png", true) < 1800);
 }
@@ -159,10 +163,10 @@ fn a_3d_plate_has_mid_plane_and_surface_maps() {
     let (mid, surface) = with_plate("smoke", o, |sim, mut f, mut t| {
         band_fields(sim, &mut f, &mut t, 5e-3, [5e-3, 8e-3], 200.0);
         (
-            plot::temperature_map_at(sim, &f, &t, Layer::Mid)
+            plot::temperature_map_at(sim.scene(), &f, &t, Layer::Mid)
                 .png(&label())
                 .unwrap(),
-            plot::temperature_map_at(sim, &f, &t, Layer::Surface)
+            plot::temperature_map_at(sim.scene(), &f, &t, Layer::Surface)
                 .png(&label())
                 .unwrap(),
         )
@@ -179,7 +183,9 @@ fn every_preset_has_a_readable_map() {
             ..Default::default()
         };
         let png = with_plate(name, o, |sim, f, t| {
-            plot::temperature_map(sim, &f, &t).png(&label()).unwrap()
+            plot::temperature_map(sim.scene(), &f, &t)
+                .png(&label())
+                .unwrap()
         });
         keep(&format!("map-preset-{name}.png"), &png);
         let (px, w, h) = decode(&png);
@@ -319,7 +325,8 @@ fn layers_profile_and_work_precision_charts_parse_with_their_labels() {
         spread: 0.1,
         spread_ahead: 0.05,
     };
-    let svg = shearband_host::profile::svg(&profiles, "strain rate ahead of the band tip: zrr");
+    let svg =
+        shearband_cli::studies::profile::svg(&profiles, "strain rate ahead of the band tip: zrr");
     let (texts, ..) = svg_text(&svg, "profile.svg");
     has(
         &texts,

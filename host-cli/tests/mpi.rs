@@ -41,15 +41,7 @@ fn check_case(name: &str, args: &[&str]) {
     let single = tmp(&format!("{name}-single"));
     let mut a: Vec<&str> = args.to_vec();
     let s = single.to_str().unwrap().to_string();
-    a.extend([
-        "--no-mcap",
-        "--no-plots",
-        "--vtu-every",
-        "0",
-        "--quiet",
-        "--out-dir",
-        &s,
-    ]);
+    a.extend(["--vtu-every", "0", "--quiet", "--out-dir", &s]);
     let out = Command::new(exe()).args(&a).output().unwrap();
     assert!(
         out.status.success(),
@@ -100,6 +92,15 @@ fn check_case(name: &str, args: &[&str]) {
                 .join(first.replace(".pvtu", &format!("_r{r}.vtu")))
                 .exists());
         }
+        // every other output is the single process's: the histories, the figures, the log
+        for f in ["history.csv", "events.csv", "band.svg", "temperature.png"] {
+            assert!(
+                std::fs::read(single.join(f)).unwrap() == std::fs::read(d.join(f)).unwrap(),
+                "{name}: mpirun -n {n}: {f} differs from the single process's"
+            );
+        }
+        let log = |d: &Path| shearband_cli::outputs::log::messages(&d.join("run.mcap")).unwrap();
+        assert!(log(&single) == log(&d), "{name}: mpirun -n {n}: run.mcap");
         let stdout = String::from_utf8_lossy(&out.stdout);
         assert_eq!(
             stdout.matches("digest ").count(),

@@ -647,3 +647,111 @@ fn a_multi_rate_run_goes_on_single_rate_from_its_checkpoint() {
     assert_eq!(code(&o), 2, "{}", stderr(&o));
     assert!(stderr(&o).contains("single-rate"), "{}", stderr(&o));
 }
+
+/// A split run writes every output the single process writes, from the parts' reduced
+/// figures and gathered fields: the histories, the events, the band plot, the temperature
+/// map and the MCAP log (equal message for message when decoded) are the single process's,
+/// and so are they when the split run is stopped and resumed.
+#[test]
+fn a_split_run_writes_the_single_process_outputs() {
+    let base = [
+        "run",
+        "zrr",
+        "--spacing",
+        "1mm",
+        "--velocity",
+        "50",
+        "--end",
+        "30us",
+        "-q",
+    ];
+    let single = tmp("outputs-single");
+    assert_eq!(code(&run(&with(&base, &["--threads", "1"]), &single)), 0);
+    let split = tmp("outputs-split");
+    assert_eq!(code(&run(&with(&base, &["--ranks", "2"]), &split)), 0);
+    let stopped = tmp("outputs-split-resumed");
+    let o = run(
+        &with(&base, &["--ranks", "2", "--stop-at", "23us"]),
+        &stopped,
+    );
+    assert_eq!(code(&o), 130, "{}", stderr(&o));
+    let o = resume(&stopped, &["-q"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let log = |d: &Path| shearband_cli::outputs::log::messages(&d.join("run.mcap")).unwrap();
+    let reference = log(&single);
+    // (the point clouds at every output step: 0, 1, ..., 30 µs)
+    let clouds = reference.iter().filter(|m| m.0 == "/particles").count();
+    assert_eq!(clouds, 31);
+    for d in [&split, &stopped] {
+        for n in [
+            "history.csv",
+            "events.csv",
+            "case.toml",
+            "band.svg",
+            "temperature.png",
+        ] {
+            let a = std::fs::read(single.join(n)).unwrap_or_else(|e| panic!("{n}: {e}"));
+            let b =
+                std::fs::read(d.join(n)).unwrap_or_else(|e| panic!("{}: {n}: {e}", d.display()));
+            assert!(
+                a == b,
+                "{}: {n} differs from the single process's",
+                d.display()
+            );
+        }
+        let got = log(d);
+        // the resumed log says where it was resumed: one line more, on /log
+        let resumed: Vec<_> = got
+            .iter()
+            .filter(|m| !(m.0 == "/log" && String::from_utf8_lossy(&m.3).contains("resumed from")))
+            .collect();
+        assert_eq!(resumed.len(), reference.len(), "{}", d.display());
+        for (a, b) in reference.iter().zip(resumed) {
+            assert_eq!(
+                (&a.0, a.2, &a.3),
+                (&b.0, b.2, &b.3),
+                "{}: a message",
+                d.display()
+            );
+        }
+        let s = summary(d);
+        assert_eq!(s["digest"], summary(&single)["digest"]);
+    }
+}
+
+/// A split run killed while its parts put a new set of checkpoints in place (rank 0's new
+/// one committed, rank 1's not yet) resumes from the previous set, which every part still
+/// has, and ends with the uninterrupted run's bits.
+#[test]
+fn a_split_run_killed_between_two_parts_commits_resumes_from_the_previous_set() {
+    let base = with(&CASE_2D, &["--ranks", "2"]);
+    let reference = tmp("commit-ref");
+    assert_eq!(code(&run(&base, &reference)), 0);
+    let early = tmp("commit-early");
+    assert_eq!(
+        code(&run(&with(&base, &["--stop-at", "12us"]), &early)),
+        130
+    );
+    let d = tmp("commit-late");
+    assert_eq!(code(&run(&with(&base, &["--stop-at", "23us"]), &d)), 130);
+    // rank 0 has committed its 23 µs checkpoint (the 12 µs one is its previous), rank 1 not
+    std::fs::copy(early.join("checkpoint.sbc"), d.join("checkpoint.sbc.prev")).unwrap();
+    std::fs::copy(early.join("checkpoint_r1.sbc"), d.join("checkpoint_r1.sbc")).unwrap();
+    let o = resume(&d, &["-q"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(summary(&reference), summary(&d));
+    for n in ["history.csv", "events.csv", "snapshots.pvd"] {
+        assert!(
+            std::fs::read(reference.join(n)).unwrap() == std::fs::read(d.join(n)).unwrap(),
+            "{n}"
+        );
+    }
+    assert!(!d.join("checkpoint.sbc.prev").exists() && !d.join("checkpoint.sbc").exists());
+    // with no previous checkpoint to fall back on, the mixed set is refused
+    let d = tmp("commit-mixed");
+    assert_eq!(code(&run(&with(&base, &["--stop-at", "23us"]), &d)), 130);
+    std::fs::copy(early.join("checkpoint_r1.sbc"), d.join("checkpoint_r1.sbc")).unwrap();
+    let o = resume(&d, &["-q"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("different steps"), "{}", stderr(&o));
+}

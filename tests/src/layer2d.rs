@@ -25,9 +25,9 @@
 //! unit length of band minus `H` times the least row's inelastic work density (the
 //! homogeneous part); and the time of the first band-fluid point.
 
+use shearband_cli::Buffers;
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{After, Boundary, Face, Material, Scene, Shape, Sim};
-use shearband_host::Buffers;
 
 /// A run's choices.
 #[derive(Clone, Copy, Debug)]

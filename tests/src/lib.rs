@@ -116,12 +116,21 @@ pub mod cases {
         ex: Option<&E>,
     ) -> (u64, u64) {
         let scene = shearband_core::Scene::new_checked(spec).unwrap();
-        let mut b = shearband_host::Buffers::for_scene(&scene);
+        let mut b = shearband_cli::Buffers::for_scene(&scene);
         let mut sim = shearband_core::Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-        for _ in 0..steps {
-            match ex {
-                None => sim.step().unwrap(),
-                Some(ex) => sim.step_with(ex).unwrap(),
+        let cadence = shearband_core::Cadence {
+            step_budget: steps,
+            ..Default::default()
+        };
+        let mut drive = shearband_core::Drive::new(&sim, cadence);
+        loop {
+            match drive.next(&sim, false) {
+                shearband_core::Due::Finished => break,
+                shearband_core::Due::Step => match ex {
+                    None => sim.step().unwrap(),
+                    Some(ex) => sim.step_with(ex).unwrap(),
+                },
+                _ => {}
             }
         }
         sim.digest()

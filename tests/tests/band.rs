@@ -433,7 +433,7 @@ fn replay(name: &str) -> BandTracker {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("fixtures/classify")
         .join(name);
-    shearband_host::classify::replay(&dir, Default::default())
+    shearband_cli::studies::classify::replay(&dir, Default::default())
         .unwrap_or_else(|e| panic!("{e}"))
         .band
 }

@@ -9,8 +9,8 @@
 //! still agrees with every other (the cross-target tests below compare against the same
 //! constant, so they all move together), and paste the printed pair into the constant.
 
+use shearband_cli::{pool, Buffers, Rayon, Team};
 use shearband_core::{Scene, SceneSpec, Sim};
-use shearband_host::{pool, Buffers, Rayon, Team};
 use std::path::PathBuf;
 use std::process::Command;
 

@@ -9,9 +9,9 @@
 //!   refinement.
 //! * Free vibration: kinetic + internal energy conserved within 0.5 % over 10⁴ steps.
 
+use shearband_cli::{studies::analysis, Buffers};
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Scene, SceneSpec, Shape, Sim};
-use shearband_host::{analysis, Buffers};
 
 fn run<R>(spec: SceneSpec, f: impl FnOnce(&mut Sim<'_>) -> R) -> R {
     let scene = Scene::new_checked(spec).unwrap();
@@ -21,9 +21,7 @@ fn run<R>(spec: SceneSpec, f: impl FnOnce(&mut Sim<'_>) -> R) -> R {
 }
 
 fn run_until(sim: &mut Sim<'_>, t: f64) {
-    while !sim.reached(t) {
-        sim.step().unwrap();
-    }
+    shearband_core::drive::step_to(sim, t).unwrap();
 }
 
 #[test]

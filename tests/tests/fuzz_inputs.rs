@@ -9,10 +9,10 @@
 //! milliseconds; capacity limits of big cases are the CLI's memory check (tests in host-cli).
 
 use proptest::prelude::*;
+use shearband_cli::case::CaseFile;
+use shearband_cli::Buffers;
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Boundary, Face, Refine, Scene, SceneSpec, Sim, Slot};
-use shearband_host::case::CaseFile;
-use shearband_host::Buffers;
 
 const MAX_SITES: u32 = 20_000;
 

@@ -11,9 +11,9 @@
 //!   gives all its neighbours its impulse in the same step, and the impulses of one point sum
 //!   to zero by the reproducing conditions).
 
+use shearband_cli::Buffers;
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Projectile, Refine, Scene, SceneSpec, Shape, Sim, TimeStepping};
-use shearband_host::Buffers;
 
 const MM: f64 = 1e-3;
 
@@ -195,7 +195,7 @@ fn rod_and_plate_momentum_is_conserved_under_multi_rate() {
 /// output interval (1 µs) of the single-rate run's.
 #[test]
 fn zrr_keeps_its_balance_band_and_cleavage_under_multi_rate() {
-    use shearband_host::run::{self, RunOptions};
+    use shearband_cli::run::{self, RunOptions};
     let mut spec = graded_zrr();
     spec.end_time = 40e-6;
     let dir = std::env::temp_dir().join(format!("sb-multirate-{}", std::process::id()));
@@ -203,7 +203,7 @@ fn zrr_keeps_its_balance_band_and_cleavage_under_multi_rate() {
     for ts in [TimeStepping::Single, TimeStepping::Multi] {
         spec.time_stepping = ts;
         let d = dir.join(format!("{ts:?}"));
-        let mut out = shearband_host::output::Outputs::new(shearband_host::output::OutputSpec {
+        let mut out = shearband_cli::outputs::Outputs::new(shearband_cli::outputs::OutputSpec {
             dir: d.clone(),
             csv: true,
             vtu_every: None,

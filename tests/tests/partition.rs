@@ -2,16 +2,16 @@
 //! case gives the single-process bits for any number of parts, through the viscoplastic,
 //! band and erosion paths, in 2D and 3D. The MPI transport is checked by `host-cli/tests/mpi.rs`.
 
+use shearband_cli::dist::{self, Comm};
+use shearband_cli::run::{self, RunOptions};
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Part, Plan, Scene, SceneSpec, Sim};
-use shearband_host::dist::{self, Comm};
-use shearband_host::run::{self, RunOptions};
 use shearband_tests::cases::*;
 
 /// The single-process digest after `steps` steps and the number of eroded points.
 fn serial(spec: SceneSpec, steps: u64) -> ((u64, u64), usize) {
     let scene = Scene::new_checked(spec).unwrap();
-    let mut b = shearband_host::Buffers::for_scene(&scene);
+    let mut b = shearband_cli::Buffers::for_scene(&scene);
     let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
     for _ in 0..steps {
         sim.step().unwrap();
@@ -25,8 +25,8 @@ fn serial(spec: SceneSpec, steps: u64) -> ((u64, u64), usize) {
 }
 
 /// Outputs that write nothing but their directory (a single-process reference run).
-fn no_outputs(dir: &std::path::Path) -> shearband_host::output::Outputs {
-    shearband_host::output::Outputs::new(shearband_host::output::OutputSpec {
+fn no_outputs(dir: &std::path::Path) -> shearband_cli::outputs::Outputs {
+    shearband_cli::outputs::Outputs::new(shearband_cli::outputs::OutputSpec {
         dir: dir.to_path_buf(),
         csv: false,
         vtu_every: None,
@@ -37,6 +37,20 @@ fn no_outputs(dir: &std::path::Path) -> shearband_host::output::Outputs {
         dim3: false,
     })
     .unwrap()
+}
+
+/// A split run's outputs into `dir`: the histories, the summary and snapshots every `vtu`.
+fn split_outputs(dir: &std::path::Path, vtu: Option<f64>) -> shearband_cli::outputs::OutputSpec {
+    shearband_cli::outputs::OutputSpec {
+        dir: dir.to_path_buf(),
+        csv: true,
+        vtu_every: vtu,
+        plots: false,
+        mcap: None,
+        summary_json: None,
+        case_toml: String::new(),
+        dim3: false,
+    }
 }
 
 fn split(spec: SceneSpec, steps: u64, n: usize) -> (u64, u64) {
@@ -174,7 +188,14 @@ fn a_split_run_reports_what_the_single_process_run_reports() {
     let mut out = no_outputs(&dir.join("single"));
     let opts = RunOptions::default();
     let one = run::run("zrr", checked(spec.clone()), &opts, &mut out).unwrap();
-    let three = dist::run_local("zrr", checked(spec), &opts, 3, Some(&dir), Some(20e-6)).unwrap();
+    let three = dist::run_local(
+        "zrr",
+        checked(spec),
+        &opts,
+        3,
+        Some(&split_outputs(&dir, Some(20e-6))),
+    )
+    .unwrap();
     assert_eq!(one.digest, three.digest);
     assert_eq!(one.steps, three.steps);
     assert_eq!(one.band.outcome, three.band.outcome);
@@ -248,7 +269,7 @@ fn a_failing_split_run_stops_where_the_single_process_does() {
         panic!("the case must fail: {:?}", one.stop)
     };
     for n in [2, 3] {
-        let s = dist::run_local("smoke", checked(spec.clone()), &opts, n, None, None).unwrap();
+        let s = dist::run_local("smoke", checked(spec.clone()), &opts, n, None).unwrap();
         let run::Stop::Failed(e) = &s.stop else {
             panic!("{n} parts: {:?}", s.stop)
         };
@@ -259,7 +280,7 @@ fn a_failing_split_run_stops_where_the_single_process_does() {
     let one = run::run("smoke", checked(spec.clone()), &opts, &mut out).unwrap();
     assert!(matches!(one.stop, run::Stop::Finished), "{:?}", one.stop);
     assert!(one.fluid.capped_updates > 0, "{:?}", one.fluid);
-    let s = dist::run_local("smoke", checked(spec), &opts, 2, None, None).unwrap();
+    let s = dist::run_local("smoke", checked(spec), &opts, 2, None).unwrap();
     assert_eq!((s.steps, s.digest), (one.steps, one.digest));
     assert_eq!(s.fluid, one.fluid);
     let _ = std::fs::remove_dir_all(&dir);
@@ -279,8 +300,7 @@ fn an_output_error_on_one_rank_ends_the_split_run() {
         checked(spec),
         &RunOptions::default(),
         2,
-        Some(&dir),
-        None,
+        Some(&split_outputs(&dir, None)),
     )
     .expect_err("the run cannot write its history");
     assert!(e.contains("history.csv"), "{e}");
@@ -346,7 +366,7 @@ fn energy_covers_every_block_of_a_large_plate() {
     )
     .unwrap();
     let scene = Scene::new_checked(spec).unwrap();
-    let mut b = shearband_host::Buffers::for_scene(&scene);
+    let mut b = shearband_cli::Buffers::for_scene(&scene);
     let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
     assert!(shearband_core::part::blocks(sim.particles() as u32) > 256);
     for (i, v) in sim.velocities_mut().iter_mut().enumerate() {

@@ -14,9 +14,9 @@
 //! ringing of a few % right behind a step front (docs/validation.md), which the windows
 //! below average over.
 
+use shearband_cli::Buffers;
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Projectile, Scene, SceneSpec, Shape, Sim};
-use shearband_host::Buffers;
 
 /// The strip at `spacing` in `dim`, hit by a steel rod of length `l` whose area is `ratio`
 /// times the face patch (20 mm × the thickness), at 10 m/s, to `end`.

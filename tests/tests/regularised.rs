@@ -4,9 +4,9 @@
 //! one has: the same bits for any thread count or executor and across a checkpoint; the
 //! cross-target checks are in `wasm.rs` (wasm32) and `determinism.rs` (bare metal).
 
+use shearband_cli::{pool, Buffers, Rayon, Team};
 use shearband_core::checkpoint::{Reader, Writer};
 use shearband_core::{Executor, Material, Scene, SceneSpec, Sim};
-use shearband_host::{pool, Buffers, Rayon, Team};
 use shearband_tests::cases::{digest_on, regularised_zrr};
 
 const STEPS: u64 = 400;

@@ -9,11 +9,11 @@
 //! scale: 1 for Σ N, h for Σ N X, 1/h for Σ ∇N), far above round-off and far below any real
 //! defect (a missing neighbour or a wrong gradient term gives O(1e-2) or more).
 
+use shearband_cli::Buffers;
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::rk::{shape_functions, Basis};
 use shearband_core::scene::hash_unit;
 use shearband_core::{Refine, Scene, SceneSpec, Sim, Slot};
-use shearband_host::Buffers;
 
 fn check_point(x: &[f64; 3], pts: &[([f64; 3], [f64; 3])], dim: usize, basis: Basis, h: f64) {
     let n = pts.len();

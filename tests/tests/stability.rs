@@ -1,9 +1,9 @@
 //! Numerical stability: the time-step limit, irregular layouts, zero-energy modes, extreme
 //! loading. Each run either gives a sound answer or stops with a typed error.
 
+use shearband_cli::{studies::analysis, Buffers};
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Quantity, Scene, SceneSpec, Sim, StepError};
-use shearband_host::{analysis, Buffers};
 
 fn run_to(spec: SceneSpec, t_end: f64) -> (Result<(), StepError>, f64, f64, u64) {
     let scene = Scene::new_checked(spec).unwrap();
@@ -153,9 +153,7 @@ fn zrr_2mm(c: f64, end: f64) -> Result<(u64, shearband_core::Energy), StepError>
     let scene = Scene::new_checked(s).unwrap();
     let mut b = Buffers::for_scene(&scene);
     let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-    while !sim.reached(end) {
-        sim.step()?;
-    }
+    shearband_core::drive::step_to(&mut sim, end)?;
     Ok((sim.steps(), sim.energy()))
 }
 

@@ -7,7 +7,7 @@
 #![allow(non_snake_case)]
 
 use shearband_core::presets::{preset, Loading, PresetOptions};
-use shearband_core::{BandTracker, Scene, Sim, TrackParams};
+use shearband_core::{BandTracker, Cadence, Drive, Due, Scene, Sim, TrackParams};
 use wasm_bindgen::prelude::*;
 
 /// `f64` words of the static arena: `zrr` at 1 mm with the band path refined 4× under the
@@ -51,6 +51,9 @@ mod arena {
 pub struct Simulation {
     sim: Option<Sim<'static>>,
     band: BandTracker,
+    /// The run's schedule: the band is tracked at the output steps, as the command line's
+    /// runs track it.
+    drive: Drive,
     name: String,
     velocity: f64,
 }
@@ -161,9 +164,11 @@ impl Simulation {
             }
         };
         let band = BandTracker::new(&sim, TrackParams::default());
+        let drive = Drive::new(&sim, Cadence::default());
         Ok(Simulation {
             sim: Some(sim),
             band,
+            drive,
             name: name.to_string(),
             velocity,
         })
@@ -176,22 +181,29 @@ impl Simulation {
 
 #[wasm_bindgen]
 impl Simulation {
-    /// Advance up to `n` steps (stops at the end time); then update the band tracker.
+    /// Advance up to `n` steps (stops at the end time), tracking the band at every output
+    /// step on the way, as a command-line run does (`n = 0` takes the output step at t = 0).
     /// Returns an error message if a step failed.
     pub fn step(&mut self, n: u32) -> Result<(), String> {
         let sim = self.sim.as_mut().ok_or("freed")?;
-        for _ in 0..n {
-            // (multi-rate: the end only at a step where every point is up to date)
-            if sim.at_end() {
-                break;
-            }
-            sim.step().map_err(|e| e.to_string())?;
-        }
         let band = &mut self.band;
-        sim.drain_events(|e| band.on_event(&e));
-        sim.track_band(band);
-        if sim.at_end() {
-            band.finish();
+        let mut taken = 0;
+        loop {
+            match self.drive.next(sim, band.settled()) {
+                Due::Output => shearband_core::drive::feed(sim, band, |_| {}),
+                Due::Step if taken < n => {
+                    sim.step().map_err(|e| e.to_string())?;
+                    taken += 1;
+                }
+                Due::Finished => {
+                    band.finish();
+                    break;
+                }
+                // (no checkpoints, stop time or stop when decided here: the page stops a
+                // decided run itself)
+                Due::Checkpoint => {}
+                Due::Step | Due::Decided | Due::Halt => break,
+            }
         }
         Ok(())
     }
@@ -403,9 +415,7 @@ fn digest_of(
 ) -> Result<String, String> {
     let mut s = Simulation::from_spec(name, velocity, spec)?;
     let sim = s.sim.as_mut().ok_or("freed")?;
-    for _ in 0..steps {
-        sim.step().map_err(|e| e.to_string())?;
-    }
+    shearband_core::drive::step_count(sim, steps as u64).map_err(|e| e.to_string())?;
     Ok(s.digest())
 }
 

@@ -3,20 +3,11 @@
 //! particles get their forces summed as the points finish (see [`crate::balance`] for where
 //! the group borders go).
 
-use super::forces::Scatter;
-use super::points::{qp_stage_with, QpChunk, QpCtx};
+use super::qp::{QpChunk, QpCtx, Scatter, GATHERED, HALO_CHUNKS, QP_CHUNKS};
 use super::Sim;
 use crate::balance::{cost_borders, largest_share, REBALANCE_EVERY};
 use crate::exec::{Executor, GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
 use crate::part;
-
-/// Most chunks the halo points before (and after) a part's own points are split into.
-const HALO_CHUNKS: usize = 8;
-/// Capacity of the Gauss-point chunk list: the global chunks plus the two halo runs.
-pub(super) const QP_CHUNKS: usize = MAX_CHUNKS + 2 * HALO_CHUNKS;
-/// `f_slot` of a particle whose force is gathered: its points lie in more than one fusion
-/// group (or it has none, when there are several groups).
-pub(super) const GATHERED: u32 = u32::MAX;
 
 /// A fusion group: consecutive point chunks, run in order, and where they add forces.
 struct FuseGroup<'c, 's> {
@@ -192,7 +183,7 @@ impl Sim<'_> {
 }
 
 /// Run the point chunks in the fusion groups `fuse_chunk` on `exec`, each group's chunks in
-/// point order, each group adding the forces of the particles it owns to its slots
+/// point order (each chunk by `stage`, the point stage), each group adding the forces of the particles it owns to its slots
 /// (`fuse_base`) of `fsum`.
 ///
 /// A single-process step adds each point's forces to its particles right after the point's
@@ -200,15 +191,19 @@ impl Sim<'_> {
 /// particles whose points are all its own: each of those then gets its terms in the order
 /// the gather would (see `scatter_point`), and no two groups write the same slot. The other
 /// particles, and every particle of a part, are gathered.
-pub(super) fn run_fused<E: Executor>(
+#[allow(clippy::too_many_arguments)] // (the stage, its context and the fusion layout, all borrowed separately)
+pub(super) fn run_fused<E: Executor, S>(
     exec: &E,
+    stage: S,
     ctx: &QpCtx<'_>,
     chunks: &mut [QpChunk<'_>],
     fsum: &mut [f64],
     slot: &[u32],
     fuse_chunk: &[u32],
     fuse_base: &[u32],
-) {
+) where
+    S: Fn(&QpCtx<'_>, &mut QpChunk<'_>, Option<&mut Scatter<'_>>) + Sync,
+{
     let dim = ctx.dim;
     let mut groups: heapless::Vec<FuseGroup<'_, '_>, MAX_GROUPS> = heapless::Vec::new();
     let mut rest = chunks;
@@ -229,7 +224,7 @@ pub(super) fn run_fused<E: Executor>(
     let f: &(dyn Fn(&mut FuseGroup<'_, '_>) + Sync) = &|g| {
         g.to.fs.fill(0.0);
         for c in g.chunks.iter_mut() {
-            qp_stage_with(ctx, c, Some(&mut g.to));
+            stage(ctx, c, Some(&mut g.to));
         }
     };
     exec.for_each(&mut groups, f);

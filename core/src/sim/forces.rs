@@ -4,19 +4,10 @@
 //! gathered here from the particle's own (point, slot) list ([`force_particle`]); both add the
 //! same terms in the same order, so they give the same bits.
 
-use super::chunks::GATHERED;
-use super::points::{QpChunk, QpCtx};
+use super::qp::{QpChunk, QpCtx, Scatter, GATHERED};
 use super::Sim;
 use crate::error::{Quantity, StepError};
 use crate::exec::{Executor, MAX_CHUNKS};
-
-/// Where a fusion group adds its forces: particle `p` has slot `slot[p]`, and the group
-/// holds the sums of the slots `[base, base + fs.len() / dim)`.
-pub(super) struct Scatter<'c> {
-    pub(super) slot: &'c [u32],
-    pub(super) base: u32,
-    pub(super) fs: &'c mut [f64],
-}
 
 /// Add point `l`'s internal forces to those of its neighbours that `to` holds:
 /// `f_J,i += Σ_j ∇Φ_J(X_q)_j (w P)_q[j][i]`, the term [`force_particle`] adds for this point,

@@ -34,9 +34,9 @@
 //! 1. the kick `v += Δt a`, the velocity constraints at `t^{n+½}` (`constraints.rs`, or the
 //!    projection in `projection.rs`) and the velocity check (`integrate.rs`);
 //! 2. the drift `d += Δt v`, marking the particles at rest (`integrate.rs`);
-//! 3. the point stage (`points.rs`; one point in `update.rs`): kinematics, the material update
-//!    or a skip (eroded, quiescent), the erosion of a cleaved point's cell, the nominal
-//!    stress, the events. Its chunks run in fusion groups (`chunks.rs`), each adding the
+//! 3. the point stage (`points.rs`; one point in `update.rs`; the data they share in `qp.rs`):
+//!    kinematics, the material update or a skip (eroded, quiescent), the erosion of a
+//!    cleaved point's cell, the nominal stress, the events. Its chunks run in fusion groups (`chunks.rs`), each adding the
 //!    forces of the particles whose points are all its own as each cell finishes;
 //! 4. the force stage (`forces.rs`): the other particles' forces gathered, `a = −f / M`;
 //! 5. the time advanced and, when due, the energy balance checked (`energy.rs`).
@@ -66,17 +66,18 @@ mod integrate;
 mod nonlocal;
 mod points;
 mod projection;
+mod qp;
 mod setup;
 mod state;
 mod step;
 mod update;
 
-use chunks::QP_CHUNKS;
+use qp::QP_CHUNKS;
 
 pub use contact::{ContactState, CONTACT_LOG};
 pub use energy::{Energy, ENERGY_EVERY, ENERGY_GRACE, ENERGY_TOL};
-pub use points::PathCounts;
 pub use projection::MAX_PROJECTION_SWEEPS;
+pub use qp::PathCounts;
 pub use update::T_LIMIT;
 
 /// Widest neighbour table the set-up supports (the per-point scratch is on the stack).
@@ -146,7 +147,7 @@ pub struct Sim<'a> {
     /// `grad_p` instead.
     pub(crate) p2q: &'a mut [u32],
     /// The slot in `fsum` of each particle whose points all lie in one fusion group (see
-    /// [`Sim::fuse_for`]), or [`GATHERED`](chunks::GATHERED); empty in a part of a split run,
+    /// [`Sim::fuse_for`]), or [`GATHERED`](qp::GATHERED); empty in a part of a split run,
     /// which gathers.
     pub(crate) f_slot: &'a mut [u32],
     /// The fusion groups `f_slot` is built for: group `k` runs the point chunks

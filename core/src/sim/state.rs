@@ -206,7 +206,7 @@ impl Sim<'_> {
         if regather {
             // the accelerations of the single-rate impulses: every particle gathered (the
             // fusion slots are rebuilt at the next step)
-            self.f_slot.fill(super::chunks::GATHERED);
+            self.f_slot.fill(super::qp::GATHERED);
             if self.run_forces(&crate::exec::Serial).is_some() {
                 return Err(CheckpointError::Mismatch {
                     what: "accelerations (not finite after the switch to single-rate stepping)",

@@ -3,7 +3,7 @@
 //! nominal stress the force stage reads. Also the quiescent skip, which leaves a point at
 //! rest with every neighbour at rest untouched (the same bits either way).
 
-use super::points::{QpChunk, QpCtx};
+use super::qp::{QpChunk, QpCtx};
 use super::Sim;
 use crate::error::Quantity;
 use crate::event::{Event, EventKind};

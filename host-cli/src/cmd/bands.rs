@@ -54,14 +54,14 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
             "tip_speed_m_s",
             "peak_temperature_K",
         ];
-        let rows = shearband_host::table::columns(&file, &text, &want).map_err(|e| {
+        let rows = shearband_cli::studies::table::columns(&file, &text, &want).map_err(|e| {
             Fail::input(format!(
                 "{e} (a single-process run's history; a split run's has other columns)"
             ))
         })?;
         let mut series = Vec::with_capacity(rows.len());
         for (line, f) in rows {
-            let n = |k: usize| shearband_host::table::number(&file, line, f[k]);
+            let n = |k: usize| shearband_cli::studies::table::number(&file, line, f[k]);
             series.push([
                 n(0).map_err(Fail::input)? * 1e-6,
                 n(1).map_err(Fail::input)? * 1e-3,
@@ -71,7 +71,7 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
         }
         runs.push((label, series));
     }
-    let svg = shearband_host::plot::band_svg(&a.title, &runs, None);
+    let svg = shearband_cli::plot::band_svg(&a.title, &runs, None);
     std::fs::write(&a.out, svg).map_err(|e| Fail::output(format!("{}: {e}", a.out.display())))?;
     say!("wrote {}", a.out.display());
     Ok(Exit::Done)

@@ -1,9 +1,9 @@
 //! `shearband bench`: benchmark tables (plane wave at three spacings, material paths, zrr
-//! throughput); the measurements themselves are in [`shearband_host::bench`].
+//! throughput); the measurements themselves are in [`shearband_cli::studies::bench`].
 
 use crate::exit::{Exit, Fail};
-use shearband_host::bench::{self, SolverOverrides, WaveRow};
-use shearband_host::units::{parse, Unit};
+use shearband_cli::case::units::{parse, Unit};
+use shearband_cli::studies::bench::{self, SolverOverrides, WaveRow};
 use std::path::{Path, PathBuf};
 
 /// The arguments of `bench`.
@@ -290,7 +290,7 @@ fn work_precision_svgs(
         let p = dir.join(name);
         std::fs::write(
             &p,
-            shearband_host::plot::work_precision_svg(title, ylabel, &s),
+            shearband_cli::plot::work_precision_svg(title, ylabel, &s),
         )
         .map_err(|e| format!("{}: {e}", p.display()))?;
         say!("wrote {}", p.display());

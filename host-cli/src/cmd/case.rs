@@ -1,10 +1,10 @@
 //! The case options shared by `run`, `sweep`, `preset` and `check`, and the scene they load.
 
 use crate::exit::Fail;
+use shearband_cli::case::units::{parse, Unit};
+use shearband_cli::case::CaseFile;
 use shearband_core::presets::{self, Loading, PresetOptions};
 use shearband_core::SceneSpec;
-use shearband_host::case::CaseFile;
-use shearband_host::units::{parse, Unit};
 
 impl CaseArgs {
     /// The same case with another plate height and loading (a cell of a grid sweep); `None`
@@ -411,7 +411,7 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
     if let Some(e) = q.end {
         spec.end_time = e;
     }
-    shearband_host::bench::SolverOverrides {
+    shearband_cli::studies::bench::SolverOverrides {
         bulk_viscosity: c.bulk_viscosity,
         dilation: c.dilation,
         dt_safety: c.dt_safety,

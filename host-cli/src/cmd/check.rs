@@ -17,8 +17,8 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     // one): a huge one by the lattice estimate only, as counting its exact plan would
     // take long; otherwise counted, with a note when `run` would refuse it here.
     let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
-    let avail = shearband_host::run::available_memory();
-    let estimate = shearband_host::run::storage_estimate(&scene);
+    let avail = shearband_cli::run::available_memory();
+    let estimate = shearband_cli::run::storage_estimate(&scene);
     if let Some(a) = avail.filter(|a| estimate > a.saturating_mul(16)) {
         say!(
             "{name}: valid. About {:.0} GiB of storage by the lattice estimate ({} sites; the exact plan not counted), against {:.1} GiB available here: run it on a machine with more memory, or coarsen it",
@@ -49,7 +49,7 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
         say!(
             "regularised band: length {} mm, {:.1} cells on the band path; {} averaging cells, {} pairs ({:.1} per cell, {:.1} MiB of the storage)",
             scene.spec().material.band_length * 1e3,
-            shearband_host::report::length_over_h(&scene),
+            shearband_cli::records::length_over_h(&scene),
             plan.nl_cells,
             plan.nl_pairs,
             plan.nl_pairs as f64 / plan.nl_cells as f64,
@@ -58,7 +58,7 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
                 + 8 * shearband_core::plan::NL_CELL_F64 * plan.nl_cells as usize) as f64
                 / (1024.0 * 1024.0)
         );
-        if let Some(w) = shearband_host::report::length_warning(&scene) {
+        if let Some(w) = shearband_cli::records::length_warning(&scene) {
             say!("warning: {w}");
         }
     }

@@ -2,7 +2,7 @@
 
 use crate::cmd::summary::print_band;
 use crate::exit::{Exit, Fail};
-use shearband_host::units::{parse, Unit};
+use shearband_cli::case::units::{parse, Unit};
 use std::path::PathBuf;
 
 /// The arguments of `classify`.
@@ -34,7 +34,7 @@ pub struct Args {
 /// Replay the tracker over the run's histories and print the classification.
 pub fn exec(args: Args) -> Result<Exit, Fail> {
     let p = track_params(&args)?;
-    let r = shearband_host::classify::replay(&args.dir, p).map_err(Fail::input)?;
+    let r = shearband_cli::studies::classify::replay(&args.dir, p).map_err(Fail::input)?;
     say!(
         "replayed    {} output steps to {:.1} us, {} cleavage events (grow {:.1} mm, near {:.1} mm, edge {:.1} mm, link {:.2} mm, kink {:.0}-{:.0} deg, arrest below {:.0} m/s)",
         r.rows,

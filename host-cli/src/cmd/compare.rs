@@ -1,8 +1,8 @@
 //! `shearband compare`: compare a field of two runs' snapshots at the same time.
 
 use crate::exit::{Exit, Fail};
-use shearband_host::profile::{compare_fields, read_pvd, read_snapshot};
-use shearband_host::units::{parse, Unit};
+use shearband_cli::case::units::{parse, Unit};
+use shearband_cli::studies::profile::{compare_fields, read_pvd, read_snapshot};
 use std::path::{Path, PathBuf};
 
 /// The arguments of `compare`.

@@ -13,7 +13,7 @@ pub struct Args {
 /// Print the log's case, channels, duration and outcome.
 pub fn exec(args: Args) -> Result<Exit, Fail> {
     let file = args.file;
-    let text = shearband_host::mcaplog::info(&file)
+    let text = shearband_cli::outputs::log::info(&file)
         .map_err(|e| Fail::input(format!("{}: {e}", file.display())))?;
     say_raw!("{text}");
     Ok(Exit::Done)

@@ -34,8 +34,8 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
         sur.push([f[0] * 1e-6, f[2] * 1e-3, f[6], 0.0]);
     }
     let out = dir.join("layers.svg");
-    let title = shearband_host::plot::run_title(&dir);
-    std::fs::write(&out, shearband_host::plot::layers_svg(&title, mid, sur))
+    let title = shearband_cli::plot::run_title(&dir);
+    std::fs::write(&out, shearband_cli::plot::layers_svg(&title, mid, sur))
         .map_err(|e| Fail::output(format!("{}: {e}", out.display())))?;
     say!("wrote {}", out.display());
     Ok(Exit::Done)

@@ -18,7 +18,7 @@ pub mod run;
 pub mod summary;
 pub mod sweep;
 
-use shearband_host::run::INTERRUPTED;
+use shearband_cli::run::INTERRUPTED;
 
 /// Stop cleanly on Ctrl-C (SIGINT) and SIGTERM: set [`INTERRUPTED`], which the step loops
 /// read. ctrlc's handler also takes SIGHUP, which would end a run started under `nohup`

@@ -1,8 +1,8 @@
 //! `shearband point`: drive one material point along a homogeneous path.
 
 use crate::exit::{Exit, Fail};
+use shearband_cli::case::units::{parse, Unit};
 use shearband_core::point::{drive, PathKind, Sample};
-use shearband_host::units::{parse, Unit};
 use std::path::PathBuf;
 
 /// The arguments of `point`.

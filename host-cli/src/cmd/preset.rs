@@ -2,8 +2,8 @@
 
 use crate::cmd::case::{load, CaseArgs};
 use crate::exit::{Exit, Fail};
+use shearband_cli::case::CaseFile;
 use shearband_core::presets;
-use shearband_host::case::CaseFile;
 
 /// The arguments of `preset`.
 #[derive(clap::Args)]

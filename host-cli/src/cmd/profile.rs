@@ -1,7 +1,7 @@
 //! `shearband profile`: strain-rate profiles ahead of the band tip from a run's snapshots.
 
 use crate::exit::{Exit, Fail};
-use shearband_host::units::{parse, Unit};
+use shearband_cli::case::units::{parse, Unit};
 use std::path::PathBuf;
 
 /// The arguments of `profile`.
@@ -48,18 +48,21 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
             .map_err(|e| Fail::input(format!("--times {e}")))?,
         None => Vec::new(),
     };
-    let p = shearband_host::profile::profiles(&dir, &ts, hw, win, b)
+    let p = shearband_cli::studies::profile::profiles(&dir, &ts, hw, win, b)
         .map_err(|e| Fail::input(format!("{}: {e}", dir.display())))?;
     let title = format!(
         "strain rate ahead of the band tip: {}",
-        shearband_host::plot::run_title(&dir)
+        shearband_cli::plot::run_title(&dir)
     );
     let write = |n: &str, text: String| {
         std::fs::write(dir.join(n), text)
             .map_err(|e| Fail::output(format!("{}: {e}", dir.join(n).display())))
     };
-    write("profile.csv", shearband_host::profile::csv(&p))?;
-    write("profile.svg", shearband_host::profile::svg(&p, &title))?;
+    write("profile.csv", shearband_cli::studies::profile::csv(&p))?;
+    write(
+        "profile.svg",
+        shearband_cli::studies::profile::svg(&p, &title),
+    )?;
     for q in &p.profiles {
         let peak = q.rate.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
         say!(

@@ -9,10 +9,10 @@ use crate::cmd::run::{
 };
 use crate::exit::{Exit, Fail};
 use clap::Parser as _;
+use shearband_cli::case::CaseFile;
+use shearband_cli::outputs::Outputs;
+use shearband_cli::run::checkpoint::{self, fnv};
 use shearband_core::TimeStepping;
-use shearband_host::case::CaseFile;
-use shearband_host::checkpoint::{self, fnv};
-use shearband_host::output::Outputs;
 use std::path::PathBuf;
 
 /// The arguments of `resume`.
@@ -193,16 +193,8 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
             );
         }
         on_interrupt();
-        let code = split_run(
-            &name,
-            &scene,
-            &opts,
-            ck.parts as usize,
-            &dir,
-            args.summary_json.as_deref(),
-            vtu,
-            true,
-        )?;
+        let ospec = output_spec(args, &spec, dir.clone(), vtu);
+        let code = split_run(&name, &scene, &opts, ck.parts as usize, &ospec, true)?;
         return Ok(code.unwrap_or(Exit::Done));
     }
     let ospec = output_spec(args, &spec, dir.clone(), vtu);
@@ -224,7 +216,7 @@ pub fn exec(a: Args) -> Result<Exit, Fail> {
     }
     on_interrupt();
     let (s, outputs) =
-        shearband_host::run::resume(&name, scene, &opts, &ck, &mut open).map_err(Fail::run)?;
+        shearband_cli::run::resume(&name, scene, &opts, &ck, &mut open).map_err(Fail::run)?;
     finish_report(&s, &outputs)
 }
 
@@ -236,7 +228,7 @@ fn extend_to(
     spec: &mut shearband_core::SceneSpec,
     argv: Vec<String>,
 ) -> Result<Vec<String>, String> {
-    let t = shearband_host::units::parse(e, shearband_host::units::Unit::Time)
+    let t = shearband_cli::case::units::parse(e, shearband_cli::case::units::Unit::Time)
         .map_err(|m| format!("--end {m}"))?;
     if !(t > ck.time && t.is_finite()) {
         return Err(format!(

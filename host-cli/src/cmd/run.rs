@@ -5,13 +5,13 @@ use crate::cmd::case::{load, CaseArgs};
 use crate::cmd::on_interrupt;
 use crate::cmd::summary::print_summary;
 use crate::exit::{Exit, Fail};
+use shearband_cli::case::units::{parse, Unit};
+use shearband_cli::case::CaseFile;
+use shearband_cli::outputs::{OutputSpec, Outputs};
+use shearband_cli::records::{Stop, Summary};
+use shearband_cli::run::checkpoint::Ident;
+use shearband_cli::run::{run, CheckpointOptions, RunOptions};
 use shearband_core::SceneSpec;
-use shearband_host::case::CaseFile;
-use shearband_host::checkpoint::Ident;
-use shearband_host::output::{OutputSpec, Outputs};
-use shearband_host::report::{Stop, Summary};
-use shearband_host::run::{run, CheckpointOptions, RunOptions};
-use shearband_host::units::{parse, Unit};
 use std::path::{Path, PathBuf};
 
 /// The arguments of `run`.
@@ -32,8 +32,8 @@ pub struct Args {
     /// Split the run into this many parts, one thread each, in this process: the
     /// distributed code path without MPI (bit-identical to one part). Under `mpirun`
     /// (built with `--features mpi`) the parts are the MPI ranks instead. Split runs write
-    /// summary.json, history.csv, events.csv and per-rank VTU pieces with .pvtu indices (no
-    /// MCAP log or plots yet).
+    /// every output a single process writes (rank 0, from the gathered fields), the VTU
+    /// snapshots as per-rank pieces with .pvtu indices.
     #[arg(long, default_value_t = 1)]
     pub(crate) ranks: usize,
     /// Write the end-of-run summary as JSON here too.
@@ -126,19 +126,10 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     opts.checkpoint = Some(checkpoint_options(&args, spec, &dir, argv)?);
     // (a new run's directory holds no checkpoint of an earlier one)
     remove_checkpoints(&dir);
-    if let Some(code) = split_run(
-        &name,
-        &scene,
-        &opts,
-        args.ranks,
-        &dir,
-        args.summary_json.as_deref(),
-        vtu,
-        false,
-    )? {
+    let ospec = output_spec(&args, spec, dir, vtu);
+    if let Some(code) = split_run(&name, &scene, &opts, args.ranks, &ospec, false)? {
         return Ok(code);
     }
-    let ospec = output_spec(&args, spec, dir, vtu);
     let mut outputs = Outputs::new(ospec).map_err(|e| Fail::output(e.to_string()))?;
     on_interrupt();
     let s = run(&name, scene, &opts, &mut outputs).map_err(Fail::run)?;
@@ -146,15 +137,19 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
 }
 
 /// Remove the checkpoints of an earlier run from `dir` (the single-process one and a split
-/// run's parts).
+/// run's parts, with their previous and unfinished ones).
 fn remove_checkpoints(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for e in entries.flatten() {
         let n = e.file_name().to_string_lossy().to_string();
-        if n == shearband_host::checkpoint::FILE
-            || (n.starts_with("checkpoint_r") && n.ends_with(".sbc"))
+        let base = n
+            .strip_suffix(".prev")
+            .or_else(|| n.strip_suffix(".tmp"))
+            .unwrap_or(&n);
+        if base == shearband_cli::run::checkpoint::FILE
+            || (base.starts_with("checkpoint_r") && base.ends_with(".sbc"))
         {
             let _ = std::fs::remove_file(e.path());
         }
@@ -214,7 +209,9 @@ pub fn checkpoint_options(
         ident: Ident {
             argv,
             cwd: std::env::current_dir().unwrap_or_default(),
-            case_hash: shearband_host::checkpoint::fnv(CaseFile::from(spec).to_toml().as_bytes()),
+            case_hash: shearband_cli::run::checkpoint::fnv(
+                CaseFile::from(spec).to_toml().as_bytes(),
+            ),
         },
         keep_final: args.keep_checkpoint,
     })
@@ -296,11 +293,6 @@ pub fn check_outputs(args: &Args, dir: &Path) -> Result<Option<f64>, Fail> {
     if out.is_some() && out.map(lexical) == summary_json.map(lexical) {
         return Err(Fail::input("--out and --summary-json name the same file"));
     }
-    if out.is_some() && (args.ranks > 1 || under_mpirun()) {
-        return Err(Fail::input(
-            "--out: a split run writes no MCAP log yet (see --ranks)",
-        ));
-    }
     Ok(if vtu > 0.0 { Some(vtu) } else { None })
 }
 
@@ -348,28 +340,26 @@ pub fn under_mpirun() -> bool {
         .any(|v| std::env::var_os(v).is_some())
 }
 
-/// A split run (`--ranks N > 1`, or any run under `mpirun`): `Some(exit code)` when it ran.
-#[allow(clippy::too_many_arguments)]
+/// A split run (`--ranks N > 1`, or any run under `mpirun`) writing `out`: `Some(exit code)`
+/// when it ran.
 pub fn split_run(
     name: &str,
     scene: &shearband_core::Scene,
     opts: &RunOptions,
     ranks: usize,
-    dir: &Path,
-    summary_json: Option<&Path>,
-    vtu_every: Option<f64>,
+    out: &OutputSpec,
     resume: bool,
 ) -> Result<Option<Exit>, Fail> {
     if under_mpirun() || ranks > 1 {
         on_interrupt();
     }
     let (s, reports) = if under_mpirun() {
-        mpi_run(name, scene, opts, dir, vtu_every, resume)?
+        mpi_run(name, scene, opts, out, resume)?
     } else if ranks > 1 {
         let s = if resume {
-            shearband_host::dist::resume_local(name, scene.clone(), opts, ranks, dir, vtu_every)
+            shearband_cli::dist::resume_local(name, scene.clone(), opts, ranks, out)
         } else {
-            shearband_host::dist::run_local(name, scene.clone(), opts, ranks, Some(dir), vtu_every)
+            shearband_cli::dist::run_local(name, scene.clone(), opts, ranks, Some(out))
         };
         (s.map_err(Fail::run)?, true)
     } else {
@@ -379,16 +369,32 @@ pub fn split_run(
         // rank 0 reports; the others only exit with the same code
         return Ok(Some(Exit::of_stop(&s.stop)));
     }
-    if let Some(p) = summary_json {
-        std::fs::write(p, shearband_host::output::summary_json(&s))
-            .map_err(|e| Fail::output(format!("{}: {e}", p.display())))?;
-    }
     print_summary(&s);
     say!("files:");
-    for f in ["summary.json", "history.csv", "events.csv"] {
-        say!("  {}", dir.join(f).display());
+    let dir = &out.dir;
+    let mut files: Vec<PathBuf> = [
+        "history.csv",
+        "events.csv",
+        "layers.csv",
+        "case.toml",
+        "band.svg",
+        "layers.svg",
+        "temperature.png",
+        "temperature_surface.png",
+    ]
+    .iter()
+    .map(|f| dir.join(f))
+    .collect();
+    files.extend(out.mcap.clone());
+    files.push(
+        out.summary_json
+            .clone()
+            .unwrap_or_else(|| dir.join("summary.json")),
+    );
+    for f in files.iter().filter(|f| f.exists()) {
+        say!("  {}", f.display());
     }
-    if vtu_every.is_some() {
+    if out.vtu_every.is_some() {
         say!(
             "  {} (per-rank snap_*_r*.vtu pieces, snap_*.pvtu indices)",
             dir.join("snapshots.pvd").display()
@@ -406,19 +412,18 @@ fn mpi_run(
     name: &str,
     scene: &shearband_core::Scene,
     opts: &RunOptions,
-    dir: &Path,
-    vtu_every: Option<f64>,
+    out: &OutputSpec,
     resume: bool,
 ) -> Result<(Summary, bool), Fail> {
-    use shearband_host::dist::{self, mpi_comm::MpiComm, Comm};
+    use shearband_cli::dist::{self, mpi_comm::MpiComm, Comm};
     // (MPI is finalised when `comm` is dropped, before the report)
     let comm = MpiComm::init().ok_or_else(|| Fail::output("MPI could not be initialised"))?;
     let mut o = opts.clone();
     o.progress &= comm.rank() == 0;
     let s = if resume {
-        dist::resume(name, scene.clone(), &o, &comm, dir, vtu_every)
+        dist::resume(name, scene.clone(), &o, &comm, out)
     } else {
-        dist::run(name, scene.clone(), &o, &comm, Some(dir), vtu_every)
+        dist::run(name, scene.clone(), &o, &comm, Some(out))
     };
     let s = s.map_err(Fail::run)?;
     Ok((s, comm.rank() == 0))
@@ -430,8 +435,7 @@ fn mpi_run(
     _name: &str,
     _scene: &shearband_core::Scene,
     _opts: &RunOptions,
-    _dir: &Path,
-    _vtu_every: Option<f64>,
+    _out: &OutputSpec,
     _resume: bool,
 ) -> Result<(Summary, bool), Fail> {
     Err(Fail::input(

@@ -1,7 +1,7 @@
 //! The end-of-run report on stdout (`run`, single-process and split) and its classification
 //! lines (also `classify`).
 
-use shearband_host::report::Summary;
+use shearband_cli::records::Summary;
 
 /// The end-of-run report on stdout (shared by single-process and distributed runs).
 pub fn print_summary(s: &Summary) {

@@ -4,7 +4,7 @@
 use crate::cmd::case::{load, CaseArgs};
 use crate::cmd::on_interrupt;
 use crate::exit::{Exit, Fail};
-use shearband_host::sweep;
+use shearband_cli::studies::sweep;
 use std::path::PathBuf;
 
 /// The arguments of `sweep`.
@@ -96,7 +96,7 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     }
     if rows
         .iter()
-        .any(|r| r.summary.stop == shearband_host::report::Stop::Interrupted)
+        .any(|r| r.summary.stop == shearband_cli::records::Stop::Interrupted)
     {
         eprintln!(
             "interrupted: the same command with --resume continues the sweep (runs that ended are not run again)"
@@ -175,8 +175,8 @@ fn grid(
         }
         interrupted |= rs
             .iter()
-            .any(|r| r.summary.stop == shearband_host::report::Stop::Interrupted);
-        points.extend(oc.iter().map(|&(v, o)| shearband_host::plot::MapPoint {
+            .any(|r| r.summary.stop == shearband_cli::records::Stop::Interrupted);
+        points.extend(oc.iter().map(|&(v, o)| shearband_cli::plot::MapPoint {
             loading: label.clone(),
             height,
             velocity: v,
@@ -190,7 +190,7 @@ fn grid(
         .map_err(|e| Fail::output(format!("{}: {e}", csv.display())))?;
     let map = dir.join("map.svg");
     let title = format!("failure-mode map of {name}");
-    std::fs::write(&map, shearband_host::plot::outcome_map_svg(&title, &points))
+    std::fs::write(&map, shearband_cli::plot::outcome_map_svg(&title, &points))
         .map_err(|e| Fail::output(format!("{}: {e}", map.display())))?;
     say!("  {}", csv.display());
     say!("  {}", map.display());

@@ -62,7 +62,7 @@ impl LocalComm {
         // blocked thread's vCPU can take milliseconds to wake on a virtual machine
         // (not with more ranks than cores: the rank awaited may need this core)
         let t0 = std::time::Instant::now();
-        while self.size <= self.cores && t0.elapsed() < crate::team::DEFAULT_SPIN {
+        while self.size <= self.cores && t0.elapsed() < crate::run::team::DEFAULT_SPIN {
             for _ in 0..256 {
                 match self.from.try_recv() {
                     Ok((f, v)) if f == from => return v,

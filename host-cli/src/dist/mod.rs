@@ -14,14 +14,14 @@
 //! single-process order), and the digest hashes the parts' slices in rank order: all give
 //! the same answer for any number of ranks.
 
-use crate::report::Summary;
+use crate::outputs::OutputSpec;
+use crate::records::Summary;
 use crate::run::RunOptions;
 use shearband_core::{
     BandTracker, Energy, Event, EventKind, Part, Plan, Quantity, Scene, SceneSpec, Sim, StepError,
 };
-use std::path::Path;
 
-pub use crate::report::DistInfo;
+pub use crate::records::DistInfo;
 
 /// The message passing a distributed run needs: point-to-point exchange and two
 /// collectives, all of `f64` words (bit-exact; indices travel as exact integers).
@@ -420,13 +420,12 @@ pub fn run_local(
     scene: Scene,
     opts: &RunOptions,
     n: usize,
-    dir: Option<&Path>,
-    vtu_every: Option<f64>,
+    out: Option<&OutputSpec>,
 ) -> Result<Summary, String> {
     let mut opts = opts.clone();
     opts.threads = 1;
     first_error(on_local_ranks(n, |c| {
-        run(case, scene.clone(), &opts, c, dir, vtu_every)
+        run(case, scene.clone(), &opts, c, out)
     }))
 }
 
@@ -437,13 +436,12 @@ pub fn resume_local(
     scene: Scene,
     opts: &RunOptions,
     n: usize,
-    dir: &Path,
-    vtu_every: Option<f64>,
+    out: &OutputSpec,
 ) -> Result<Summary, String> {
     let mut opts = opts.clone();
     opts.threads = 1;
     first_error(on_local_ranks(n, |c| {
-        split::resume(case, scene.clone(), &opts, c, dir, vtu_every)
+        split::resume(case, scene.clone(), &opts, c, out)
     }))
 }
 

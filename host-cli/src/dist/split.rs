@@ -1,25 +1,28 @@
-//! A split run: every rank steps its part of the scene, rank 0 writes the histories and
-//! the summary, every rank its VTU pieces.
+//! A split run: every rank steps its part of the scene, rank 0 writes every output a single
+//! process writes (the histories, the MCAP log, the plots, the summary) from the parts'
+//! reduced figures and gathered fields, every rank its VTU pieces of the snapshots.
 
 use super::{agree, all_ok, digest, energy, events, exchange_field, halo, track, Comm, Halo};
-use crate::checkpoint::{self, Checkpoint, LoopState, OutputState};
-use crate::report::{DistInfo, FluidStats, Stop, Summary};
+use crate::outputs::state::OutputState;
+use crate::outputs::{OutputSpec, Outputs};
+use crate::records::fields::ParticleFields;
+use crate::records::{DistInfo, FluidStats, Record, Stop, Summary};
+use crate::run::checkpoint::{self, Checkpoint, LoopState};
 use crate::run::{CheckpointOptions, RunOptions};
 use crate::Team;
-use shearband_core::{
-    BandTracker, Energy, Event, EventKind, Part, Plan, Quantity, Scene, Sim, StepError,
-};
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use shearband_core::{BandTracker, Drive, Due, Part, Plan, Quantity, Scene, Sim, StepError};
 use std::path::Path;
 use std::time::Instant;
 
 /// Write this part's own particles as `snap_<k>_r<rank>.vtu`; rank 0 also writes the
 /// `snap_<k>.pvtu` index of all pieces (ParaView opens it as one data set).
 fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<String, String> {
-    let all = crate::fields::particle_fields(sim);
+    let all = crate::records::fields::particle_fields(sim);
     let own = sim.owned_particles();
-    let f = crate::fields::ParticleFields {
+    let f = crate::records::fields::ParticleFields {
+        time: all.time,
+        sites: all.sites[own.clone()].to_vec(),
+        x0: all.x0[3 * own.start..3 * own.end].to_vec(),
         pos: all.pos[3 * own.start..3 * own.end].to_vec(),
         dtemp: all.dtemp[own.clone()].to_vec(),
         ebar: all.ebar[own.clone()].to_vec(),
@@ -30,8 +33,8 @@ fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<
     };
     let me = comm.rank();
     let piece = format!("snap_{k:06}_r{me}.vtu");
-    let g = crate::guard::DiskGuard::none();
-    crate::output::write_vtu(&dir.join(&piece), &f, &g)
+    let g = crate::outputs::guard::DiskGuard::none();
+    crate::outputs::write_vtu(&dir.join(&piece), &f, &g)
         .map_err(|e| format!("{}: {e}", dir.join(&piece).display()))?;
     let index = format!("snap_{k:06}.pvtu");
     if me == 0 {
@@ -56,10 +59,10 @@ fn write_pieces(sim: &Sim<'_>, dir: &Path, k: usize, comm: &dyn Comm) -> Result<
     Ok(index)
 }
 
-/// Run `spec` split over `comm`'s ranks. Rank 0 writes `summary.json`, `history.csv` and
-/// `events.csv` into `dir` (when given) and returns the summary; the others return theirs
-/// with the same values. With `vtu_every`, every rank writes its own particles as a VTU piece
-/// at that interval and rank 0 the `.pvtu` indices and `snapshots.pvd`. With checkpoints in
+/// Run `spec` split over `comm`'s ranks. Rank 0 writes the outputs `out` asks for (when
+/// given) as a single process would, and returns the summary; the others return theirs with
+/// the same values. With snapshots (`out.vtu_every`), every rank writes its own particles as a
+/// VTU piece at that interval and rank 0 the `.pvtu` indices and `snapshots.pvd`. With checkpoints in
 /// `opts`, every rank writes its part's (`checkpoint.sbc` on rank 0, `checkpoint_rK.sbc` on
 /// rank K) at the same steps.
 pub fn run(
@@ -67,10 +70,9 @@ pub fn run(
     scene: Scene,
     opts: &RunOptions,
     comm: &dyn Comm,
-    dir: Option<&Path>,
-    vtu_every: Option<f64>,
+    out: Option<&OutputSpec>,
 ) -> Result<Summary, String> {
-    run_from(case, scene, opts, comm, dir, vtu_every, false)
+    run_from(case, scene, opts, comm, out, false)
 }
 
 /// Continue a split run from its parts' checkpoints in `dir` (each rank reads its own; they
@@ -82,16 +84,26 @@ pub fn resume(
     scene: Scene,
     opts: &RunOptions,
     comm: &dyn Comm,
-    dir: &Path,
-    vtu_every: Option<f64>,
+    out: &OutputSpec,
 ) -> Result<Summary, String> {
-    run_from(case, scene, opts, comm, Some(dir), vtu_every, true)
+    run_from(case, scene, opts, comm, Some(out), true)
 }
 
 /// This rank's checkpoint in `dir`, checked against the run (`case_hash`, the rank count).
-fn read_part(dir: Option<&Path>, comm: &dyn Comm, case_hash: u64) -> Result<Checkpoint, String> {
+/// With `previous`, its previous checkpoint ([`checkpoint::commit`]).
+fn read_part(
+    dir: Option<&Path>,
+    comm: &dyn Comm,
+    case_hash: u64,
+    previous: bool,
+) -> Result<Checkpoint, String> {
     let dir = dir.ok_or("invalid case: a resumed run needs its directory")?;
-    let p = dir.join(checkpoint::file_name(comm.rank() as u32));
+    let me = comm.rank() as u32;
+    let p = dir.join(if previous {
+        checkpoint::previous_name(me)
+    } else {
+        checkpoint::file_name(me)
+    });
     let ck = checkpoint::read(&p).map_err(|e| format!("invalid case: {e}"))?;
     if (ck.part, ck.parts) != (comm.rank() as u32, comm.size() as u32) {
         return Err(format!(
@@ -118,10 +130,10 @@ fn run_from(
     scene: Scene,
     opts: &RunOptions,
     comm: &dyn Comm,
-    dir: Option<&Path>,
-    vtu_every: Option<f64>,
+    out: Option<&OutputSpec>,
     resume: bool,
 ) -> Result<Summary, String> {
+    let dir = out.map(|o| o.dir.as_path());
     let velocity = scene.spec().impact_velocity();
     let case_toml = crate::case::CaseFile::from(scene.spec()).to_toml();
     let case_hash = checkpoint::fnv(case_toml.as_bytes());
@@ -139,23 +151,42 @@ fn run_from(
     let mut tracker = BandTracker::new(&sim, opts.track);
     let ex = Team::new(opts.threads);
     let (out, start) = if resume {
-        let ck = all_ok(read_part(dir, comm, case_hash), comm)?;
+        let ck = all_ok(read_part(dir, comm, case_hash, false), comm)?;
         let steps = comm.allgather(&[ck.step as f64]);
-        if steps.iter().any(|v| v[0] != steps[0][0]) {
-            return Err(
-                "invalid case: the parts' checkpoints are of different steps (the run was stopped while it wrote them)"
-                    .into(),
-            );
-        }
+        let ck = if steps.iter().all(|v| v[0] == steps[0][0]) {
+            ck
+        } else {
+            // stopped while the parts put a new set in place: the newest step every part
+            // has as its current or its previous checkpoint
+            let prev = read_part(dir, comm, case_hash, true).ok();
+            let offer = [
+                ck.step as f64,
+                prev.as_ref().map_or(-1.0, |p| p.step as f64),
+            ];
+            let offers: Vec<[Option<u64>; 2]> = comm
+                .allgather(&offer)
+                .iter()
+                .map(|v| [0, 1].map(|k| (v[k] >= 0.0).then_some(v[k] as u64)))
+                .collect();
+            match (checkpoint::choose_set(&offers), prev) {
+                (Some((_, older)), Some(p)) if older[comm.rank()] => p,
+                (Some(_), _) => ck,
+                (None, _) => {
+                    return Err(
+                        "invalid case: the parts' checkpoints are of different steps (the run was stopped while it wrote them)"
+                            .into(),
+                    )
+                }
+            }
+        };
         let restored = ck
             .restore(&mut sim, &mut tracker)
             .map_err(|e| format!("invalid case: the checkpoint cannot be restored: {e}"));
         all_ok(restored, comm)?;
-        let out = SplitOutputs::resume(dir, vtu_every, &ck.outputs, comm)?;
+        let out = SplitOutputs::resume(out, &ck.outputs, case, &sim, comm)?;
         (out, ck.looped.clone())
     } else {
-        let projectile = sim.projectile_state().is_some();
-        let out = SplitOutputs::open(dir, vtu_every, projectile, &case_toml, comm)?;
+        let out = SplitOutputs::open(out, case, &sim, comm)?;
         let e0 = energy(&sim, comm);
         sim.start_energy_check(&e0);
         (out, opts.first_loop_state())
@@ -183,6 +214,7 @@ fn run_from(
     // a run that ended has nothing left to resume
     if let (Some(c), Stop::Finished | Stop::Decided) = (&opts.checkpoint, &s.stop) {
         let _ = std::fs::remove_file(c.dir.join(checkpoint::file_name(comm.rank() as u32)));
+        checkpoint::drop_previous(&c.dir, comm.rank() as u32);
     }
     Ok(s)
 }
@@ -240,8 +272,10 @@ fn dist_info(sim: &Sim<'_>, bytes: usize, h: &Halo, comm: &dyn Comm) -> DistInfo
     }
 }
 
-/// What a split run writes: rank 0 the histories (`history.csv`, `events.csv`), the summary
-/// and `snapshots.pvd`, every rank its VTU pieces. Every rank-local I/O outcome is made
+/// What a split run writes: rank 0 every output a single process writes but the snapshots
+/// (histories, events, the MCAP log, the plots, the summary; from the parts' figures reduced
+/// and their fields gathered), every rank its own VTU pieces of each snapshot, and rank 0
+/// their `.pvtu` indices and `snapshots.pvd`. Every rank-local I/O outcome is made
 /// collective (`all_ok`): a rank whose write fails must not leave the others waiting for it.
 struct SplitOutputs<'d> {
     /// The output directory (`None`: nothing is written).
@@ -252,119 +286,99 @@ struct SplitOutputs<'d> {
     next_vtu: f64,
     /// The snapshots written: time and `.pvtu` index.
     snaps: Vec<(f64, String)>,
-    /// Rank 0's `history.csv` and `events.csv`.
-    files: Option<(BufWriter<File>, BufWriter<File>)>,
+    /// Rank 0's outputs (without snapshots: the pieces are the parts').
+    main: Option<Outputs>,
+}
+
+/// Rank 0's output settings: the run's, less the snapshots.
+fn main_spec(spec: &OutputSpec) -> OutputSpec {
+    OutputSpec {
+        vtu_every: None,
+        ..spec.clone()
+    }
 }
 
 impl<'d> SplitOutputs<'d> {
-    /// Create the directory and, on rank 0, the histories with their headers and the case
-    /// as `case.toml` (collective).
+    /// Create the directory and, on rank 0, open the outputs and write their headers
+    /// (collective).
     fn open(
-        dir: Option<&'d Path>,
-        vtu_every: Option<f64>,
-        projectile: bool,
-        case_toml: &str,
+        spec: Option<&'d OutputSpec>,
+        case: &str,
+        sim: &Sim<'_>,
         comm: &dyn Comm,
     ) -> Result<SplitOutputs<'d>, String> {
-        let made = match dir {
-            Some(d) => std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display())),
+        let made = match spec {
+            Some(o) => {
+                std::fs::create_dir_all(&o.dir).map_err(|e| format!("{}: {e}", o.dir.display()))
+            }
             None => Ok(()),
         };
         all_ok(made, comm)?;
         let opened = (|| -> Result<_, String> {
-            let (0, Some(d)) = (comm.rank(), dir) else {
+            let (0, Some(o)) = (comm.rank(), spec) else {
                 return Ok(None);
             };
-            let open = |n: &str| {
-                File::create(d.join(n))
-                    .map(BufWriter::new)
-                    .map_err(|e| format!("{}: {e}", d.join(n).display()))
-            };
-            std::fs::write(d.join("case.toml"), case_toml)
-                .map_err(|e| format!("{}: {e}", d.join("case.toml").display()))?;
-            let mut hist = open("history.csv")?;
-            let mut ev = open("events.csv")?;
-            let extra = if projectile {
-                ",contact_force_N,face_velocity_m_s,rod_front_velocity_m_s,in_contact,rod_energy_J,contact_work_J"
-            } else {
-                ""
-            };
-            writeln!(hist, "time_us,kinetic_J,internal_J,dissipated_J,eroded_J,external_J,band_length_mm,band_tip_x_mm,band_tip_y_mm,band_speed_m_s,outcome,fluid_capped_points,fluid_step_ratio{extra}").map_err(|e| e.to_string())?;
-            writeln!(ev, "time_us,point,kind,x_mm,y_mm,z_mm").map_err(|e| e.to_string())?;
-            Ok(Some((hist, ev)))
+            let mut out = Outputs::new(main_spec(o)).map_err(|e| format!("output: {e}"))?;
+            out.begin(case, sim).map_err(|e| format!("output: {e}"))?;
+            Ok(Some(out))
         })();
         Ok(SplitOutputs {
-            dir,
-            vtu_every,
+            dir: spec.map(|o| o.dir.as_path()),
+            vtu_every: spec.and_then(|o| o.vtu_every),
             next_vtu: 0.0,
             snaps: Vec::new(),
-            files: all_ok(opened, comm)?,
+            main: all_ok(opened, comm)?,
         })
     }
 
-    /// Reopen the outputs of a resumed run (collective): rank 0's histories cut back to their
-    /// length at the checkpoint and appended to, the snapshot series continued.
+    /// Reopen the outputs of a resumed run (collective): rank 0's as a single process
+    /// reopens its own ([`Outputs::resume`]), the snapshot series continued.
     fn resume(
-        dir: Option<&'d Path>,
-        vtu_every: Option<f64>,
+        spec: Option<&'d OutputSpec>,
         st: &OutputState,
+        case: &str,
+        sim: &Sim<'_>,
         comm: &dyn Comm,
     ) -> Result<SplitOutputs<'d>, String> {
         let opened = (|| -> Result<_, String> {
-            let (0, Some(d)) = (comm.rank(), dir) else {
+            let (0, Some(o)) = (comm.rank(), spec) else {
                 return Ok(None);
             };
-            let reopen = |n: &str, len: u64| {
-                checkpoint::reopen_at(&d.join(n), len)
-                    .map(BufWriter::new)
-                    .map_err(|e| e.to_string())
-            };
-            Ok(Some((
-                reopen("history.csv", st.csv_len[0])?,
-                reopen("events.csv", st.csv_len[1])?,
-            )))
+            Outputs::resume(main_spec(o), st, case, sim)
+                .map(Some)
+                .map_err(|e| format!("output: {e}"))
         })();
         Ok(SplitOutputs {
-            dir,
-            vtu_every,
+            dir: spec.map(|o| o.dir.as_path()),
+            vtu_every: spec.and_then(|o| o.vtu_every),
             next_vtu: st.next_vtu,
             snaps: st.snapshots.clone(),
-            files: all_ok(opened, comm)?,
+            main: all_ok(opened, comm)?,
         })
     }
 
-    /// Flush the histories and say where the outputs stand, for a checkpoint (rank-local).
+    /// Flush the outputs and say where they stand, for a checkpoint (rank-local).
     fn state(&mut self) -> Result<OutputState, String> {
-        let mut csv_len = [0u64; 3];
-        if let (Some((hist, ev)), Some(d)) = (self.files.as_mut(), self.dir) {
-            hist.flush().map_err(|e| format!("output: {e}"))?;
-            ev.flush().map_err(|e| format!("output: {e}"))?;
-            for (k, n) in ["history.csv", "events.csv"].iter().enumerate() {
-                csv_len[k] = std::fs::metadata(d.join(n))
-                    .map_err(|e| format!("{}: {e}", d.join(n).display()))?
-                    .len();
-            }
-        }
-        Ok(OutputState {
-            csv_len,
-            snapshots: self.snaps.clone(),
-            next_vtu: self.next_vtu,
-            ..Default::default()
-        })
+        let mut st = match self.main.as_mut() {
+            Some(o) => o.state().map_err(|e| format!("output: {e}"))?,
+            None => OutputState::default(),
+        };
+        st.snapshots = self.snaps.clone();
+        st.next_vtu = self.next_vtu;
+        Ok(st)
+    }
+
+    /// Whether an output step needs the particle fields on rank 0 (the same on every rank:
+    /// the outputs' settings are).
+    fn wants_fields(&self) -> bool {
+        self.dir.is_some()
     }
 
     /// One output step (rank-local; the caller makes the outcome collective): the VTU
-    /// pieces when a snapshot is due, and on rank 0 the rows of the histories, flushed.
-    /// `fluid` is the step's capped points (sum) and band-fluid ratio (max) over the ranks.
-    fn write(
-        &mut self,
-        sim: &Sim<'_>,
-        tracker: &BandTracker,
-        evs: &[Event],
-        e: &Energy,
-        fluid: (u64, f64),
-        comm: &dyn Comm,
-    ) -> Result<(), String> {
+    /// pieces when a snapshot is due, and on rank 0 the record (`fields` are the gathered
+    /// particle fields there).
+    fn write(&mut self, r: &Record<'_, '_>, comm: &dyn Comm) -> Result<(), String> {
+        let sim = r.sim;
         if let (Some(d), Some(every)) = (self.dir, self.vtu_every) {
             if sim.due(self.next_vtu) {
                 let idx = write_pieces(sim, d, self.snaps.len(), comm)?;
@@ -372,76 +386,21 @@ impl<'d> SplitOutputs<'d> {
                 self.next_vtu += every;
             }
         }
-        let Some((hist, ev)) = self.files.as_mut() else {
-            return Ok(());
-        };
-        let io = |r: std::io::Result<()>| r.map_err(|e| format!("output: {e}"));
-        io(write!(
-            hist,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:.4e}",
-            sim.time() * 1e6,
-            e.kinetic,
-            e.internal,
-            e.dissipated,
-            e.eroded,
-            e.external,
-            tracker.length * 1e3,
-            tracker.tip[0] * 1e3,
-            tracker.tip[1] * 1e3,
-            tracker.speed,
-            tracker.outcome.name(),
-            fluid.0,
-            fluid.1
-        ))?;
-        // (every part holds the same rod and contact face: rank 0's values are the run's)
-        if let Some(c) = sim.projectile_state() {
-            io(write!(
-                hist,
-                ",{},{},{},{},{},{}",
-                c.force, c.face_velocity, c.front_velocity, c.in_contact as u8, c.energy, c.work
-            ))?;
-        }
-        io(writeln!(hist))?;
-        for x in evs {
-            io(writeln!(
-                ev,
-                "{},{},{},{},{},{}",
-                x.time * 1e6,
-                x.point,
-                match x.kind {
-                    EventKind::Cleavage => "cleavage",
-                    EventKind::BandOnset => "band-onset",
-                },
-                x.at[0] * 1e3,
-                x.at[1] * 1e3,
-                x.at[2] * 1e3
-            ))?;
-        }
-        // complete rows at every output step (readable while the run goes on, and after an
-        // interruption)
-        io(hist.flush())?;
-        io(ev.flush())
-    }
-
-    /// Flush and close the histories (collective).
-    fn close(&mut self, comm: &dyn Comm) -> Result<(), String> {
-        let flushed = match self.files.take() {
-            Some((mut hist, mut ev)) => hist
-                .flush()
-                .and_then(|()| ev.flush())
-                .map_err(|e| format!("output: {e}")),
+        match self.main.as_mut() {
+            Some(o) => o.record(r).map_err(|e| format!("output: {e}")),
             None => Ok(()),
-        };
-        all_ok(flushed, comm)
+        }
     }
 
-    /// On rank 0 (`me`), write `summary.json` and the snapshots' `snapshots.pvd`.
-    fn finish(&self, s: &Summary, me: usize) -> Result<(), String> {
+    /// On rank 0 (`me`), close the outputs (the summary, plots and log) and write the
+    /// snapshots' `snapshots.pvd`.
+    fn finish(&mut self, s: &Summary, me: usize) -> Result<(), String> {
         let (0, Some(d)) = (me, self.dir) else {
             return Ok(());
         };
-        std::fs::write(d.join("summary.json"), crate::output::summary_json(s))
-            .map_err(|e| format!("{}: {e}", d.join("summary.json").display()))?;
+        if let Some(o) = self.main.as_mut() {
+            o.finish(s).map_err(|e| format!("output: {e}"))?;
+        }
         if !self.snaps.is_empty() {
             let mut x = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
             for (t, name) in &self.snaps {
@@ -456,6 +415,72 @@ impl<'d> SplitOutputs<'d> {
         }
         Ok(())
     }
+}
+
+/// The whole run's particles and Gauss points.
+fn global_sizes(sim: &Sim<'_>) -> [usize; 2] {
+    let sh = sim.share();
+    [sh.global_particles as usize, sh.global_qpoints as usize]
+}
+
+/// Words per particle in [`gather_fields`]'s messages.
+const FIELD_WORDS: usize = 14;
+
+/// Every part's own particles' fields, on rank 0 in the single process's particle order
+/// (collective; `None` elsewhere). Every value travels as an f64, which holds the f32 fields
+/// and the u32 sites exactly, so rank 0's fields are the single process's bits.
+fn gather_fields(sim: &Sim<'_>, comm: &dyn Comm) -> Option<ParticleFields> {
+    let all = crate::records::fields::particle_fields(sim);
+    let own = sim.owned_particles();
+    let mut msg = Vec::with_capacity(FIELD_WORDS * own.len());
+    for i in own {
+        msg.push(sim.global_particle(i) as f64);
+        msg.push(all.sites[i] as f64);
+        msg.extend_from_slice(&all.x0[3 * i..3 * i + 3]);
+        msg.extend_from_slice(&all.pos[3 * i..3 * i + 3]);
+        for v in [
+            all.dtemp[i],
+            all.ebar[i],
+            all.rate[i],
+            all.mises[i],
+            all.sigma1[i],
+        ] {
+            msg.push(v as f64);
+        }
+        msg.push(all.state[i] as f64);
+    }
+    let parts = comm.gather(&msg);
+    if comm.rank() != 0 {
+        return None;
+    }
+    let n = global_sizes(sim)[0];
+    let mut f = ParticleFields {
+        time: sim.time(),
+        sites: vec![0; n],
+        x0: vec![0.0; 3 * n],
+        pos: vec![0.0; 3 * n],
+        dtemp: vec![0.0; n],
+        ebar: vec![0.0; n],
+        rate: vec![0.0; n],
+        mises: vec![0.0; n],
+        sigma1: vec![0.0; n],
+        state: vec![0; n],
+    };
+    for c in parts.iter().flat_map(|p| p.chunks_exact(FIELD_WORDS)) {
+        let g = c[0] as usize;
+        f.sites[g] = c[1] as u32;
+        f.x0[3 * g..3 * g + 3].copy_from_slice(&c[2..5]);
+        f.pos[3 * g..3 * g + 3].copy_from_slice(&c[5..8]);
+        (f.dtemp[g], f.ebar[g], f.rate[g], f.mises[g], f.sigma1[g]) = (
+            c[8] as f32,
+            c[9] as f32,
+            c[10] as f32,
+            c[11] as f32,
+            c[12] as f32,
+        );
+        f.state[g] = c[13] as u8;
+    }
+    Some(f)
 }
 
 /// One rank's part of a split run while it steps. Every method is collective: all ranks
@@ -486,52 +511,55 @@ impl Rank<'_, '_> {
     fn step_loop(&mut self, t0: Instant, start: &LoopState) -> Result<Stop, String> {
         let me = self.comm.rank();
         let end = self.sim.scene().spec().end_time;
-        let every = self.sim.scene().spec().output_interval;
-        let mut next_out = start.next_out;
-        let mut next_ck = start.next_checkpoint;
         let ck = self.opts.checkpoint.as_ref();
         let steps0 = self.sim.steps();
         let mut last_print = Instant::now();
+        // (multi-rate: the output steps at the steps where every point is up to date, the
+        // same on every part)
+        let mut drive = Drive::resume(
+            &self.sim,
+            self.opts.cadence(),
+            start.next_out,
+            start.next_checkpoint,
+        );
         let stop = loop {
-            // (multi-rate: at the steps where every point is up to date, the same on every
-            // part)
-            let synced = self.sim.synced();
-            if synced && (self.sim.due(next_out) || self.sim.reached(end)) {
-                self.output_step()?;
-                next_out += every;
-                if self.opts.stop_when_decided && self.tracker.settled() {
-                    break Stop::Decided;
-                }
-                if let Some(c) = ck.filter(|_| self.sim.due(next_ck) && !self.sim.reached(end)) {
-                    while self.sim.due(next_ck) {
-                        next_ck += c.every.unwrap_or(f64::INFINITY);
+            match drive.next(&self.sim, self.tracker.settled()) {
+                Due::Output => self.output_step()?,
+                Due::Decided => break Stop::Decided,
+                Due::Checkpoint => {
+                    if let Some(c) = ck {
+                        self.checkpoint(c, drive.next_out, drive.next_checkpoint)?;
                     }
-                    self.checkpoint(c, next_out, next_ck)?;
                 }
-            }
-            if self.sim.at_end() {
-                break Stop::Finished;
-            }
-            let halt = ck.and_then(|c| c.stop_at).is_some_and(|s| self.sim.due(s));
-            if self.interrupted() || halt {
-                if let Some(c) = ck {
-                    self.checkpoint(c, next_out, next_ck)?;
+                Due::Finished => break Stop::Finished,
+                Due::Halt => {
+                    if let Some(c) = ck {
+                        self.checkpoint(c, drive.next_out, drive.next_checkpoint)?;
+                    }
+                    break Stop::Interrupted;
                 }
-                break Stop::Interrupted;
-            }
-            if let Err(e) = self.step() {
-                break Stop::Failed(e);
-            }
-            if self.opts.progress && me == 0 && last_print.elapsed().as_secs_f64() > 0.5 {
-                last_print = Instant::now();
-                eprint!(
-                    "\r  t = {:7.2} us / {:.1} us  {:6.0} steps/s  band {:5.1} mm  {:11}",
-                    self.sim.time() * 1e6,
-                    end * 1e6,
-                    (self.sim.steps() - steps0) as f64 / t0.elapsed().as_secs_f64(),
-                    self.tracker.length * 1e3,
-                    self.tracker.outcome.name()
-                );
+                Due::Step => {
+                    if self.interrupted() {
+                        if let Some(c) = ck {
+                            self.checkpoint(c, drive.next_out, drive.next_checkpoint)?;
+                        }
+                        break Stop::Interrupted;
+                    }
+                    if let Err(e) = self.step() {
+                        break Stop::Failed(e);
+                    }
+                    if self.opts.progress && me == 0 && last_print.elapsed().as_secs_f64() > 0.5 {
+                        last_print = Instant::now();
+                        eprint!(
+                            "\r  t = {:7.2} us / {:.1} us  {:6.0} steps/s  band {:5.1} mm  {:11}",
+                            self.sim.time() * 1e6,
+                            end * 1e6,
+                            (self.sim.steps() - steps0) as f64 / t0.elapsed().as_secs_f64(),
+                            self.tracker.length * 1e3,
+                            self.tracker.outcome.name()
+                        );
+                    }
+                }
             }
         };
         if self.opts.progress && me == 0 {
@@ -566,7 +594,16 @@ impl Rank<'_, '_> {
             checkpoint::write(&c.dir, (me, n), &c.ident, &st, &o, &self.sim, &self.tracker)
                 .map_err(|e| e.to_string())
         });
-        match all_ok(r, self.comm) {
+        // every part's new checkpoint is whole before any replaces its current one, and the
+        // previous set is dropped only once every part has committed: a kill at any point
+        // leaves a set every part can resume from (`checkpoint::choose_set`)
+        let r = all_ok(r, self.comm).and_then(|w| {
+            let done = checkpoint::commit(&c.dir, me).map_err(|e| e.to_string());
+            all_ok(done, self.comm)?;
+            checkpoint::drop_previous(&c.dir, me);
+            Ok(w)
+        });
+        match r {
             Ok((bytes, secs)) if self.opts.progress && me == 0 => eprint!(
                 "\r  checkpoint at t = {:.2} us: {:.1} MB (rank 0) in {:.2} s{:30}\n",
                 self.sim.time() * 1e6,
@@ -594,13 +631,58 @@ impl Rank<'_, '_> {
         }
         track(sim, &mut self.tracker, comm);
         let e = energy(sim, comm);
-        // the last step's band-fluid ratio (max) and capped points (sum) over the ranks
-        let fl = comm.allgather(&[sim.fluid_ratio(), sim.path_counts().fluid_capped as f64]);
-        let fl_ratio = fl.iter().map(|v| v[0]).fold(0.0, f64::max);
-        let fl_capped: u64 = fl.iter().map(|v| v[1] as u64).sum();
-        let w = self
-            .out
-            .write(sim, &self.tracker, &evs, &e, (fl_capped, fl_ratio), comm);
+        // the last step's path counts (sums) and band-fluid ratio (max) over the ranks
+        let mut counts = sim.path_counts();
+        let all = comm.allgather(&[
+            sim.fluid_ratio(),
+            counts.elastic as f64,
+            counts.viscoplastic as f64,
+            counts.fluid as f64,
+            counts.eroded as f64,
+            counts.quiescent as f64,
+            counts.fluid_capped as f64,
+            counts.waiting as f64,
+            counts.substeps as f64,
+            counts.flows as f64,
+        ]);
+        let sum = |k: usize| all.iter().map(|v| v[k] as u64).sum::<u64>();
+        (
+            counts.elastic,
+            counts.viscoplastic,
+            counts.fluid,
+            counts.eroded,
+            counts.quiescent,
+            counts.fluid_capped,
+            counts.waiting,
+            counts.substeps,
+            counts.flows,
+        ) = (
+            sum(1),
+            sum(2),
+            sum(3),
+            sum(4),
+            sum(5),
+            sum(6),
+            sum(7),
+            sum(8),
+            sum(9),
+        );
+        let fluid_ratio = all.iter().map(|v| v[0]).fold(0.0, f64::max);
+        let fields = if self.out.wants_fields() {
+            gather_fields(sim, comm)
+        } else {
+            None
+        };
+        let r = Record {
+            sim,
+            band: &self.tracker,
+            events: &evs,
+            energy: e,
+            counts,
+            fluid_ratio,
+            fields: fields.as_ref(),
+        };
+        let w = self.out.write(&r, comm);
         all_ok(w, comm)?;
         let balance = if e.external.abs() > 0.0 {
             e.balance().abs() / e.external.abs()
@@ -694,7 +776,6 @@ impl Rank<'_, '_> {
         let pending = events(sim, comm);
         let digest = digest(sim, &pending, comm);
         let energy = energy(sim, comm);
-        self.out.close(comm)?;
         let sh = *sim.share();
         let s = Summary {
             case: case.to_string(),
@@ -720,10 +801,10 @@ impl Rank<'_, '_> {
             band: self.tracker,
             digest: if comm.rank() == 0 { Some(digest) } else { None },
             dist: Some(self.info),
-            contact: crate::report::ContactSummary::of(sim),
+            contact: crate::records::ContactSummary::of(sim),
             band_width: sim.material().band_width,
             band_length: sim.material().band_length,
-            band_length_over_h: crate::report::length_over_h(sim.scene()),
+            band_length_over_h: crate::records::length_over_h(sim.scene()),
             nonlocal_m: sim.material().nonlocal_m,
             step_ratio: sim.sync_steps(),
             multi_rate: sim.scene().spec().time_stepping == shearband_core::TimeStepping::Multi,

@@ -4,11 +4,11 @@
 //! when they are small against the plate.
 
 use super::{drawn, encode_png, font, header, tick, RunLabel, FONT};
-use crate::fields::{Layer, ParticleFields};
+use crate::records::fields::{Layer, ParticleFields};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use shearband_core::{BandTracker, Sim, Slot};
+use shearband_core::{BandTracker, Scene, Slot};
 
 /// The colour scale runs from 0 to the field's peak rounded up to 1, 2, 2.5 or 5 times a
 /// power of ten, and at least to this (K).
@@ -88,27 +88,25 @@ pub struct FieldMap {
 }
 
 /// The map of the temperature rise over the plate (3D: the mid-plane layer).
-pub fn temperature_map(sim: &Sim<'_>, f: &ParticleFields, band: &BandTracker) -> FieldMap {
-    temperature_map_at(sim, f, band, Layer::Mid)
+pub fn temperature_map(sc: &Scene, f: &ParticleFields, band: &BandTracker) -> FieldMap {
+    temperature_map_at(sc, f, band, Layer::Mid)
 }
 
 /// The map of the temperature rise over one layer of particles (3D: the mid-plane or the
 /// z-min free surface; 2D: the plate). Each particle fills its own background cell.
 pub fn temperature_map_at(
-    sim: &Sim<'_>,
+    sc: &Scene,
     f: &ParticleFields,
     band: &BandTracker,
     layer: Layer,
 ) -> FieldMap {
-    let sc = sim.scene();
     let sp = sc.spec();
     let (o, size) = (sp.origin, sp.size);
     let mut cells = Vec::new();
-    for i in 0..sim.particles() {
-        if !layer.contains(sim, i) {
+    for (i, &s) in f.sites.iter().enumerate() {
+        if !layer.contains(sc, s) {
             continue;
         }
-        let s = sim.site_of_particle(i);
         let (c, h) = (sc.cell_centre(s), sc.cell_size(s));
         cells.push(Cell {
             rect: [
@@ -178,7 +176,7 @@ pub fn temperature_map_at(
         slots: sp.slots.iter().copied().collect(),
         loads,
         tip: band.initiation.map(|_| band.tip),
-        time: sim.time(),
+        time: f.time,
         layer,
         peak,
     }

@@ -3,7 +3,6 @@
 //! `bench --svg-dir`.
 
 use super::{drawn, header, tick, COLORS, FONT};
-use crate::profile::Profiles;
 use plotters::prelude::*;
 use shearband_core::BandTracker;
 
@@ -15,19 +14,19 @@ const DESC: u32 = 21;
 const LEGEND: u32 = 17;
 
 /// One line of a panel: `points` are `(x, y)`, a non-finite y breaks the line.
-struct Line {
-    label: String,
-    color: RGBColor,
-    points: Vec<(f64, f64)>,
+pub(crate) struct Line {
+    pub(crate) label: String,
+    pub(crate) color: RGBColor,
+    pub(crate) points: Vec<(f64, f64)>,
     /// Vertical event mark (dashed, across the panel) instead of a data line.
-    mark: bool,
+    pub(crate) mark: bool,
     /// Dots at the data points.
-    dots: bool,
+    pub(crate) dots: bool,
 }
 
 /// Where a panel's legend goes.
 #[derive(Clone, Copy, Debug)]
-enum Corner {
+pub(crate) enum Corner {
     UpperLeft,
     UpperRight,
 }
@@ -43,11 +42,11 @@ impl Corner {
 
 /// One chart panel: its y axis (from 0 or fitted to the data) and lines, and where its
 /// legend goes (`None`: no legend).
-struct Panel {
-    ylabel: String,
-    from_zero: bool,
-    lines: Vec<Line>,
-    legend: Option<Corner>,
+pub(crate) struct Panel {
+    pub(crate) ylabel: String,
+    pub(crate) from_zero: bool,
+    pub(crate) lines: Vec<Line>,
+    pub(crate) legend: Option<Corner>,
 }
 
 /// The finite runs of `points` (a non-finite coordinate ends a run).
@@ -67,7 +66,7 @@ fn runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
 }
 
 /// `lo..hi` widened to something plotters can draw: finite, non-empty.
-fn span(lo: f64, hi: f64) -> (f64, f64) {
+pub(crate) fn span(lo: f64, hi: f64) -> (f64, f64) {
     match (lo.is_finite(), hi.is_finite()) {
         (true, true) if hi > lo => (lo, hi),
         (true, true) if lo == 0.0 => (0.0, 1.0),
@@ -151,7 +150,13 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
 
 /// Panels stacked over one linear x axis (`xlabel`, range `x`), each with its own linear y
 /// axis, under a title and subtitle.
-fn stacked(title: &str, subtitle: &str, xlabel: &str, x: (f64, f64), panels: &[Panel]) -> String {
+pub(crate) fn stacked(
+    title: &str,
+    subtitle: &str,
+    xlabel: &str,
+    x: (f64, f64),
+    panels: &[Panel],
+) -> String {
     super::font();
     let mut s = String::new();
     {
@@ -364,7 +369,7 @@ pub fn layers_svg(title: &str, mid: Vec<[f64; 4]>, surface: Vec<[f64; 4]>) -> St
         title,
         &format!(
             "band front (farthest particle heated ≥ {:.0} K near the tip's y) on the mid-plane and the z = z₀ free surface, 0–{tmax:.0} µs",
-            crate::fields::FRONT_DT
+            crate::records::fields::FRONT_DT
         ),
         "time t (µs)",
         (0.0, tmax),
@@ -372,71 +377,6 @@ pub fn layers_svg(title: &str, mid: Vec<[f64; 4]>, surface: Vec<[f64; 4]>) -> St
             panel(1, 1e3, "band front x (mm)", Some(Corner::UpperLeft)),
             panel(2, 1.0, "ΔT 0–3 mm ahead of the mid-plane front (K)", None),
         ],
-    )
-}
-
-/// Strain-rate profiles against ξ = x − x_tip (mm), one line (and a dot per bin) per
-/// snapshot, the tip marked.
-pub fn profile_svg(p: &Profiles, title: &str) -> String {
-    let xmin = p.xi.first().copied().unwrap_or(0.0) * 1e3;
-    let xmax = p.xi.last().copied().unwrap_or(1.0) * 1e3;
-    let peak = p
-        .profiles
-        .iter()
-        .flat_map(|q| q.rate.iter().flatten())
-        .fold(0.0f64, |a, &b| a.max(b));
-    // the rate in units of 10^k /s, so the tick labels stay short
-    let k = if peak > 0.0 {
-        peak.log10().floor()
-    } else {
-        0.0
-    };
-    let unit = 10f64.powf(k);
-    let mut lines: Vec<Line> = p
-        .profiles
-        .iter()
-        .enumerate()
-        .map(|(i, q)| Line {
-            label: format!(
-                "t = {:.1} µs, tip x = {:.1} mm, {:.0} m/s",
-                q.time * 1e6,
-                q.tip[0] * 1e3,
-                q.speed
-            ),
-            color: COLORS[i % COLORS.len()],
-            points: p
-                .xi
-                .iter()
-                .zip(&q.rate)
-                .map(|(x, r)| (x * 1e3, r.map_or(f64::NAN, |v| v / unit)))
-                .collect(),
-            mark: false,
-            // dots: a bin of its own between empty ones still shows
-            dots: true,
-        })
-        .collect();
-    lines.push(Line {
-        label: "band tip (ξ = 0)".into(),
-        color: RGBColor(120, 120, 120),
-        points: vec![(0.0, 0.0)],
-        mark: true,
-        dots: false,
-    });
-    let (x0, x1) = span(xmin, xmax);
-    stacked(
-        title,
-        &format!(
-            "mean over a strip about the tip's y, frame moving with the tip; collapse spread S = {:.2} (ahead of the tip {:.2})",
-            p.spread, p.spread_ahead
-        ),
-        "ξ = x − x_tip (mm)",
-        (x0, x1),
-        &[Panel {
-            ylabel: format!("plastic strain rate (10^{k:.0} 1/s)"),
-            from_zero: true,
-            lines,
-            legend: Some(Corner::UpperRight),
-        }],
     )
 }
 

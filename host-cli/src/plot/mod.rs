@@ -22,7 +22,8 @@ mod lines;
 mod map;
 
 pub use field::{temperature_map, temperature_map_at, FieldMap};
-pub use lines::{band_svg, layers_svg, profile_svg, work_precision_svg};
+pub use lines::{band_svg, layers_svg, work_precision_svg};
+pub(crate) use lines::{span, stacked, Corner, Line, Panel};
 pub use map::{outcome_map_svg, MapPoint};
 
 use plotters::coord::Shift;

@@ -1,14 +1,19 @@
 //! The plain records a run hands its outputs: one output step ([`Record`]), how the run
 //! ended ([`Stop`]) and what it produced ([`Summary`]).
 //!
-//! The step loops (`run`, `dist`) fill these in; the outputs (`output`, `mcaplog`, `plot`)
+//! The step loops (`run`, `dist`) fill these in; the outputs (`outputs`, `outputs::log`, `plot`)
 //! only read them, so the outputs never depend on the step loops.
 
-use shearband_core::{BandTracker, Energy, Event, Sim, StepError};
+pub mod fields;
 
-/// One output step.
+use crate::records::fields::ParticleFields;
+use shearband_core::{BandTracker, Energy, Event, PathCounts, Sim, StepError};
+
+/// One output step. Everything in it is the whole run's: a split run reduces its parts'
+/// figures and gathers their fields on rank 0 first.
 pub struct Record<'r, 's> {
-    /// The solver.
+    /// The solver: read for the scene, the time, the time step and the projectile, which
+    /// every part of a split run holds whole (its particles are not read: `fields` are).
     pub sim: &'r Sim<'s>,
     /// Band state.
     pub band: &'r BandTracker,
@@ -16,6 +21,32 @@ pub struct Record<'r, 's> {
     pub events: &'r [Event],
     /// Energies.
     pub energy: Energy,
+    /// The Gauss points' update paths in the last step.
+    pub counts: PathCounts,
+    /// The last step's largest band-fluid step ratio.
+    pub fluid_ratio: f64,
+    /// The particle fields (`None`: computed from `sim` when an output needs them).
+    pub fields: Option<&'r ParticleFields>,
+}
+
+impl<'r, 's> Record<'r, 's> {
+    /// The record of a single-process run's output step.
+    pub fn of(
+        sim: &'r Sim<'s>,
+        band: &'r BandTracker,
+        events: &'r [Event],
+        energy: Energy,
+    ) -> Self {
+        Self {
+            sim,
+            band,
+            events,
+            energy,
+            counts: sim.path_counts(),
+            fluid_ratio: sim.fluid_ratio(),
+            fields: None,
+        }
+    }
 }
 
 /// How a run ended.

@@ -1,16 +1,21 @@
 //! Running a case: the step loop with output steps, histories, the band tracker, the
 //! progress line and the end-of-run summary.
 
-use crate::checkpoint::{Checkpoint, Ended, Ident, LoopState};
-use crate::output::Outputs;
-use crate::report::Record;
+pub mod checkpoint;
+pub mod team;
+
+use crate::outputs::Outputs;
+use crate::records::Record;
+use crate::run::checkpoint::{Checkpoint, Ended, Ident, LoopState};
 use crate::{Buffers, Team};
-use shearband_core::{BandTracker, BuildError, Event, Scene, Sim, TrackParams};
+use shearband_core::{
+    BandTracker, BuildError, Cadence, Drive, Due, Event, Scene, Sim, TrackParams,
+};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-pub use crate::report::{FluidStats, Stop, Summary};
+pub use crate::records::{FluidStats, Stop, Summary};
 
 /// Options of a run that are not part of the case.
 #[derive(Clone, Debug)]
@@ -28,6 +33,17 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
+    /// The schedule's settings of these options ([`Drive`]).
+    pub fn cadence(&self) -> Cadence {
+        let c = self.checkpoint.as_ref();
+        Cadence {
+            checkpoint_every: c.and_then(|c| c.every).unwrap_or(f64::INFINITY),
+            stop_at: c.and_then(|c| c.stop_at).unwrap_or(f64::INFINITY),
+            stop_when_decided: self.stop_when_decided,
+            ..Cadence::default()
+        }
+    }
+
     /// The step loop's state at the start of a new run: the first output at t = 0, the first
     /// checkpoint one interval in (none without `every`).
     pub fn first_loop_state(&self) -> LoopState {
@@ -42,7 +58,7 @@ impl RunOptions {
     }
 }
 
-/// When and where a run writes its checkpoints (`crate::checkpoint`).
+/// When and where a run writes its checkpoints (`crate::run::checkpoint`).
 #[derive(Clone, Debug)]
 pub struct CheckpointOptions {
     /// The run directory (the checkpoint is `checkpoint.sbc` in it).
@@ -129,7 +145,7 @@ fn run_from(
     ck: Option<(&Checkpoint, &mut OpenOutputs<'_>)>,
 ) -> Result<(Summary, Option<Outputs>), String> {
     let velocity = scene.spec().impact_velocity();
-    if let Some(w) = crate::report::length_warning(&scene) {
+    if let Some(w) = crate::records::length_warning(&scene) {
         eprintln!("warning: {w}");
     }
     let t_setup = Instant::now();
@@ -219,12 +235,12 @@ fn run_from(
             }),
             ..last
         };
-        crate::checkpoint::write(&c.dir, (0, 1), &c.ident, &st, &o, &sim, &tr)
+        crate::run::checkpoint::write(&c.dir, (0, 1), &c.ident, &st, &o, &sim, &tr)
             .map_err(|e| format!("output: checkpoint: {e}"))?;
     } else if let (Some(c), true) = (&opts.checkpoint, ended) {
         // a run that ended has nothing left to resume (an interrupted or failed one keeps its
         // last good checkpoint)
-        let _ = std::fs::remove_file(c.dir.join(crate::checkpoint::FILE));
+        let _ = std::fs::remove_file(c.dir.join(crate::run::checkpoint::FILE));
     }
     Ok((s, opened))
 }
@@ -261,10 +277,10 @@ fn summary(
         digest: None,
         dist: None,
         fluid,
-        contact: crate::report::ContactSummary::of(sim),
+        contact: crate::records::ContactSummary::of(sim),
         band_width: sim.material().band_width,
         band_length: sim.material().band_length,
-        band_length_over_h: crate::report::length_over_h(sim.scene()),
+        band_length_over_h: crate::records::length_over_h(sim.scene()),
         nonlocal_m: sim.material().nonlocal_m,
         step_ratio: sim.sync_steps(),
         multi_rate: sim.scene().spec().time_stepping == shearband_core::TimeStepping::Multi,
@@ -287,62 +303,61 @@ fn step_loop(
     start: LoopState,
 ) -> Result<(Stop, LoopState), String> {
     let end = sim.scene().spec().end_time;
-    let every = sim.scene().spec().output_interval;
     let mut st = start;
     let mut last_print = Instant::now();
     let steps0 = sim.steps();
     let ck = opts.checkpoint.as_ref();
+    let mut drive = Drive::resume(sim, opts.cadence(), st.next_out, st.next_checkpoint);
     let stop = loop {
-        // output at t = 0, every `every`, and at the end, at the first step where every point
-        // is up to date (multi-rate; every step under single-rate stepping)
-        let synced = sim.synced();
-        if synced && (sim.due(st.next_out) || sim.reached(end)) {
-            match output_step(sim, tracker, out, events) {
-                Ok(w) => st.worst = st.worst.max(w),
-                // a write that failed after the disk filled up: stop and close what can be
-                Err(_) if out.disk_full() => break Stop::DiskFull,
-                Err(e) => return Err(e),
-            }
-            st.next_out += every;
-            if out.disk_full() {
-                break Stop::DiskFull;
-            }
-            if opts.stop_when_decided && tracker.settled() {
-                break Stop::Decided;
-            }
-            // a periodic checkpoint, at an output step (the events just drained)
-            // (none at the end: there is nothing left to resume)
-            let due = sim.due(st.next_checkpoint) && !sim.reached(end);
-            if let Some(c) = ck.filter(|_| due) {
-                let step = c.every.unwrap_or(f64::INFINITY);
-                while sim.due(st.next_checkpoint) {
-                    st.next_checkpoint += step;
+        let due = drive.next(sim, tracker.settled());
+        (st.next_out, st.next_checkpoint) = (drive.next_out, drive.next_checkpoint);
+        match due {
+            Due::Output => {
+                match output_step(sim, tracker, out, events) {
+                    Ok(w) => st.worst = st.worst.max(w),
+                    // a write that failed after the disk filled up: stop and close what can be
+                    Err(_) if out.disk_full() => break Stop::DiskFull,
+                    Err(e) => return Err(e),
                 }
-                checkpoint(c, &st, sim, tracker, out, opts.progress);
+                if out.disk_full() {
+                    break Stop::DiskFull;
+                }
             }
-        }
-        if sim.at_end() {
-            break Stop::Finished;
-        }
-        let halt = ck.and_then(|c| c.stop_at).is_some_and(|t| sim.due(t));
-        if INTERRUPTED.load(Ordering::Relaxed) || halt {
-            // (before the interrupted run's extra output step: a resumed run goes on as if
-            // there had been none)
-            if let Some(c) = ck {
-                checkpoint(c, &st, sim, tracker, out, opts.progress);
+            Due::Decided => break Stop::Decided,
+            // a periodic checkpoint, at an output step (the events just drained)
+            Due::Checkpoint => {
+                if let Some(c) = ck {
+                    checkpoint(c, &st, sim, tracker, out, opts.progress);
+                }
             }
-            break Stop::Interrupted;
-        }
-        // (a team of one thread runs every stage on this one, as `Sim::step` does)
-        let r = sim.step_with(ex);
-        // the failing step's ratio too: it is the one a runaway is read from
-        st.fluid.add(sim);
-        if let Err(e) = r {
-            break Stop::Failed(e);
-        }
-        if opts.progress && last_print.elapsed().as_secs_f64() > 0.5 {
-            last_print = Instant::now();
-            progress(sim, tracker, end, t0, steps0);
+            Due::Finished => break Stop::Finished,
+            Due::Halt => {
+                if let Some(c) = ck {
+                    checkpoint(c, &st, sim, tracker, out, opts.progress);
+                }
+                break Stop::Interrupted;
+            }
+            Due::Step => {
+                if INTERRUPTED.load(Ordering::Relaxed) {
+                    // (before the interrupted run's extra output step: a resumed run goes on
+                    // as if there had been none)
+                    if let Some(c) = ck {
+                        checkpoint(c, &st, sim, tracker, out, opts.progress);
+                    }
+                    break Stop::Interrupted;
+                }
+                // (a team of one thread runs every stage on this one, as `Sim::step` does)
+                let r = sim.step_with(ex);
+                // the failing step's ratio too: it is the one a runaway is read from
+                st.fluid.add(sim);
+                if let Err(e) = r {
+                    break Stop::Failed(e);
+                }
+                if opts.progress && last_print.elapsed().as_secs_f64() > 0.5 {
+                    last_print = Instant::now();
+                    progress(sim, tracker, end, t0, steps0);
+                }
+            }
         }
     };
     if opts.progress {
@@ -365,16 +380,10 @@ fn output_step(
     out: &mut Outputs,
     events: &mut Vec<Event>,
 ) -> Result<f64, String> {
-    take_events(sim, tracker, events);
-    sim.track_band(tracker);
+    shearband_core::drive::feed(sim, tracker, |e| events.push(*e));
     let e = sim.energy();
-    out.record(&Record {
-        sim,
-        band: tracker,
-        events,
-        energy: e,
-    })
-    .map_err(|e| format!("output: {e}"))?;
+    out.record(&Record::of(sim, tracker, events, e))
+        .map_err(|e| format!("output: {e}"))?;
     events.clear();
     Ok(if e.external.abs() > 0.0 {
         e.balance().abs() / e.external.abs()
@@ -394,9 +403,9 @@ fn checkpoint(
     out: &mut Outputs,
     progress: bool,
 ) {
-    let r = out
-        .state()
-        .and_then(|o| crate::checkpoint::write(&c.dir, (0, 1), &c.ident, st, &o, sim, tracker));
+    let r = out.state().and_then(|o| {
+        crate::run::checkpoint::write(&c.dir, (0, 1), &c.ident, st, &o, sim, tracker)
+    });
     match r {
         Ok((bytes, secs)) if progress => eprint!(
             "\r  checkpoint at t = {:.2} us: {:.1} MB in {:.2} s{:30}\n",

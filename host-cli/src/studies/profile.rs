@@ -15,6 +15,8 @@
 //! gradient). A steadily running band has a tip zone of fixed shape, so `S` is small while the
 //! band runs and grows when it arrests or accelerates.
 
+use crate::plot::{span, stacked, Corner, Line, Panel, COLORS};
+use plotters::style::RGBColor;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -112,10 +114,10 @@ fn parse_floats(s: &str) -> Result<Vec<f64>, String> {
 pub fn read_history(text: &str) -> Result<Vec<[f64; 4]>, String> {
     let file = "history.csv";
     let want = ["time_us", "tip_x_mm", "tip_y_mm", "tip_speed_m_s"];
-    crate::table::columns(file, text, &want)?
+    crate::studies::table::columns(file, text, &want)?
         .into_iter()
         .map(|(line, f)| {
-            let n = |k: usize| crate::table::number(file, line, f[k]);
+            let n = |k: usize| crate::studies::table::number(file, line, f[k]);
             Ok([n(0)? * 1e-6, n(1)? * 1e-3, n(2)? * 1e-3, n(3)?])
         })
         .collect()
@@ -345,10 +347,69 @@ pub fn csv(p: &Profiles) -> String {
     s
 }
 
-/// The profiles on one SVG chart (strain rate in 1/s against ξ in mm), drawn by
-/// [`crate::plot::profile_svg`].
+/// Strain-rate profiles against ξ = x − x_tip (mm), one line (and a dot per bin) per
+/// snapshot, the tip marked (one SVG chart).
 pub fn svg(p: &Profiles, title: &str) -> String {
-    crate::plot::profile_svg(p, title)
+    let xmin = p.xi.first().copied().unwrap_or(0.0) * 1e3;
+    let xmax = p.xi.last().copied().unwrap_or(1.0) * 1e3;
+    let peak = p
+        .profiles
+        .iter()
+        .flat_map(|q| q.rate.iter().flatten())
+        .fold(0.0f64, |a, &b| a.max(b));
+    // the rate in units of 10^k /s, so the tick labels stay short
+    let k = if peak > 0.0 {
+        peak.log10().floor()
+    } else {
+        0.0
+    };
+    let unit = 10f64.powf(k);
+    let mut lines: Vec<Line> = p
+        .profiles
+        .iter()
+        .enumerate()
+        .map(|(i, q)| Line {
+            label: format!(
+                "t = {:.1} µs, tip x = {:.1} mm, {:.0} m/s",
+                q.time * 1e6,
+                q.tip[0] * 1e3,
+                q.speed
+            ),
+            color: COLORS[i % COLORS.len()],
+            points: p
+                .xi
+                .iter()
+                .zip(&q.rate)
+                .map(|(x, r)| (x * 1e3, r.map_or(f64::NAN, |v| v / unit)))
+                .collect(),
+            mark: false,
+            // dots: a bin of its own between empty ones still shows
+            dots: true,
+        })
+        .collect();
+    lines.push(Line {
+        label: "band tip (ξ = 0)".into(),
+        color: RGBColor(120, 120, 120),
+        points: vec![(0.0, 0.0)],
+        mark: true,
+        dots: false,
+    });
+    let (x0, x1) = span(xmin, xmax);
+    stacked(
+        title,
+        &format!(
+            "mean over a strip about the tip's y, frame moving with the tip; collapse spread S = {:.2} (ahead of the tip {:.2})",
+            p.spread, p.spread_ahead
+        ),
+        "ξ = x − x_tip (mm)",
+        (x0, x1),
+        &[Panel {
+            ylabel: format!("plastic strain rate (10^{k:.0} 1/s)"),
+            from_zero: true,
+            lines,
+            legend: Some(Corner::UpperRight),
+        }],
+    )
 }
 
 /// How close two snapshots' fields are: for every particle of `b` (e.g. the 2D run) inside

@@ -1,9 +1,9 @@
 //! `shearband bench`: throughput and error tables (a benchmark, not a test).
 
-use crate::{analysis, Buffers, Team};
+use crate::{studies::analysis, Buffers, Team};
 use shearband_core::material::{update, Material, Phase, PointState};
 use shearband_core::presets::{preset, PresetOptions};
-use shearband_core::{Scene, SceneSpec, Shape, Sim};
+use shearband_core::{Cadence, Drive, Due, Scene, SceneSpec, Shape, Sim};
 use std::time::Instant;
 
 /// One row of the plane-wave table.
@@ -94,17 +94,20 @@ fn build_and_run_with(
         Sim::new(scene, &mut b.f64s, &mut b.u32s).map_err(|e| format!("bench set-up: {e}"))?;
     sim.set_quiescent_skip(skip);
     let ex = Team::new(threads);
-    let end = sim.scene().spec().end_time;
     let t0 = Instant::now();
     let mut n = 0u64;
     let (mut skipped, mut all) = (0u64, 0u64);
+    let cadence = Cadence {
+        step_budget: steps.unwrap_or(u64::MAX),
+        ..Cadence::default()
+    };
+    let mut drive = Drive::new(&sim, cadence);
     loop {
-        if let Some(s) = steps {
-            if n >= s {
-                break;
-            }
-        } else if sim.reached(end) {
-            break;
+        match drive.next(&sim, false) {
+            Due::Finished => break,
+            Due::Step => {}
+            // (no outputs, checkpoints or stops in a benchmark)
+            _ => continue,
         }
         sim.step_with(&ex)
             .map_err(|e| format!("bench run stopped: {e}"))?;
@@ -490,7 +493,13 @@ pub fn stepping_pair(
         let ex = Team::new(threads);
         let t0 = Instant::now();
         let (mut n, mut updates) = (0u64, 0u64);
-        while !sim.at_end() {
+        let mut drive = Drive::new(&sim, Cadence::default());
+        loop {
+            match drive.next(&sim, false) {
+                Due::Finished => break,
+                Due::Step => {}
+                _ => continue,
+            }
             sim.step_with(&ex)
                 .map_err(|e| format!("bench run stopped: {e}"))?;
             n += 1;

@@ -1,17 +1,22 @@
 //! What a run writes: CSV histories, an events table, a JSON summary, ParaView snapshots
 //! (`.vtu` + `.pvd`), SVG plots, PNG temperature maps and an MCAP log.
 
-use crate::fields::{layer_fronts, particle_fields};
-use crate::guard::{write_file, DiskGuard, Guarded};
-use crate::mcaplog::McapLog;
-use crate::report::{Record, Stop, Summary};
+pub mod guard;
+pub mod log;
+pub mod state;
+pub mod summary_file;
+
+use crate::outputs::guard::{write_file, DiskGuard, Guarded};
+use crate::outputs::log::McapLog;
+use crate::records::fields::{layer_fronts, particle_fields};
+use crate::records::{Record, Stop, Summary};
 use shearband_core::{EventKind, Sim};
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 // NOTE: re-exported because `plot.rs` names them by these paths.
-pub use crate::fields::{Layer, ParticleFields};
+pub use crate::records::fields::{Layer, ParticleFields};
 
 /// Which outputs to write.
 #[derive(Clone, Debug)]
@@ -55,7 +60,7 @@ pub struct Outputs {
 type Out = BufWriter<Guarded<File>>;
 
 fn open(p: &Path, g: &DiskGuard, closing: bool) -> std::io::Result<Out> {
-    crate::guard::create(g, p, closing)
+    crate::outputs::guard::create(g, p, closing)
         .map(|f| BufWriter::new(if closing { g.wrap(f) } else { g.wrap_bulk(f) }))
         .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", p.display())))
 }
@@ -122,7 +127,7 @@ impl Outputs {
     /// the headers are already there ([`Outputs::begin`] is not called).
     pub fn resume(
         spec: OutputSpec,
-        st: &crate::checkpoint::OutputState,
+        st: &state::OutputState,
         case: &str,
         sim: &Sim<'_>,
     ) -> std::io::Result<Outputs> {
@@ -133,7 +138,7 @@ impl Outputs {
                 return Ok(None);
             }
             let p = spec.dir.join(name);
-            let f = crate::checkpoint::reopen_at(&p, len)?;
+            let f = state::reopen_at(&p, len)?;
             files.push(p);
             Ok(Some(BufWriter::new(guard.wrap(f))))
         };
@@ -181,7 +186,7 @@ impl Outputs {
     }
 
     /// Flush everything and say where the outputs stand, for a checkpoint.
-    pub fn state(&mut self) -> std::io::Result<crate::checkpoint::OutputState> {
+    pub fn state(&mut self) -> std::io::Result<state::OutputState> {
         let mut csv_len = [0u64; 3];
         for (k, (w, name)) in [
             (&mut self.history, "history.csv"),
@@ -200,7 +205,7 @@ impl Outputs {
             Some(m) => m.flush()?,
             None => 0,
         };
-        Ok(crate::checkpoint::OutputState {
+        Ok(state::OutputState {
             csv_len,
             snapshots: self.snapshots.clone(),
             next_vtu: self.next_vtu,
@@ -287,7 +292,7 @@ impl Outputs {
         let t = sim.time();
         let b = r.band;
         let e = r.energy;
-        let pc = sim.path_counts();
+        let pc = r.counts;
         if let Some(h) = &mut self.history {
             let bal = if e.external != 0.0 {
                 e.balance() / e.external
@@ -316,7 +321,7 @@ impl Outputs {
                 pc.eroded,
                 pc.quiescent,
                 pc.fluid_capped,
-                sim.fluid_ratio()
+                r.fluid_ratio
             )?;
             if let Some(c) = sim.projectile_state() {
                 let sys = if e.projectile0 != 0.0 {
@@ -348,8 +353,10 @@ impl Outputs {
             !self.guard.tripped() && self.spec.vtu_every.is_some_and(|_| sim.due(self.next_vtu));
         let want_mcap = self.mcap.is_some();
         if want_vtu || want_mcap || self.spec.plots || self.layers.is_some() {
-            let f = particle_fields(sim);
-            self.record_fields(r, &f, want_vtu)?;
+            match r.fields {
+                Some(f) => self.record_fields(r, f, want_vtu)?,
+                None => self.record_fields(r, &particle_fields(sim), want_vtu)?,
+            }
         }
         Ok(())
     }
@@ -365,7 +372,7 @@ impl Outputs {
         let (sim, b) = (r.sim, r.band);
         let t = sim.time();
         if let Some(l) = &mut self.layers {
-            let (mid, sur) = layer_fronts(sim, f, b.tip[1]);
+            let (mid, sur) = layer_fronts(sim.scene(), f, b.tip[1]);
             writeln!(
                 l,
                 "{:.6},{:.4},{:.4},{:.2},{:.2},{:.2},{:.2}",
@@ -403,10 +410,14 @@ impl Outputs {
             m.record(r, f)?;
         }
         if self.spec.plots {
-            self.last_png = Some(crate::plot::temperature_map(sim, f, b));
+            self.last_png = Some(crate::plot::temperature_map(sim.scene(), f, b));
             if self.spec.dim3 {
-                self.last_surface_png =
-                    Some(crate::plot::temperature_map_at(sim, f, b, Layer::Surface));
+                self.last_surface_png = Some(crate::plot::temperature_map_at(
+                    sim.scene(),
+                    f,
+                    b,
+                    Layer::Surface,
+                ));
             }
         }
         Ok(())
@@ -518,7 +529,7 @@ impl Drop for Outputs {
     }
 }
 
-pub use crate::summary_file::summary_json;
+pub use crate::outputs::summary_file::summary_json;
 
 /// A ParaView `.vtu` of the particles (vertex cells) with their fields, ASCII.
 pub fn write_vtu(p: &Path, f: &ParticleFields, g: &DiskGuard) -> std::io::Result<()> {

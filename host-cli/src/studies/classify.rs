@@ -7,7 +7,7 @@
 //! 1 ps in times), and lets a finished run be classified again with other tracker settings
 //! without running it again.
 
-use crate::table::{columns, number};
+use crate::studies::table::{columns, number};
 use shearband_core::{BandTracker, Event, EventKind, Scene, TrackParams};
 use std::path::Path;
 

@@ -15,9 +15,9 @@
 //! simulated time in `sim_time_s`. A metadata record holds version, case and sizes; the case
 //! TOML is attached.
 
-use crate::fields::ParticleFields;
-use crate::guard::{DiskGuard, Guarded};
-use crate::report::{Record, Stop, Summary};
+use crate::outputs::guard::{DiskGuard, Guarded};
+use crate::records::fields::ParticleFields;
+use crate::records::{Record, Stop, Summary};
 use base64::Engine as _;
 use serde_json::json;
 use shearband_core::Sim;
@@ -29,13 +29,19 @@ use std::path::Path;
 /// Nanoseconds of log time per second of simulated time (1 µs → 1 s).
 pub const LOG_NS_PER_SIM_S: f64 = 1e15;
 
-const POINTCLOUD: &str = include_str!("../schemas/foxglove.PointCloud.json");
-const LOG: &str = include_str!("../schemas/foxglove.Log.json");
-const SCENE: &str = include_str!("../schemas/foxglove.SceneUpdate.json");
+const POINTCLOUD: &str = include_str!("../../schemas/foxglove.PointCloud.json");
+const LOG: &str = include_str!("../../schemas/foxglove.Log.json");
+const SCENE: &str = include_str!("../../schemas/foxglove.SceneUpdate.json");
 const ENERGY_SCHEMA: &str = r#"{"title":"shearband.Energy","type":"object","properties":{"sim_time_s":{"type":"number"},"kinetic_J":{"type":"number"},"internal_J":{"type":"number"},"dissipated_J":{"type":"number"},"eroded_J":{"type":"number"},"external_J":{"type":"number"},"balance_rel":{"type":"number"}},"required":["sim_time_s","kinetic_J","internal_J","external_J"]}"#;
 const BAND_SCHEMA: &str = r#"{"title":"shearband.BandTip","type":"object","properties":{"sim_time_s":{"type":"number"},"tip_m":{"type":"array","items":{"type":"number"}},"length_m":{"type":"number"},"speed_m_s":{"type":"number"},"cells":{"type":"integer"},"peak_temperature_K":{"type":"number"},"outcome":{"type":"string"}},"required":["sim_time_s","length_m","speed_m_s","outcome"]}"#;
 
 const PROJECTILE_SCHEMA: &str = r#"{"title":"shearband.Projectile","type":"object","properties":{"sim_time_s":{"type":"number"},"contact_force_N":{"type":"number"},"face_velocity_m_s":{"type":"number"},"rod_front_velocity_m_s":{"type":"number"},"in_contact":{"type":"boolean"},"rod_energy_J":{"type":"number"},"contact_work_J":{"type":"number"}},"required":["sim_time_s","contact_force_N","face_velocity_m_s","rod_front_velocity_m_s","in_contact"]}"#;
+
+/// The run's particles and Gauss points (a split run's over all its parts).
+fn sizes(sim: &Sim<'_>) -> [usize; 2] {
+    let sh = sim.share();
+    [sh.global_particles as usize, sh.global_qpoints as usize]
+}
 
 fn mcap_err(e: mcap::McapError) -> std::io::Error {
     std::io::Error::other(format!("mcap: {e}"))
@@ -232,6 +238,7 @@ impl McapLog {
 
     /// The metadata record and the case attachment.
     fn header(&mut self, case: &str, case_toml: &str, sim: &Sim<'_>) -> std::io::Result<()> {
+        let sizes = sizes(sim);
         let spec = sim.scene().spec();
         let mut md = BTreeMap::new();
         md.insert(
@@ -241,8 +248,8 @@ impl McapLog {
         md.insert("case".to_string(), case.to_string());
         md.insert("dim".to_string(), spec.dim.to_string());
         md.insert("spacing_m".to_string(), spec.spacing.to_string());
-        md.insert("particles".to_string(), sim.particles().to_string());
-        md.insert("gauss_points".to_string(), sim.qpoints().to_string());
+        md.insert("particles".to_string(), sizes[0].to_string());
+        md.insert("gauss_points".to_string(), sizes[1].to_string());
         md.insert("dt_s".to_string(), sim.dt().to_string());
         md.insert("end_time_s".to_string(), spec.end_time.to_string());
         md.insert(
@@ -269,6 +276,7 @@ impl McapLog {
 
     /// The static scene and the first log line.
     fn scene(&mut self, case: &str, sim: &Sim<'_>) -> std::io::Result<()> {
+        let sizes = sizes(sim);
         let spec = sim.scene().spec();
         // Scene: plate outline, slots, impact segments, as line primitives (z = 0 plane).
         let (x0, y0) = (spec.origin[0], spec.origin[1]);
@@ -299,8 +307,8 @@ impl McapLog {
         self.put(self.ch_scene, 0.0, &scene)?;
         let msg = format!(
             "{case}: {} particles, {} Gauss points, dt = {:.3e} s",
-            sim.particles(),
-            sim.qpoints(),
+            sizes[0],
+            sizes[1],
             sim.dt()
         );
         self.log(0.0, 2, &msg)
@@ -406,6 +414,26 @@ impl McapLog {
         self.w.finish().map_err(mcap_err)?;
         Ok(())
     }
+}
+
+/// One message of a log, decoded: topic, sequence, log time (ns) and payload.
+pub type Message = (String, u32, u64, Vec<u8>);
+
+/// Every message of the log at `p`, in file order. Streamed, not read whole; a log cut short
+/// ends at its last whole message.
+pub fn messages(p: &Path) -> std::io::Result<Vec<Message>> {
+    let f = std::io::BufReader::new(File::open(p)?);
+    Ok(mcap::io::MessageReader::new(f)
+        .map_while(Result::ok)
+        .map(|m| {
+            (
+                m.channel.topic.clone(),
+                m.sequence,
+                m.log_time,
+                m.data.into_owned(),
+            )
+        })
+        .collect())
 }
 
 /// A human summary of a log written by [`McapLog`]: metadata, channels with message counts,

@@ -2,7 +2,7 @@
 //! is the struct's; non-finite numbers become `null`, so a failed run's summary stays valid
 //! JSON). Times are in µs, lengths in mm, energies in J; the keys name their unit.
 
-use crate::report::{Stop, Summary};
+use crate::records::{Stop, Summary};
 use serde::Serialize;
 
 /// The file's layout, in its key order.

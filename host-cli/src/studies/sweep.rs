@@ -3,9 +3,9 @@
 //! every run's band length and speed history (the paper's Fig. 15).
 
 use crate::case::CaseFile;
-use crate::checkpoint::{self, Ident};
-use crate::output::{OutputSpec, Outputs};
-use crate::report::{Stop, Summary};
+use crate::outputs::{OutputSpec, Outputs};
+use crate::records::{Stop, Summary};
+use crate::run::checkpoint::{self, Ident};
 use crate::run::{run, CheckpointOptions, RunOptions};
 use shearband_core::{Outcome, SceneSpec};
 use std::path::{Path, PathBuf};
@@ -328,7 +328,7 @@ pub fn table_csv(rows: &[SweepRow]) -> String {
 pub fn table_json(rows: &[SweepRow], transition: Option<(f64, f64)>) -> String {
     let runs: Vec<String> = rows
         .iter()
-        .map(|r| crate::output::summary_json(&r.summary))
+        .map(|r| crate::outputs::summary_json(&r.summary))
         .collect();
     let tr = match transition {
         Some((a, b)) => format!(

@@ -1,10 +1,16 @@
 //! Per-particle fields of a snapshot (averages over each particle's own background cell)
 //! and the layers of a 3D plate they are read on.
 
-use shearband_core::Sim;
+use shearband_core::{Scene, Sim};
 
 /// Per-particle fields for snapshots: averages over the particle's own background cell.
 pub struct ParticleFields {
+    /// Simulated time of the fields (s).
+    pub time: f64,
+    /// The lattice site of each particle (its background cell).
+    pub sites: Vec<u32>,
+    /// Reference positions, 3 per particle.
+    pub x0: Vec<f64>,
     /// Current positions, 3 per particle.
     pub pos: Vec<f64>,
     /// Temperature rise (K).
@@ -33,13 +39,11 @@ pub enum Layer {
 }
 
 impl Layer {
-    /// Whether particle `i` belongs to the layer.
-    pub fn contains(self, sim: &Sim<'_>, i: usize) -> bool {
-        let sc = sim.scene();
+    /// Whether the particle at lattice site `s` belongs to the layer.
+    pub fn contains(self, sc: &Scene, s: u32) -> bool {
         if sc.dim() != 3 {
             return true;
         }
-        let s = sim.site_of_particle(i);
         let c = sc.cell_centre(s);
         let hz = sc.cell_size(s)[2];
         let o = sc.spec().origin[2];
@@ -69,15 +73,17 @@ pub const FRONT_DT: f64 = 50.0;
 /// Front data of the mid-plane and the free-surface layers (in that order). "Ahead" is
 /// measured for both from the mid-plane front, so the two layers are compared at the same
 /// places. Two passes: the fronts first, then the temperatures ahead of the mid-plane one.
-pub fn layer_fronts(sim: &Sim<'_>, f: &ParticleFields, tip_y: f64) -> (LayerFront, LayerFront) {
-    let x0 = sim.reference_positions();
+pub fn layer_fronts(sc: &Scene, f: &ParticleFields, tip_y: f64) -> (LayerFront, LayerFront) {
+    let x0 = &f.x0;
     let mut r = [LayerFront {
         tip_x: f64::NAN,
         ..Default::default()
     }; 2];
     // bit 0: mid-plane, bit 1: surface (a thin plate's particle can be in both)
-    let member: Vec<u8> = (0..sim.particles())
-        .map(|i| Layer::Mid.contains(sim, i) as u8 | (Layer::Surface.contains(sim, i) as u8) << 1)
+    let member: Vec<u8> = f
+        .sites
+        .iter()
+        .map(|&s| Layer::Mid.contains(sc, s) as u8 | (Layer::Surface.contains(sc, s) as u8) << 1)
         .collect();
     for (i, &m) in member.iter().enumerate() {
         let (x, y) = (x0[3 * i], x0[3 * i + 1]);
@@ -111,7 +117,11 @@ pub fn layer_fronts(sim: &Sim<'_>, f: &ParticleFields, tip_y: f64) -> (LayerFron
 /// Gather [`ParticleFields`] from the solver.
 pub fn particle_fields(sim: &Sim<'_>) -> ParticleFields {
     let n = sim.particles();
+    let x0 = sim.reference_positions();
     let mut f = ParticleFields {
+        time: sim.time(),
+        sites: (0..n).map(|i| sim.site_of_particle(i)).collect(),
+        x0: x0[..3 * n].to_vec(),
         pos: Vec::with_capacity(3 * n),
         dtemp: vec![0.0; n],
         ebar: vec![0.0; n],

@@ -1,6 +1,8 @@
 //! Case files: TOML that mirrors [`SceneSpec`], in the units people write (mm, µs, m/s,
 //! MPa/GPa as Pa numbers). Unknown keys are errors.
 
+pub mod units;
+
 use serde::{Deserialize, Serialize};
 use shearband_core::material::Model;
 use shearband_core::{

@@ -19,7 +19,8 @@
 //! The file is written to `checkpoint.sbc.tmp`, synced, and renamed over `checkpoint.sbc`:
 //! the previous checkpoint stays until the new one is complete.
 
-use crate::report::FluidStats;
+use crate::outputs::state::OutputState;
+use crate::records::FluidStats;
 use shearband_core::checkpoint::{CheckpointError, Reader, Writer, FORMAT};
 use shearband_core::digest::Fnv;
 use shearband_core::{BandTracker, Sim};
@@ -78,23 +79,6 @@ pub struct Ended {
     pub wall: f64,
     /// Its set-up wall time (s).
     pub setup_wall: f64,
-}
-
-/// Where the outputs stood.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct OutputState {
-    /// Bytes of history.csv, events.csv and layers.csv written (0 when not written).
-    pub csv_len: [u64; 3],
-    /// Snapshots written: time and file name.
-    pub snapshots: Vec<(f64, String)>,
-    /// Time of the next snapshot (s).
-    pub next_vtu: f64,
-    /// `[t, band length, tip speed, peak T]` per output step.
-    pub series: Vec<[f64; 4]>,
-    /// 3D: the mid-plane and surface series of layers.csv.
-    pub layer_series: (Vec<[f64; 4]>, Vec<[f64; 4]>),
-    /// Messages in the MCAP log.
-    pub mcap_messages: u64,
 }
 
 /// A checkpoint read back and checked (header, checksum); the solver and tracker sections
@@ -225,8 +209,7 @@ pub fn write(
     for v in [ident.case_hash, body.len() as u64, fnv(&body)] {
         head.extend_from_slice(&v.to_le_bytes());
     }
-    let name = file_name(part);
-    let tmp = dir.join(format!("{name}.tmp"));
+    let tmp = dir.join(format!("{}.tmp", file_name(part)));
     let ctx = |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", tmp.display()));
     {
         let mut f = std::fs::File::create(&tmp).map_err(ctx)?;
@@ -234,28 +217,55 @@ pub fn write(
         f.write_all(&body).map_err(ctx)?;
         f.sync_all().map_err(ctx)?;
     }
-    std::fs::rename(&tmp, dir.join(&name)).map_err(ctx)?;
+    if parts == 1 {
+        std::fs::rename(&tmp, dir.join(file_name(part))).map_err(ctx)?;
+    }
     Ok(((head.len() + body.len()) as u64, t0.elapsed().as_secs_f64()))
 }
 
-/// Open the output file `p` of a resumed run for appending, cut back to the `len` bytes it
-/// had at the checkpoint (an error names the file, also when it is shorter than that: it was
-/// changed since).
-pub fn reopen_at(p: &Path, len: u64) -> std::io::Result<std::fs::File> {
-    let ctx = |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", p.display()));
-    let mut f = std::fs::OpenOptions::new()
-        .write(true)
-        .open(p)
-        .map_err(ctx)?;
-    let have = f.metadata().map_err(ctx)?.len();
-    if have < len {
-        return Err(ctx(std::io::Error::other(format!(
-            "{have} bytes, shorter than the {len} written by the checkpoint (the file was changed)"
-        ))));
+/// The file a split run's part keeps its previous checkpoint in while a new set is put in
+/// place ([`commit`]).
+pub fn previous_name(part: u32) -> String {
+    format!("{}.prev", file_name(part))
+}
+
+/// Put a split run's new checkpoint of `part` in place, once every part has written its own
+/// ([`write`](fn@write) leaves a part's as `<name>.tmp`): the current one becomes the previous one and
+/// the new one the current. A kill between two parts' commits leaves every part with the
+/// previous set's checkpoint as its current or its previous one, which is what
+/// [`choose_set`] resumes from. [`drop_previous`] removes the previous one once every part
+/// has committed.
+pub fn commit(dir: &Path, part: u32) -> std::io::Result<()> {
+    let (cur, tmp) = (
+        dir.join(file_name(part)),
+        dir.join(format!("{}.tmp", file_name(part))),
+    );
+    let ctx = |p: &Path, e: std::io::Error| {
+        std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))
+    };
+    if cur.exists() {
+        std::fs::rename(&cur, dir.join(previous_name(part))).map_err(|e| ctx(&cur, e))?;
     }
-    f.set_len(len).map_err(ctx)?;
-    std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(ctx)?;
-    Ok(f)
+    std::fs::rename(&tmp, &cur).map_err(|e| ctx(&tmp, e))
+}
+
+/// Remove `part`'s previous checkpoint (every part has committed its new one).
+pub fn drop_previous(dir: &Path, part: u32) {
+    let _ = std::fs::remove_file(dir.join(previous_name(part)));
+}
+
+/// The newest step every part of a split run can resume from: each part offers the steps of
+/// its current and previous checkpoints (`offers[k]`, `None` for one it does not have); the
+/// newest step all offer, and for each part whether that is its previous one.
+pub fn choose_set(offers: &[[Option<u64>; 2]]) -> Option<(u64, Vec<bool>)> {
+    let mut steps: Vec<u64> = offers.iter().flatten().flatten().copied().collect();
+    steps.sort_unstable();
+    steps.dedup();
+    let s = steps
+        .into_iter()
+        .rev()
+        .find(|s| offers.iter().all(|o| o.contains(&Some(*s))))?;
+    Some((s, offers.iter().map(|o| o[0] != Some(s)).collect()))
 }
 
 /// The checkpoint file of part `part` (`checkpoint.sbc`, or `checkpoint_rK.sbc` for the
