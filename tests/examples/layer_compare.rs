@@ -3,7 +3,7 @@
 //! area, widths and collapse time, to set beside the 2D layer's regularised band.
 //!
 //! `cargo run --release -p shearband-tests --example layer_compare [RATE [h_min µm ...]]`
-//! (defaults 1e4 /s; 4 2 µm).
+//! (defaults 1e4 /s; 4 2 µm). `LAYER_H_MM` sets the layer's height H (8 mm), so `V = γ̇ₙ H`.
 
 use shearband_tests::layer1d::{run, Setup};
 
@@ -18,13 +18,17 @@ fn main() {
     if hs.is_empty() {
         hs = vec![4.0, 2.0];
     }
-    println!("1D layer, H = 8 mm, bump 20 K over 0.5 mm, rate {rate:e} /s, conduction on");
+    let height: f64 = std::env::var("LAYER_H_MM").map_or(8.0, |v| v.parse().expect("LAYER_H_MM")) * 1e-3;
+    println!(
+        "1D layer, H = {} mm, bump 20 K over 0.5 mm, rate {rate:e} /s, conduction on",
+        height * 1e3
+    );
     println!();
     println!("| h_min (µm) | cells | first fluid (µs) | t_c (µs) | FWHM rate (µm) | FWHM ΔT (µm) | fluid width (µm) | Γ (kJ/m²) | wall (s) |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for h in hs {
         let mut s = Setup::new(rate, h * 1e-6, true);
-        s.thickness = 8e-3;
+        s.thickness = height;
         s.bump = 20.0;
         s.bump_width = 0.5e-3;
         let t = std::time::Instant::now();
