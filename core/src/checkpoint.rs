@@ -9,7 +9,7 @@
 //!
 //! The core writes through a caller-supplied byte sink ([`Writer`]) and reads from a byte
 //! slice ([`Reader`]): no allocation. The host adds the file's header, its checksum and
-//! the atomic rename (`host-cli/src/checkpoint.rs`).
+//! the atomic rename (`host-cli/src/run/checkpoint.rs`).
 
 use crate::event::{Event, EventKind};
 

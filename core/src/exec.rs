@@ -43,5 +43,5 @@ pub const MAX_GROUPS: usize = 64;
 /// Fusion groups per worker. Each group border leaves a band of particles to the gather
 /// (at 0.5 mm in 2D: 8 % of the particles for 2 groups, 19 % for 8), and more groups
 /// measured slower on two threads (docs/benchmarks.md). The borders follow the work
-/// estimate of `crate::balance`; borders from measured group times gained nothing.
+/// estimate of `crate::load_balance`; borders from measured group times gained nothing.
 pub const GROUPS_PER_WORKER: usize = 1;

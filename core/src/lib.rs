@@ -18,9 +18,9 @@
 //! The modules come in two groups. **Physics**, what is computed: [`scene`] (the case and its
 //! checks), [`rk`] (the reproducing kernel), [`material`] (the solid, the cleavage and the band
 //! fluid), [`band`] (the band tracker and the outcome rules), [`projectile`], [`event`],
-//! [`linalg`], [`sim`] (the solver and its step), [`point`] (one material point) and
+//! [`linalg`], [`sim`] (the solver and its step), [`material_point`] (one material point) and
 //! [`presets`]. **Machinery**, how it is stored, scheduled, split, checked and kept: [`plan`]
-//! and [`arena`] (storage), [`drive`] (the run's schedule), [`exec`] and [`balance`] (chunks
+//! and [`arena`] (storage), [`drive`] (the run's schedule), [`exec`] and [`load_balance`] (chunks
 //! and their borders), [`part`] (split runs), [`checkpoint`], [`digest`], [`error`] and
 //! [`prefetch`].
 //!
@@ -40,7 +40,7 @@ pub mod band;
 pub mod event;
 pub mod linalg;
 pub mod material;
-pub mod point;
+pub mod material_point;
 pub mod presets;
 pub mod projectile;
 pub mod rk;
@@ -49,12 +49,12 @@ pub mod sim;
 
 // Machinery: how it is stored, scheduled, split, checked and kept.
 pub mod arena;
-pub mod balance;
 pub mod checkpoint;
 pub mod digest;
 pub mod drive;
 pub mod error;
 pub mod exec;
+pub mod load_balance;
 pub mod part;
 pub mod plan;
 pub mod prefetch;

@@ -18,7 +18,8 @@ fn main() {
     if hs.is_empty() {
         hs = vec![4.0, 2.0];
     }
-    let height: f64 = std::env::var("LAYER_H_MM").map_or(8.0, |v| v.parse().expect("LAYER_H_MM")) * 1e-3;
+    let height: f64 =
+        std::env::var("LAYER_H_MM").map_or(8.0, |v| v.parse().expect("LAYER_H_MM")) * 1e-3;
     println!(
         "1D layer, H = {} mm, bump 20 K over 0.5 mm, rate {rate:e} /s, conduction on",
         height * 1e3

@@ -99,7 +99,7 @@ fn canonical_cases_reach_their_states() {
     assert!(run(cleave(), 35).1, "cleave: no cleavage");
 }
 
-/// The fusion borders move to equal shares of the measured work (`balance.rs`) and change
+/// The fusion borders move to equal shares of the measured work (`load_balance.rs`) and change
 /// no bit. A zrr plate at 1 mm (20 point chunks) hit at 100 m/s yields under the impact
 /// face within a few steps, where sub-stepped updates cost several times an elastic one, so
 /// the borders leave equal chunk counts. With a low cleavage stress the same plate also

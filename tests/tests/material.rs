@@ -9,7 +9,7 @@
 
 use shearband_core::linalg::{spin_terms, sym_dot, von_mises, Sym, M3};
 use shearband_core::material::{update, Material, Phase, PointState, Transition};
-use shearband_core::point::{drive, PathKind, Sample};
+use shearband_core::material_point::{drive, PathKind, Sample};
 
 fn steel() -> Material {
     let mut m = Material::c300();

@@ -1,12 +1,12 @@
 //! How the work is cut: the executor chunks of Gauss points and particles (fixed by the
 //! scene, never by the thread count), and the fusion groups of consecutive point chunks whose
-//! particles get their forces summed as the points finish (see [`crate::balance`] for where
+//! particles get their forces summed as the points finish (see [`crate::load_balance`] for where
 //! the group borders go).
 
 use super::qp::{QpChunk, QpCtx, Scatter, GATHERED, HALO_CHUNKS, QP_CHUNKS};
 use super::Sim;
-use crate::balance::{cost_borders, largest_share, REBALANCE_EVERY};
 use crate::exec::{Executor, GROUPS_PER_WORKER, MAX_CHUNKS, MAX_GROUPS, PARTICLE_CHUNK, QP_CHUNK};
+use crate::load_balance::{cost_borders, largest_share, REBALANCE_EVERY};
 use crate::part;
 
 /// A fusion group: consecutive point chunks, run in order, and where they add forces.
@@ -74,7 +74,7 @@ impl Sim<'_> {
     /// every particle whose points all lie in one group a slot of that group's sums
     /// (`f_slot`). The borders start at equal chunk counts; every [`REBALANCE_EVERY`] steps
     /// they move to equal shares of the last step's [`PathCounts::cost`] (see
-    /// [`crate::balance`]), when that cuts the largest share by more than 1 %. The results do
+    /// [`crate::load_balance`]), when that cuts the largest share by more than 1 %. The results do
     /// not depend on the grouping, only the work does: a particle gets the same sum, in the
     /// same order, from its group as from the gather.
     ///

@@ -3,10 +3,10 @@
 //! group adds its forces ([`Scatter`]), and the chunk list's capacity. The stages (`points`,
 //! `update`, `forces`, `chunks`) depend on this room and not on each other's data.
 
-use crate::balance::{COST_FLOW, COST_POINT, COST_QUIESCENT, COST_SUBSTEP, COST_UPDATE};
 use crate::error::Quantity;
 use crate::event::{Event, CHUNK_EVENTS};
 use crate::exec::MAX_CHUNKS;
+use crate::load_balance::{COST_FLOW, COST_POINT, COST_QUIESCENT, COST_SUBSTEP, COST_UPDATE};
 use crate::material::Material;
 use crate::scene::Scene;
 
@@ -51,7 +51,7 @@ impl PathCounts {
     /// [`COST_QUIESCENT`] more for a quiescent one, [`COST_UPDATE`] more for every one
     /// updated (its gather, kinematics, a fresh elastic update and its force scatter),
     /// [`COST_SUBSTEP`] per viscoplastic sub-step, [`COST_FLOW`] per flow stress (the
-    /// constants are in [`crate::balance`]). Deterministic: [`Sim`](super::Sim) places its fusion
+    /// constants are in [`crate::load_balance`]). Deterministic: [`Sim`](super::Sim) places its fusion
     /// borders by it.
     pub fn cost(&self) -> u64 {
         let points = self.elastic

@@ -2,7 +2,7 @@
 
 use crate::exit::{Exit, Fail};
 use shearband_cli::case::units::{parse, Unit};
-use shearband_core::point::{drive, PathKind, Sample};
+use shearband_core::material_point::{drive, PathKind, Sample};
 use std::path::PathBuf;
 
 /// The arguments of `point`.
