@@ -306,3 +306,41 @@ fn the_regularised_solid_band_has_a_width_the_spacing_does_not_set() {
     assert!((a - b).abs() < 0.05 * b, "regularised: {a:e} vs {b:e}");
     assert!((la - lb).abs() > 0.15 * lb, "local: {la:e} vs {lb:e}");
 }
+
+/// The tie of ℓ to the steel (docs/validation.md, "Against the 1D reference"): with the fluid
+/// transition's critical strains scaled by k = 0.38 at ℓ = 1 mm, the 2D layer's work per unit
+/// band area up to collapse is the resolved 1D band's at the layer's set-up (1e4 /s, H = 8 mm,
+/// V = 80 m/s, conduction on in 1D): 415 against 432 kJ/m² measured at h = ℓ/4 and 4 µm,
+/// asserted within 10 % (the 1D value itself moves 5 % between 4 and 2 µm), while the
+/// paper's constants (k = 1) do 1.8× the work. And the tie holds at that slip velocity only:
+/// at H = 4 mm (V = 40 m/s) the same k does twice the steel's work (303 against 137 kJ/m²;
+/// asserted above 1.5×), which is why the tie is stated as one at 80 m/s. About 2 s.
+#[test]
+fn the_tied_band_does_the_steels_work_at_the_velocity_it_was_tied_at() {
+    use shearband_tests::{layer1d, layer2d};
+    let ell = 1e-3;
+    let layer = |k: f64, height: f64| {
+        let mut s = layer2d::Setup::new(1e4, ell / 4.0, ell);
+        s.mat.eps1 *= k;
+        s.mat.eps2 *= k;
+        s.height = height;
+        layer2d::run(s).work
+    };
+    let steel = |height: f64| {
+        let mut s = layer1d::Setup::new(1e4, 4e-6, true);
+        s.thickness = height;
+        s.bump = 20.0;
+        s.bump_width = 0.5e-3;
+        layer1d::run(s).gamma
+    };
+    let (tied, paper, reference) = (layer(0.38, 8e-3), layer(1.0, 8e-3), steel(8e-3));
+    eprintln!("V = 80 m/s: tied {tied:e}, paper's constants {paper:e}, steel {reference:e} J/m^2");
+    assert!(
+        (tied / reference - 1.0).abs() < 0.10,
+        "{tied:e} vs {reference:e}"
+    );
+    assert!(paper > 1.5 * reference, "{paper:e} vs {reference:e}");
+    let (tied40, reference40) = (layer(0.38, 4e-3), steel(4e-3));
+    eprintln!("V = 40 m/s: tied {tied40:e}, steel {reference40:e} J/m^2");
+    assert!(tied40 > 1.5 * reference40, "{tied40:e} vs {reference40:e}");
+}
