@@ -48,7 +48,7 @@ pub enum Due {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cadence {
     /// Periodic checkpoints this many seconds of simulated time apart, at the first output
-    /// step at or after each (`INFINITY`: none).
+    /// step at or after each (`INFINITY`: none; zero or negative: one, at the first).
     pub checkpoint_every: f64,
     /// Halt once this simulated time is due (`INFINITY`: never).
     pub stop_at: f64,
@@ -80,6 +80,10 @@ enum Phase {
     AfterOutput,
     /// After the output step's follow-ups: the end, the stop time, the step.
     Tail,
+    /// [`Due::Step`] was returned when the solver had taken this many steps: asked again
+    /// before it steps, the drive says the same (the output check is not taken twice at one
+    /// state).
+    Stepping(u64),
 }
 
 /// The run loop's schedule ([module docs](self)).
@@ -125,7 +129,8 @@ impl Drive {
     /// What is due before `sim`'s next step; `settled` is whether the band tracker's outcome
     /// is decided ([`BandTracker::settled`], read only for [`Cadence::stop_when_decided`]). Call it again after doing what it returned; after
     /// [`Due::Decided`], [`Due::Finished`] and [`Due::Halt`] the run is over and it returns
-    /// the same again.
+    /// the same again; after [`Due::Step`] it returns `Step` again until the solver has
+    /// stepped (a front end may ask, stop, and take the step later).
     pub fn next(&mut self, sim: &Sim<'_>, settled: bool) -> Due {
         loop {
             match self.phase {
@@ -144,11 +149,23 @@ impl Drive {
                     self.phase = Phase::Tail;
                     // (none at the end: there is nothing left to resume)
                     if sim.due(self.next_checkpoint) && !sim.reached(self.end) {
+                        let every = self.cadence.checkpoint_every;
                         while sim.due(self.next_checkpoint) {
-                            self.next_checkpoint += self.cadence.checkpoint_every;
+                            // (a zero or negative interval: this one checkpoint, then none)
+                            self.next_checkpoint = if every > 0.0 {
+                                self.next_checkpoint + every
+                            } else {
+                                f64::INFINITY
+                            };
                         }
                         return Due::Checkpoint;
                     }
+                }
+                Phase::Stepping(n) => {
+                    if sim.steps() == n {
+                        return Due::Step;
+                    }
+                    self.phase = Phase::Head;
                 }
                 Phase::Tail => {
                     let over = match self.cadence.step_budget {
@@ -161,7 +178,7 @@ impl Drive {
                     if sim.due(self.cadence.stop_at) {
                         return Due::Halt;
                     }
-                    self.phase = Phase::Head;
+                    self.phase = Phase::Stepping(sim.steps());
                     return Due::Step;
                 }
             }

@@ -171,3 +171,61 @@ fn too_small_to_split_is_a_clear_error_on_every_rank() {
     assert!(err.contains("cannot split the scene into 2 parts"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// A run stopped under `mpirun` keeps its checkpoint set whole for any rank count (one rank
+/// too, whose one part is put in place as a single process's) and resumes to the
+/// uninterrupted run's digest.
+#[test]
+fn mpirun_stops_and_resumes_with_one_and_two_ranks() {
+    let args = [
+        "run",
+        "zrr",
+        "--spacing",
+        "2mm",
+        "--velocity",
+        "50",
+        "--end",
+        "30us",
+        "--quiet",
+        "--no-plots",
+        "--vtu-every",
+        "0",
+    ];
+    let single = tmp("resume-single");
+    let s = single.to_str().unwrap().to_string();
+    let mut a: Vec<&str> = args.to_vec();
+    a.extend(["--out-dir", &s]);
+    let out = Command::new(exe()).args(&a).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for n in [1, 2] {
+        let d = tmp(&format!("resume-n{n}"));
+        let ds = d.to_str().unwrap().to_string();
+        let mut a: Vec<&str> = args.to_vec();
+        a.extend(["--out-dir", &ds, "--stop-at", "15us"]);
+        let out = mpirun(n, &a);
+        assert_eq!(
+            out.status.code(),
+            Some(130),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            d.join("checkpoint.sbc").exists(),
+            "mpirun -n {n}: no checkpoint"
+        );
+        assert!(!d.join("checkpoint.sbc.tmp").exists() && !d.join("checkpoint.sbc.prev").exists());
+        let out = mpirun(n, &["resume", &ds, "--quiet"]);
+        assert!(
+            out.status.success(),
+            "mpirun -n {n} resume: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(digest(&d), digest(&single), "mpirun -n {n}: resumed");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+    let _ = std::fs::remove_dir_all(&single);
+}

@@ -208,3 +208,44 @@ fn a_resumed_schedule_goes_on_as_the_one_that_never_stopped() {
     }
     assert_eq!(got, whole);
 }
+
+#[test]
+fn asked_again_before_stepping_the_drive_says_step_again() {
+    // outputs due faster than the steps come: every step is an output step, and asking again
+    // before stepping neither takes a second output at one state nor skips one
+    let spec = short(tiny(), 3e-6, 1e-9);
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let mut drive = Drive::new(&sim, Cadence::default());
+    let mut outputs_at = Vec::new();
+    loop {
+        match drive.next(&sim, false) {
+            Due::Output => outputs_at.push(sim.steps()),
+            Due::Step => {
+                assert_eq!(drive.next(&sim, false), Due::Step);
+                assert_eq!(drive.next(&sim, false), Due::Step);
+                sim.step().unwrap();
+            }
+            Due::Finished => break,
+            d => panic!("{d:?}"),
+        }
+    }
+    let n = sim.steps();
+    assert_eq!(
+        outputs_at,
+        (0..=n).collect::<Vec<_>>(),
+        "one output at each step"
+    );
+}
+
+#[test]
+fn a_zero_checkpoint_interval_takes_one_checkpoint() {
+    let spec = short(tiny(), 5e-6, 1e-6);
+    let c = Cadence {
+        checkpoint_every: 0.0,
+        ..Cadence::default()
+    };
+    let t = trace(spec, c, None);
+    assert_eq!(t.iter().filter(|d| d.0 == Due::Checkpoint).count(), 1);
+}

@@ -151,31 +151,32 @@ fn run_from(
     let mut tracker = BandTracker::new(&sim, opts.track);
     let ex = Team::new(opts.threads);
     let (out, start) = if resume {
-        let ck = all_ok(read_part(dir, comm, case_hash, false), comm)?;
-        let steps = comm.allgather(&[ck.step as f64]);
-        let ck = if steps.iter().all(|v| v[0] == steps[0][0]) {
-            ck
+        let cur = read_part(dir, comm, case_hash, false);
+        let mine = cur.as_ref().map_or(-1.0, |c| c.step as f64);
+        let steps = comm.allgather(&[mine]);
+        let (ck, from_previous) = if steps.iter().all(|v| v[0] >= 0.0 && v[0] == steps[0][0]) {
+            (all_ok(cur, comm)?, false)
         } else {
             // stopped while the parts put a new set in place: the newest step every part
             // has as its current or its previous checkpoint
             let prev = read_part(dir, comm, case_hash, true).ok();
-            let offer = [
-                ck.step as f64,
-                prev.as_ref().map_or(-1.0, |p| p.step as f64),
-            ];
+            let offer = [mine, prev.as_ref().map_or(-1.0, |p| p.step as f64)];
             let offers: Vec<[Option<u64>; 2]> = comm
                 .allgather(&offer)
                 .iter()
                 .map(|v| [0, 1].map(|k| (v[k] >= 0.0).then_some(v[k] as u64)))
                 .collect();
+            // (every branch makes one collective check, in the same place on every rank)
             match (checkpoint::choose_set(&offers), prev) {
-                (Some((_, older)), Some(p)) if older[comm.rank()] => p,
-                (Some(_), _) => ck,
+                (Some((_, older)), Some(p)) if older[comm.rank()] => (all_ok(Ok(p), comm)?, true),
+                (Some(_), _) => (all_ok(cur, comm)?, false),
                 (None, _) => {
+                    // (a part whose checkpoint cannot be read says why)
+                    all_ok(cur, comm)?;
                     return Err(
                         "invalid case: the parts' checkpoints are of different steps (the run was stopped while it wrote them)"
                             .into(),
-                    )
+                    );
                 }
             }
         };
@@ -183,6 +184,25 @@ fn run_from(
             .restore(&mut sim, &mut tracker)
             .map_err(|e| format!("invalid case: the checkpoint cannot be restored: {e}"));
         all_ok(restored, comm)?;
+        // a part that goes on from its previous checkpoint makes it its current one again,
+        // so the set every part shares is the current one before the next commit (which
+        // keeps the current one as the previous)
+        if let (true, Some(d)) = (from_previous, dir) {
+            let me = comm.rank() as u32;
+            let back = std::fs::rename(
+                d.join(checkpoint::previous_name(me)),
+                d.join(checkpoint::file_name(me)),
+            )
+            .map_err(|e| {
+                format!(
+                    "output: {}: {e}",
+                    d.join(checkpoint::file_name(me)).display()
+                )
+            });
+            all_ok(back, comm)?;
+        } else {
+            all_ok(Ok(()), comm)?;
+        }
         let out = SplitOutputs::resume(out, &ck.outputs, case, &sim, comm)?;
         (out, ck.looped.clone())
     } else {
@@ -524,7 +544,11 @@ impl Rank<'_, '_> {
         );
         let stop = loop {
             match drive.next(&self.sim, self.tracker.settled()) {
-                Due::Output => self.output_step()?,
+                Due::Output => {
+                    if self.output_step()? {
+                        break Stop::DiskFull;
+                    }
+                }
                 Due::Decided => break Stop::Decided,
                 Due::Checkpoint => {
                     if let Some(c) = ck {
@@ -597,10 +621,13 @@ impl Rank<'_, '_> {
         // every part's new checkpoint is whole before any replaces its current one, and the
         // previous set is dropped only once every part has committed: a kill at any point
         // leaves a set every part can resume from (`checkpoint::choose_set`)
+        // (one part: `write` put it in place, as a single process's)
         let r = all_ok(r, self.comm).and_then(|w| {
-            let done = checkpoint::commit(&c.dir, me).map_err(|e| e.to_string());
-            all_ok(done, self.comm)?;
-            checkpoint::drop_previous(&c.dir, me);
+            if n > 1 {
+                let done = checkpoint::commit(&c.dir, me).map_err(|e| e.to_string());
+                all_ok(done, self.comm)?;
+                checkpoint::drop_previous(&c.dir, me);
+            }
             Ok(w)
         });
         match r {
@@ -623,7 +650,8 @@ impl Rank<'_, '_> {
 
     /// One output step: every part's events into the tracker, the band tracked, the energy
     /// and band-fluid figures reduced, the outputs written; the worst balance updated.
-    fn output_step(&mut self) -> Result<(), String> {
+    /// Whether rank 0's disk is full (every rank learns it).
+    fn output_step(&mut self) -> Result<bool, String> {
         let (sim, comm) = (&mut self.sim, self.comm);
         let evs = events(sim, comm);
         for e in &evs {
@@ -683,14 +711,24 @@ impl Rank<'_, '_> {
             fields: fields.as_ref(),
         };
         let w = self.out.write(&r, comm);
-        all_ok(w, comm)?;
+        // rank 0's disk filled up: every part stops, as a single process does, and the
+        // outputs are closed with what the reserve holds (a write that failed for it is not
+        // an error)
+        let full = self.out.main.as_ref().is_some_and(|o| o.disk_full());
+        let full = comm
+            .allgather(&[if full { 1.0 } else { 0.0 }])
+            .iter()
+            .any(|v| v[0] != 0.0);
+        if !full {
+            all_ok(w, comm)?;
+        }
         let balance = if e.external.abs() > 0.0 {
             e.balance().abs() / e.external.abs()
         } else {
             0.0
         };
         self.worst = self.worst.max(balance);
-        Ok(())
+        Ok(full)
     }
 
     /// Whether any rank was interrupted: Ctrl-C reaches the ranks at different steps, so they

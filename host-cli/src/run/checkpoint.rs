@@ -230,21 +230,27 @@ pub fn previous_name(part: u32) -> String {
 }
 
 /// Put a split run's new checkpoint of `part` in place, once every part has written its own
-/// ([`write`](fn@write) leaves a part's as `<name>.tmp`): the current one becomes the previous one and
-/// the new one the current. A kill between two parts' commits leaves every part with the
-/// previous set's checkpoint as its current or its previous one, which is what
-/// [`choose_set`] resumes from. [`drop_previous`] removes the previous one once every part
-/// has committed.
+/// ([`write`](fn@write) leaves a part's as `<name>.tmp` when there are several): the current
+/// one is kept as the previous one (a second name for the same file), then the new one
+/// replaces the current one in one rename, so a current one exists at every moment. A kill
+/// between two parts' commits leaves every part with the older step as its current or its
+/// previous checkpoint, which is what [`choose_set`] resumes from. [`drop_previous`] removes
+/// the previous one once every part has committed.
 pub fn commit(dir: &Path, part: u32) -> std::io::Result<()> {
-    let (cur, tmp) = (
+    let (cur, tmp, prev) = (
         dir.join(file_name(part)),
         dir.join(format!("{}.tmp", file_name(part))),
+        dir.join(previous_name(part)),
     );
     let ctx = |p: &Path, e: std::io::Error| {
         std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))
     };
     if cur.exists() {
-        std::fs::rename(&cur, dir.join(previous_name(part))).map_err(|e| ctx(&cur, e))?;
+        // (a previous one left by an earlier kill is older than the current one)
+        let _ = std::fs::remove_file(&prev);
+        std::fs::hard_link(&cur, &prev)
+            .or_else(|_| std::fs::copy(&cur, &prev).map(|_| ()))
+            .map_err(|e| ctx(&prev, e))?;
     }
     std::fs::rename(&tmp, &cur).map_err(|e| ctx(&tmp, e))
 }
