@@ -24,6 +24,7 @@
 
 use crate::band::BandTracker;
 use crate::event::Event;
+use crate::exec::Executor;
 use crate::sim::Sim;
 
 /// What is due before the next step ([`Drive::next`]).
@@ -197,23 +198,37 @@ pub fn feed(sim: &mut Sim<'_>, band: &mut BandTracker, mut sink: impl FnMut(&Eve
     sim.track_band(band);
 }
 
-/// Step `sim` `n` times in all (the steps already taken count), whatever its end time: the
-/// fixed-length runs of the digests and the benchmarks.
-pub fn step_count(sim: &mut Sim<'_>, n: u64) -> Result<(), crate::StepError> {
-    let mut d = Drive::new(
-        sim,
-        Cadence {
-            step_budget: n,
-            ..Cadence::default()
-        },
-    );
+/// Step `sim` on `exec` by the schedule of `cadence` where a run needs no outputs (the
+/// benchmarks, the digests): output steps and checkpoints are passed over, the run ends at
+/// the end (or the step budget, a stop time, a decision never: nothing is tracked), and
+/// `after` sees the solver after each step. Stops at the first failing step.
+pub fn run_steps<E: Executor>(
+    sim: &mut Sim<'_>,
+    exec: &E,
+    cadence: Cadence,
+    mut after: impl FnMut(&Sim<'_>),
+) -> Result<(), crate::StepError> {
+    let mut d = Drive::new(sim, cadence);
     loop {
         match d.next(sim, false) {
-            Due::Step => sim.step()?,
-            Due::Finished => return Ok(()),
-            _ => {}
+            Due::Step => {
+                sim.step_with(exec)?;
+                after(sim);
+            }
+            Due::Finished | Due::Halt | Due::Decided => return Ok(()),
+            Due::Output | Due::Checkpoint => {}
         }
     }
+}
+
+/// Step `sim` `n` times in all (the steps already taken count), whatever its end time: the
+/// fixed-length runs of the digests.
+pub fn step_count(sim: &mut Sim<'_>, n: u64) -> Result<(), crate::StepError> {
+    let cadence = Cadence {
+        step_budget: n,
+        ..Cadence::default()
+    };
+    run_steps(sim, &crate::exec::Serial, cadence, |_| {})
 }
 
 /// Step `sim` to time `t` by the end rule (at a synchronised step): what the tests and a

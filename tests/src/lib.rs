@@ -122,17 +122,12 @@ pub mod cases {
             step_budget: steps,
             ..Default::default()
         };
-        let mut drive = shearband_core::Drive::new(&sim, cadence);
-        loop {
-            match drive.next(&sim, false) {
-                shearband_core::Due::Finished => break,
-                shearband_core::Due::Step => match ex {
-                    None => sim.step().unwrap(),
-                    Some(ex) => sim.step_with(ex).unwrap(),
-                },
-                _ => {}
-            }
+        use shearband_core::drive::run_steps;
+        match ex {
+            None => run_steps(&mut sim, &shearband_core::Serial, cadence, |_| {}),
+            Some(ex) => run_steps(&mut sim, ex, cadence, |_| {}),
         }
+        .unwrap();
         sim.digest()
     }
 

@@ -308,6 +308,9 @@ struct SplitOutputs<'d> {
     snaps: Vec<(f64, String)>,
     /// Rank 0's outputs (without snapshots: the pieces are the parts').
     main: Option<Outputs>,
+    /// Whether output steps gather the particle fields to rank 0 ([`OutputSpec::needs_fields`],
+    /// the same on every rank).
+    fields: bool,
 }
 
 /// Rank 0's output settings: the run's, less the snapshots.
@@ -348,6 +351,7 @@ impl<'d> SplitOutputs<'d> {
             next_vtu: 0.0,
             snaps: Vec::new(),
             main: all_ok(opened, comm)?,
+            fields: spec.is_some_and(|o| o.needs_fields()),
         })
     }
 
@@ -374,6 +378,7 @@ impl<'d> SplitOutputs<'d> {
             next_vtu: st.next_vtu,
             snaps: st.snapshots.clone(),
             main: all_ok(opened, comm)?,
+            fields: spec.is_some_and(|o| o.needs_fields()),
         })
     }
 
@@ -386,12 +391,6 @@ impl<'d> SplitOutputs<'d> {
         st.snapshots = self.snaps.clone();
         st.next_vtu = self.next_vtu;
         Ok(st)
-    }
-
-    /// Whether an output step needs the particle fields on rank 0 (the same on every rank:
-    /// the outputs' settings are).
-    fn wants_fields(&self) -> bool {
-        self.dir.is_some()
     }
 
     /// One output step (rank-local; the caller makes the outcome collective): the VTU
@@ -696,7 +695,7 @@ impl Rank<'_, '_> {
             sum(9),
         );
         let fluid_ratio = all.iter().map(|v| v[0]).fold(0.0, f64::max);
-        let fields = if self.out.wants_fields() {
+        let fields = if self.out.fields {
             gather_fields(sim, comm)
         } else {
             None
@@ -815,46 +814,24 @@ impl Rank<'_, '_> {
         let digest = digest(sim, &pending, comm);
         let energy = energy(sim, comm);
         let sh = *sim.share();
-        let s = Summary {
-            case: case.to_string(),
-            dim: sim.dim(),
-            velocity,
-            stop,
-            particles: sh.global_particles as usize,
-            qpoints: sh.global_qpoints as usize,
-            steps: sim.steps(),
-            steps_before: self.steps_before,
-            dt: sim.dt(),
-            time: sim.time(),
-            wall,
-            setup_wall: self.setup_wall,
-            energy,
-            worst_balance: self.worst,
-            bytes: self.info.per_rank.iter().map(|r| r[3] as usize).sum(),
-            events_dropped: comm
-                .allgather(&[sim.events_dropped() as f64])
-                .iter()
-                .map(|v| v[0] as u64)
-                .sum(),
-            band: self.tracker,
-            digest: if comm.rank() == 0 { Some(digest) } else { None },
-            dist: Some(self.info),
-            contact: crate::records::ContactSummary::of(sim),
-            band_width: sim.material().band_width,
-            band_length: sim.material().band_length,
-            band_length_over_h: crate::records::length_over_h(sim.scene()),
-            nonlocal_m: sim.material().nonlocal_m,
-            step_ratio: sim.sync_steps(),
-            multi_rate: sim.scene().spec().time_stepping == shearband_core::TimeStepping::Multi,
-            fluid: {
-                let all =
-                    comm.allgather(&[self.fluid.peak_ratio, self.fluid.capped_updates as f64]);
-                FluidStats {
-                    peak_ratio: all.iter().map(|v| v[0]).fold(0.0, f64::max),
-                    capped_updates: all.iter().map(|v| v[1] as u64).sum(),
-                }
-            },
+        let events_dropped = comm
+            .allgather(&[sim.events_dropped() as f64])
+            .iter()
+            .map(|v| v[0] as u64)
+            .sum();
+        let all = comm.allgather(&[self.fluid.peak_ratio, self.fluid.capped_updates as f64]);
+        let fluid = FluidStats {
+            peak_ratio: all.iter().map(|v| v[0]).fold(0.0, f64::max),
+            capped_updates: all.iter().map(|v| v[1] as u64).sum(),
         };
+        // the single process's summary, with the whole run's sizes, sums and digest
+        let mut s = crate::run::summary(case, velocity, sim, self.tracker, stop, self.worst, fluid);
+        (s.particles, s.qpoints) = (sh.global_particles as usize, sh.global_qpoints as usize);
+        (s.steps_before, s.wall, s.setup_wall) = (self.steps_before, wall, self.setup_wall);
+        (s.energy, s.events_dropped) = (energy, events_dropped);
+        s.bytes = self.info.per_rank.iter().map(|r| r[3] as usize).sum();
+        s.digest = (comm.rank() == 0).then_some(digest);
+        s.dist = Some(self.info);
         self.out.finish(&s, comm.rank())?;
         Ok(s)
     }

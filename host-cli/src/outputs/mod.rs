@@ -39,6 +39,14 @@ pub struct OutputSpec {
     pub dim3: bool,
 }
 
+impl OutputSpec {
+    /// Whether every output step needs the particle fields (the MCAP log's point cloud, the
+    /// temperature maps, a 3D run's layers), snapshots aside.
+    pub fn needs_fields(&self) -> bool {
+        self.mcap.is_some() || self.plots || (self.csv && self.dim3)
+    }
+}
+
 /// The open outputs of a run.
 pub struct Outputs {
     spec: OutputSpec,
@@ -351,8 +359,7 @@ impl Outputs {
         self.series.push([t, b.length, b.speed, b.peak_temperature]);
         let want_vtu =
             !self.guard.tripped() && self.spec.vtu_every.is_some_and(|_| sim.due(self.next_vtu));
-        let want_mcap = self.mcap.is_some();
-        if want_vtu || want_mcap || self.spec.plots || self.layers.is_some() {
+        if want_vtu || self.spec.needs_fields() {
             match r.fields {
                 Some(f) => self.record_fields(r, f, want_vtu)?,
                 None => self.record_fields(r, &particle_fields(sim), want_vtu)?,

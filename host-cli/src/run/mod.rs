@@ -246,8 +246,8 @@ fn run_from(
 }
 
 /// The summary of `sim` and `band` as they stand (the wall times, storage and digest are
-/// the caller's to fill in).
-fn summary(
+/// the caller's to fill in; a split run replaces the sizes and sums with the whole run's).
+pub(crate) fn summary(
     case: &str,
     velocity: f64,
     sim: &Sim<'_>,

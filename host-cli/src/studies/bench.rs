@@ -3,7 +3,7 @@
 use crate::{studies::analysis, Buffers, Team};
 use shearband_core::material::{update, Material, Phase, PointState};
 use shearband_core::presets::{preset, PresetOptions};
-use shearband_core::{Cadence, Drive, Due, Scene, SceneSpec, Shape, Sim};
+use shearband_core::{Cadence, Scene, SceneSpec, Shape, Sim};
 use std::time::Instant;
 
 /// One row of the plane-wave table.
@@ -101,21 +101,13 @@ fn build_and_run_with(
         step_budget: steps.unwrap_or(u64::MAX),
         ..Cadence::default()
     };
-    let mut drive = Drive::new(&sim, cadence);
-    loop {
-        match drive.next(&sim, false) {
-            Due::Finished => break,
-            Due::Step => {}
-            // (no outputs, checkpoints or stops in a benchmark)
-            _ => continue,
-        }
-        sim.step_with(&ex)
-            .map_err(|e| format!("bench run stopped: {e}"))?;
+    shearband_core::drive::run_steps(&mut sim, &ex, cadence, |sim| {
         n += 1;
         let pc = sim.path_counts();
         skipped += pc.quiescent;
         all += pc.elastic + pc.viscoplastic + pc.fluid + pc.eroded + pc.quiescent;
-    }
+    })
+    .map_err(|e| format!("bench run stopped: {e}"))?;
     let wall = t0.elapsed().as_secs_f64();
     let (_, gathered) = sim.fusion();
     let m = *sim.material();
@@ -493,19 +485,12 @@ pub fn stepping_pair(
         let ex = Team::new(threads);
         let t0 = Instant::now();
         let (mut n, mut updates) = (0u64, 0u64);
-        let mut drive = Drive::new(&sim, Cadence::default());
-        loop {
-            match drive.next(&sim, false) {
-                Due::Finished => break,
-                Due::Step => {}
-                _ => continue,
-            }
-            sim.step_with(&ex)
-                .map_err(|e| format!("bench run stopped: {e}"))?;
+        shearband_core::drive::run_steps(&mut sim, &ex, Cadence::default(), |sim| {
             n += 1;
             let pc = sim.path_counts();
             updates += pc.elastic + pc.viscoplastic + pc.fluid;
-        }
+        })
+        .map_err(|e| format!("bench run stopped: {e}"))?;
         let wall = t0.elapsed().as_secs_f64();
         let e = sim.energy();
         let mut tracker = shearband_core::band::BandTracker::for_scene(
