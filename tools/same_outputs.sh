@@ -8,6 +8,10 @@
 #
 #   bash tools/same_outputs.sh OLD_BINARY NEW_BINARY [WORK_DIR]
 set -uo pipefail
+[ $# -ge 2 ] || { echo "usage: bash tools/same_outputs.sh OLD_BINARY NEW_BINARY [WORK_DIR]" >&2; exit 2; }
+for b in "$1" "$2"; do
+  [ -x "$b" ] || { echo "$b: not an executable shearband binary" >&2; exit 2; }
+done
 old=$(realpath "$1"); new=$(realpath "$2"); work=${3:-/tmp/shearband-same-outputs}
 py=$(realpath "$(dirname "$0")/..")/.venv/bin/python
 run_all() { # binary dir
