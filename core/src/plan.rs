@@ -57,8 +57,8 @@ pub struct Plan {
 }
 
 /// `f64` words per cell of the regularised band's averages: the centre (3), the sums over
-/// its points (5, see `sim/nonlocal.rs`), the averages (3: `T̃`, `ε̃`, `ε̃̇`).
-pub const NL_CELL_F64: usize = 11;
+/// its points (6, see `sim/nonlocal.rs`), the averages (4: `T̃`, `ε̃`, `ε̃̇`, `σ̃₁`).
+pub const NL_CELL_F64: usize = 13;
 
 /// The cells and pairs of the regularised band's averages (`(0, 0)` when the material's
 /// `band_length` is 0, or the material is elastic): every cell with a Gauss point, paired with every such cell (itself
@@ -280,8 +280,10 @@ impl Plan {
             + if self.multi_rate { q } else { 0 } // step ratios
             + if self.nl_cells > 0 {
                 // each point's cell, the cells' points and lists (offsets), the lists, each
-                // cell's mark
-                q + 2 * (self.nl_cells as usize + 1) + self.nl_pairs as usize + self.nl_cells as usize
+                // cell's two marks
+                q + 2 * (self.nl_cells as usize + 1)
+                    + self.nl_pairs as usize
+                    + 2 * self.nl_cells as usize
             } else {
                 0
             }

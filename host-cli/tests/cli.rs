@@ -483,6 +483,11 @@ fn bad_input_is_a_clear_error() {
             good.replace("[material]\n", "[material]\nnonlocal_m = 0.5\n"),
             "material.nonlocal_m",
         ),
+        (
+            "cleavage-without-length",
+            good.replace("[material]\n", "[material]\nsigma_cr_nl = 3e9\n"),
+            "material.sigma_cr_nl",
+        ),
     ];
     for (name, text, want) in cases {
         assert_ne!(text, good, "{name}: the edit did not apply");
@@ -528,6 +533,14 @@ fn bad_input_is_a_clear_error() {
             "use one",
         ),
         (vec!["check", "smoke", "--nonlocal-m", "5"], "--nonlocal-m"),
+        (
+            vec!["check", "smoke", "--sigma-cr-nl", "3 bar"],
+            "--sigma-cr-nl",
+        ),
+        (
+            vec!["check", "smoke", "--sigma-cr-nl", "3GPa"],
+            "needs band_length",
+        ),
         (vec!["check", "zrr", "--velocity=-5"], "above 0 m/s"),
         (vec!["check", "kalthoff", "--velocity", "0"], "above 0 m/s"),
         (
@@ -1224,7 +1237,7 @@ fn grid_sweep_runs_every_cell() {
 }
 
 /// A regularised band shorter than 4 cells on the band path warns that it is under-resolved,
-/// and summary.json reports ℓ and ℓ/h.
+/// and summary.json reports ℓ and ℓ/h (and the strength of cleavage with a length).
 #[test]
 fn an_under_resolved_band_length_warns() {
     let d = tmp("nl-warn");
@@ -1234,6 +1247,8 @@ fn an_under_resolved_band_length_warns() {
             "smoke",
             "--band-length",
             "1mm",
+            "--sigma-cr-nl",
+            "3GPa",
             "--end",
             "0.5us",
             "-q",
@@ -1249,4 +1264,5 @@ fn an_under_resolved_band_length_warns() {
     assert_eq!(s["regularisation_length_mm"].as_f64(), Some(1.0));
     let r = s["regularisation_length_over_h"].as_f64().unwrap();
     assert!(r > 0.0 && r < 4.0, "{r}");
+    assert_eq!(s["sigma_cr_nl_gpa"].as_f64(), Some(3.0));
 }

@@ -20,7 +20,7 @@ use shearband_core::Projectile;
 
 /// Every public field of [`Material`], in declaration order. The page must state each one
 /// (`Material::<field>`); [`material_field`] reads each one.
-const MATERIAL_FIELDS: [&str; 30] = [
+const MATERIAL_FIELDS: [&str; 31] = [
     "model",
     "young",
     "poisson",
@@ -51,6 +51,7 @@ const MATERIAL_FIELDS: [&str; 30] = [
     "band_width",
     "band_length",
     "nonlocal_m",
+    "sigma_cr_nl",
 ];
 
 /// The sources a constant may name.
@@ -185,6 +186,7 @@ fn material_field(m: &Material, f: &str) -> Option<Value> {
         "band_width" => num(m.band_width),
         "band_length" => num(m.band_length),
         "nonlocal_m" => num(m.nonlocal_m),
+        "sigma_cr_nl" => num(m.sigma_cr_nl),
         _ => None,
     }
 }

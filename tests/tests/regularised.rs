@@ -344,3 +344,170 @@ fn the_tied_band_does_the_steels_work_at_the_velocity_it_was_tied_at() {
     eprintln!("V = 40 m/s: tied {tied40:e}, steel {reference40:e} J/m^2");
     assert!(tied40 > 1.5 * reference40, "{tied40:e} vs {reference40:e}");
 }
+
+/// [`regularised_zrr`] with cleavage with a length at `sc` (Pa) and the local test at
+/// `local` (Pa).
+fn cleaving_zrr(sc: f64, local: f64) -> SceneSpec {
+    let mut spec = regularised_zrr();
+    spec.material.sigma_cr_nl = sc;
+    spec.material.sigma_cr = local;
+    spec
+}
+
+/// The cleavage events of each step of `spec` over `steps` steps: (step, position), and the
+/// events dropped from a full log.
+fn cleavages_dropped(spec: SceneSpec, steps: u64) -> (Vec<(u64, [f64; 3])>, u64) {
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let mut out = Vec::new();
+    for k in 0..steps {
+        sim.step().unwrap();
+        sim.drain_events(|e| {
+            if e.kind == shearband_core::EventKind::Cleavage {
+                out.push((k, e.at));
+            }
+        });
+    }
+    (out, sim.events_dropped())
+}
+
+/// [`cleavages_dropped`] of a run that drops none.
+fn cleavages(spec: SceneSpec, steps: u64) -> Vec<(u64, [f64; 3])> {
+    let (ev, dropped) = cleavages_dropped(spec, steps);
+    assert_eq!(dropped, 0);
+    ev
+}
+
+/// The size of the cell holding `p`: the finest block that contains it.
+fn cell_size(scene: &Scene, p: [f64; 3]) -> f64 {
+    scene
+        .blocks()
+        .iter()
+        .filter(|b| {
+            (0..2).all(|a| p[a] >= b.origin[a] && p[a] <= b.origin[a] + b.cells[a] as f64 * b.h[a])
+        })
+        .map(|b| b.h[0])
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Cleavage with a length keeps every digest property: thread counts, a work-stealing pool,
+/// the skip of cold neighbourhoods and a checkpoint mid-run give the same bits. At 1 GPa the
+/// notch root cleaves within the 400 steps (28 cells measured; the test asks for at least
+/// one, or the rule would not be exercised), and the run's bits differ from the same scene
+/// without it.
+#[test]
+fn cleavage_with_a_length_keeps_the_bits_for_any_executor_and_across_a_restart() {
+    let spec = cleaving_zrr(1e9, 6e9);
+    assert!(
+        !cleavages(spec.clone(), STEPS).is_empty(),
+        "the rule must act"
+    );
+    let d0 = run(spec.clone(), STEPS, None::<&Team>);
+    for t in [2, 3] {
+        assert_eq!(
+            run(spec.clone(), STEPS, Some(&Team::new(t))),
+            d0,
+            "{t} threads"
+        );
+    }
+    let p = pool(2);
+    assert_eq!(
+        run(spec.clone(), STEPS, Some(&Rayon { pool: &p })),
+        d0,
+        "rayon"
+    );
+    assert_ne!(run(cleaving_zrr(0.0, 6e9), STEPS, None::<&Team>), d0);
+    let scene = Scene::new_checked(spec).unwrap();
+    let run_with = |skip: bool| {
+        let mut b = Buffers::for_scene(&scene);
+        let mut sim = Sim::new(scene.clone(), &mut b.f64s, &mut b.u32s).unwrap();
+        sim.set_nonlocal_skip(skip);
+        for _ in 0..STEPS {
+            sim.step().unwrap();
+        }
+        sim.digest()
+    };
+    assert_eq!(run_with(false), d0, "without the skip");
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene.clone(), &mut b.f64s, &mut b.u32s).unwrap();
+    // (mid-way through the notch root's cleavage, which starts near step 270)
+    for _ in 0..300 {
+        sim.step().unwrap();
+    }
+    let mut bytes = Vec::new();
+    let mut sink = |x: &[u8]| bytes.extend_from_slice(x);
+    sim.save_state(&mut Writer::new(&mut sink));
+    drop(sim);
+    let mut b2 = Buffers::for_scene(&scene);
+    let mut again = Sim::new(scene, &mut b2.f64s, &mut b2.u32s).unwrap();
+    again.restore_state(&mut Reader::new(&bytes)).unwrap();
+    for _ in 300..STEPS {
+        again.step().unwrap();
+    }
+    assert_eq!(again.digest(), d0, "restarted");
+}
+
+/// A crack with a length grows one cell of a neighbourhood at a time: no two cleavage events
+/// of one step lie closer than `ℓ` less their half cell diagonals (the events are at points,
+/// the rule compares the cells' centres), unless the notch lies between them. The plain average with
+/// the paper's cell rule (erode every cell whose average passes) eroded regions about `ℓ` wide
+/// at once (docs/validation.md), so this can fail.
+#[test]
+fn cleavage_with_a_length_erodes_one_cell_of_a_neighbourhood_a_step() {
+    let spec = cleaving_zrr(0.5e9, 6e9);
+    let ell = spec.material.band_length;
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let notch = spec.slots[0];
+    let ev = cleavages(spec, STEPS);
+    let steps: std::collections::BTreeSet<u64> = ev.iter().map(|e| e.0).collect();
+    // (at 0.5 GPa: 417 events measured, in many steps with several)
+    assert!(ev.len() > steps.len(), "some step has two or more events");
+    let mut pairs = 0;
+    for (k, a) in ev.iter().enumerate() {
+        for b in &ev[k + 1..] {
+            if a.0 != b.0 {
+                continue;
+            }
+            pairs += 1;
+            let (pa, pb) = ([a.1[0], a.1[1]], [b.1[0], b.1[1]]);
+            let r = ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2)).sqrt();
+            let hidden = crosses(pa, pb, [notch.a[0], notch.a[1]], [notch.b[0], notch.b[1]]);
+            let slack =
+                (cell_size(&scene, a.1) + cell_size(&scene, b.1)) / std::f64::consts::SQRT_2;
+            assert!(
+                hidden || r >= ell - slack,
+                "step {}: events {:?} and {:?} are {r:e} m apart (ℓ {ell:e}, slack {slack:e})",
+                a.0,
+                a.1,
+                b.1
+            );
+        }
+    }
+    assert!(pairs > 0);
+}
+
+/// With a length the paper's local test is off: a local strength of 0.1 GPa, which cleaves
+/// the notch root at once without the option, cleaves nothing when the averaged strength is
+/// out of reach (1 TPa).
+#[test]
+fn cleavage_with_a_length_replaces_the_local_test() {
+    let (ev, dropped) = cleavages_dropped(cleaving_zrr(0.0, 1e8), STEPS);
+    assert!(ev.len() as u64 + dropped > 0);
+    assert!(cleavages(cleaving_zrr(1e12, 1e8), STEPS).is_empty());
+}
+
+/// Its strength is checked at the boundary: 0 or positive and finite, and only with ℓ > 0.
+#[test]
+fn bad_cleavage_lengths_are_refused() {
+    let mut m = Material::c300();
+    m.band_length = 1e-3;
+    for bad in [-1e9, f64::NAN, f64::INFINITY] {
+        m.sigma_cr_nl = bad;
+        assert_eq!(m.validate(), Err("sigma_cr_nl"), "{bad}");
+    }
+    m.sigma_cr_nl = 3e9;
+    assert_eq!(m.validate(), Ok(()));
+    m.band_length = 0.0;
+    assert_eq!(m.validate(), Err("sigma_cr_nl"), "without ℓ");
+}

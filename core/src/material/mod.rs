@@ -138,6 +138,20 @@ pub struct Material {
     /// 1 (the default) is the plain nonlocal average; `m > 1` is the over-nonlocal form, which
     /// limits the width of a softening band where the plain average does not. Allowed: 1 to 4.
     pub nonlocal_m: f64,
+    /// `σ_c`, the strength of the cleavage test with a length (Pa); 0 (the default) is the
+    /// paper's local test on [`Material::sigma_cr`]. With `σ_c > 0` (and `ℓ > 0`: the test
+    /// reads the regularised band's averaging lists) the local test is off and a background
+    /// cell cleaves at the start of a step when (docs/model.md, "Cleavage with a length"):
+    ///
+    /// * the largest principal stress of one of its intact points reaches `σ_c`,
+    /// * the principal stress averaged over the intact material within `ℓ`, `σ̃₁`, reaches
+    ///   `σ_c` there too, and
+    /// * no cell within `ℓ` that passes both has a larger point stress (the lower cell on a
+    ///   tie): one cell of a neighbourhood at a time, the most stressed.
+    ///
+    /// No default strength: it is tied to the band's length (a value is a model statement;
+    /// docs/validation.md gives the one the studies use and how it was found).
+    pub sigma_cr_nl: f64,
 }
 
 impl Default for Material {
@@ -192,6 +206,7 @@ impl Material {
             band_width: 0.0,
             band_length: 0.0,
             nonlocal_m: 1.0,
+            sigma_cr_nl: 0.0,
         }
     }
 
@@ -219,6 +234,9 @@ impl Material {
                 "must be 0 (the paper's local model) or 10 µm to 10 mm, and 0 when band_width is set"
             }
             "nonlocal_m" => "must be 1 to 4",
+            "sigma_cr_nl" => {
+                "must be 0 (the paper's local cleavage test) or positive and finite, and needs band_length > 0"
+            }
             _ => "must be finite and at least 0",
         }
     }
@@ -246,6 +264,11 @@ impl Material {
         }
         if !(1.0..=4.0).contains(&self.nonlocal_m) {
             return Err("nonlocal_m");
+        }
+        if !(self.sigma_cr_nl == 0.0
+            || (self.sigma_cr_nl.is_finite() && self.sigma_cr_nl > 0.0 && self.band_length > 0.0))
+        {
+            return Err("sigma_cr_nl");
         }
         if self.model == Model::Elastic {
             return Ok(());
@@ -669,8 +692,12 @@ fn failure(
         s.phase = Phase::Band;
         return Transition::BandOnset;
     }
-    // (most points are far below the cleavage stress: the bound decides them cheaply)
-    if !principal_below(&s.tau, dim, m.sigma_cr) && max_principal(&s.tau, dim) >= m.sigma_cr {
+    // (most points are far below the cleavage stress: the bound decides them cheaply; with a
+    // length, `crate::sim` decides cleavage per cell at the start of the step)
+    if m.sigma_cr_nl == 0.0
+        && !principal_below(&s.tau, dim, m.sigma_cr)
+        && max_principal(&s.tau, dim) >= m.sigma_cr
+    {
         erode(m, s);
         *g_cache = f64::NAN;
         return Transition::Cleavage;

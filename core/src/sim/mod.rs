@@ -226,9 +226,11 @@ pub struct Sim<'a> {
     pub(crate) nl_centre: &'a mut [f64],
     /// Each cell's sums from the start of the step (`nonlocal::NL_SUMS` each: the volume and
     /// clipped temperature rise of its points not eroded, the volume, `ε̄` and `ε̄̇` of its
-    /// intact ones). Derived each step, not state.
+    /// intact ones, and with cleavage with a length their `max σ₁`). Derived each
+    /// step, not state.
     pub(crate) nl_sum: &'a mut [f64],
-    /// Each cell's averages `T̃`, `ε̃`, `ε̃̇` (3 each). Derived each step, not state.
+    /// Each cell's averages `T̃`, `ε̃`, `ε̃̇`, `σ̃₁` (`nonlocal::NL_AVG` each). Derived each
+    /// step, not state.
     pub(crate) nl_avg: &'a mut [f64],
     /// Each Gauss point's averaging cell.
     pub(crate) q_ncell: &'a mut [u32],
@@ -241,6 +243,9 @@ pub struct Sim<'a> {
     /// 1 for a cell whose averages this step are computed (a cell of nonzero sums is in its
     /// list), else 0. Derived each step.
     pub(crate) nl_need: &'a mut [u32],
+    /// 1 for a cell that cleaves in this step (cleavage with a length,
+    /// [`Material::sigma_cr_nl`](crate::Material::sigma_cr_nl)), else 0. Derived each step.
+    pub(crate) nl_cleave: &'a mut [u32],
     /// Skip the averages of cells whose neighbourhood has zero sums (see
     /// [`Sim::set_nonlocal_skip`]).
     pub(crate) nl_skip: bool,

@@ -43,11 +43,27 @@
 use super::Sim;
 use crate::error::{BuildError, Storage};
 use crate::exec::{Executor, MAX_CHUNKS};
-use crate::material::{Nonlocal, Phase};
+use crate::linalg::Sym;
+use crate::material::{max_principal, principal_below, Nonlocal, Phase};
+
+/// The Kirchhoff stress of point `q`.
+#[inline(always)]
+fn stress_at(tau: &[f64], q: usize) -> Sym {
+    let mut t = [0.0; 6];
+    t.copy_from_slice(&tau[6 * q..6 * q + 6]);
+    t
+}
 
 /// Sums per cell: the material volume `Σ w` and `Σ w min(T − T₀, ΔT_sat)` over the points
-/// not eroded; the solid volume `Σ w`, `Σ w ε̄` and `Σ w ε̄̇` over the intact points.
-pub(crate) const NL_SUMS: usize = 5;
+/// not eroded; the solid volume `Σ w`, `Σ w ε̄` and `Σ w ε̄̇` over the intact points; with
+/// cleavage with a length, `max σ₁` over the intact points where it reaches `σ_c` (else 0).
+pub(crate) const NL_SUMS: usize = 6;
+
+/// Averages per cell: `T̃, ε̃, ε̃̇, σ̃₁`.
+pub(crate) const NL_AVG: usize = 4;
+
+// (the plan sizes the arrays from its own count of the words a cell holds)
+const _: () = assert!(crate::plan::NL_CELL_F64 == 3 + NL_SUMS + NL_AVG);
 
 /// Cells per chunk of the two averaging passes (grown for scenes of more than
 /// `MAX_CHUNKS` chunks).
@@ -58,14 +74,28 @@ const NL_CHUNK: usize = 1024;
 pub(super) struct NlView<'s> {
     /// Each point's cell.
     pub(super) q_ncell: &'s [u32],
-    /// `T̃, ε̃, ε̃̇` of each cell.
+    /// `T̃, ε̃, ε̃̇, σ̃₁` of each cell.
     pub(super) avg: &'s [f64],
+    /// Whether each cell cleaves this step (cleavage with a length).
+    pub(super) cleave: &'s [u32],
 }
 
 impl<'s> NlView<'s> {
     /// The view over a solver's arrays, `None` when they are empty (no regularised band).
-    pub(super) fn of(q_ncell: &'s [u32], avg: &'s [f64]) -> Option<Self> {
-        (!q_ncell.is_empty()).then_some(NlView { q_ncell, avg })
+    pub(super) fn of(q_ncell: &'s [u32], avg: &'s [f64], cleave: &'s [u32]) -> Option<Self> {
+        (!q_ncell.is_empty()).then_some(NlView {
+            q_ncell,
+            avg,
+            cleave,
+        })
+    }
+
+    /// Whether the cell of point `q` cleaves this step ([`Material::sigma_cr_nl`]).
+    ///
+    /// [`Material::sigma_cr_nl`]: crate::Material::sigma_cr_nl
+    #[inline(always)]
+    pub(super) fn cleaves(&self, q: usize) -> bool {
+        self.cleave[self.q_ncell[q] as usize] != 0
     }
 
     /// The averages point `q` reads.
@@ -73,27 +103,27 @@ impl<'s> NlView<'s> {
     pub(super) fn at(&self, q: usize) -> Nonlocal {
         let c = self.q_ncell[q] as usize;
         Nonlocal {
-            temp: self.avg[3 * c],
-            ebar: self.avg[3 * c + 1],
-            rate: self.avg[3 * c + 2],
+            temp: self.avg[NL_AVG * c],
+            ebar: self.avg[NL_AVG * c + 1],
+            rate: self.avg[NL_AVG * c + 2],
         }
     }
 }
 
-struct Chunk<'s> {
+struct Chunk<'s, T = f64> {
     /// First cell.
     first: usize,
-    /// This chunk's slice of the output ([`NL_SUMS`] or 3 words a cell).
-    out: &'s mut [f64],
+    /// This chunk's slice of the output ([`NL_SUMS`], [`NL_AVG`] or 1 word a cell).
+    out: &'s mut [T],
 }
 
 /// Split `out` (`per` words a cell, `cells` cells) into chunks of `size` cells.
-fn chunks<'s>(
-    mut out: &'s mut [f64],
+fn chunks<'s, T>(
+    mut out: &'s mut [T],
     per: usize,
     cells: usize,
     size: usize,
-) -> heapless::Vec<Chunk<'s>, MAX_CHUNKS> {
+) -> heapless::Vec<Chunk<'s, T>, MAX_CHUNKS> {
     let mut v = heapless::Vec::new();
     let mut first = 0;
     while first < cells {
@@ -111,7 +141,7 @@ impl Sim<'_> {
     /// (from the state at its start), or after [`Sim::refresh_nonlocal`] of the current
     /// state; `None` without the regularised band.
     pub fn nonlocal_average(&self, q: usize) -> Option<Nonlocal> {
-        NlView::of(self.q_ncell, self.nl_avg).map(|v| v.at(q))
+        NlView::of(self.q_ncell, self.nl_avg, self.nl_cleave).map(|v| v.at(q))
     }
 
     /// The averages of the current state (what the next step will read): for inspection;
@@ -218,13 +248,15 @@ impl Sim<'_> {
         // (the scratch is the band tracker's from here on)
         map.fill(0);
         let t0 = self.mat.t0;
-        for a in self.nl_avg.chunks_exact_mut(3) {
-            a.copy_from_slice(&[t0, 0.0, 0.0]);
+        for a in self.nl_avg.chunks_exact_mut(NL_AVG) {
+            a.copy_from_slice(&[t0, 0.0, 0.0, 0.0]);
         }
+        self.nl_cleave.fill(0);
         Ok(())
     }
 
-    /// The averages of every cell from the current point state (the start of the step).
+    /// The averages of every cell from the current point state (the start of the step), and
+    /// with cleavage with a length, which cells cleave in this step.
     pub(super) fn nonlocal_stage<E: Executor>(&mut self, exec: &E) {
         if !self.nonlocal_on() {
             return;
@@ -232,14 +264,17 @@ impl Sim<'_> {
         let nc = self.nl_q0.len() - 1;
         let size = NL_CHUNK.max(nc.div_ceil(MAX_CHUNKS));
         let t0 = self.mat.t0;
+        let dim = self.dim;
+        let sc = self.mat.sigma_cr_nl;
         {
-            let (q0, temp, ebar, rate, phase, wq) = (
+            let (q0, temp, ebar, rate, phase, wq, tau) = (
                 &*self.nl_q0,
                 &*self.temp,
                 &*self.ebar,
                 &*self.rate,
                 &*self.phase,
                 &*self.wq,
+                &*self.tau,
             );
             let sat = self.mat.softening_limit();
             let mut cs = chunks(&mut *self.nl_sum, NL_SUMS, nc, size);
@@ -247,6 +282,7 @@ impl Sim<'_> {
                 for (k, out) in ch.out.chunks_exact_mut(NL_SUMS).enumerate() {
                     let i = ch.first + k;
                     let (mut wm, mut st, mut w, mut se, mut sr) = (0.0, 0.0, 0.0, 0.0, 0.0);
+                    let mut smax = 0.0f64;
                     for q in q0[i] as usize..q0[i + 1] as usize {
                         let p = phase[q];
                         if p == Phase::Cleaved as u32 {
@@ -261,63 +297,132 @@ impl Sim<'_> {
                         w += wv;
                         se += wv * ebar[q];
                         sr += wv * rate[q];
+                        // (a point certainly below `σ_c` cannot make the cell pass: the
+                        // bound skips the exact value, so `smax` is exact where it passes)
+                        if sc > 0.0 {
+                            let t = stress_at(tau, q);
+                            if !principal_below(&t, dim, sc) {
+                                smax = smax.max(max_principal(&t, dim));
+                            }
+                        }
                     }
-                    out.copy_from_slice(&[wm, st, w, se, sr]);
+                    out.copy_from_slice(&[wm, st, w, se, sr, smax]);
                 }
             };
             exec.for_each(&mut cs, f);
         }
         // Which cells need their averages computed: those with a cell of nonzero sums in their
-        // list. The lists are symmetric (`plan::nonlocal_blocked`), so marking the lists of
-        // the cells with nonzero sums marks exactly those; every other cell's averages are
-        // `(T₀, 0, 0)` to the bit (zero sums over a positive volume), and are written so.
+        // list, and with cleavage with a length those whose own largest stress reaches `σ_c`
+        // (only they read `σ̃₁`). The lists are symmetric (`plan::nonlocal_blocked`), so marking
+        // the lists of the cells with nonzero sums marks exactly those; every other cell's
+        // averages are `(T₀, 0, 0)` to the bit (zero sums over a positive volume), and are
+        // written so.
         self.nl_need.fill(if self.nl_skip { 0 } else { 1 });
         for j in (0..nc).filter(|_| self.nl_skip) {
             let s = &self.nl_sum[NL_SUMS * j..NL_SUMS * (j + 1)];
+            if sc > 0.0 && s[5] >= sc {
+                self.nl_need[j] = 1;
+            }
             if s[1] != 0.0 || s[3] != 0.0 || s[4] != 0.0 {
                 for &i in &self.nl_idx[self.nl_off[j] as usize..self.nl_off[j + 1] as usize] {
                     self.nl_need[i as usize] = 1;
                 }
             }
         }
-        let inv_l2 = 1.0 / (self.mat.band_length * self.mat.band_length);
-        let (sum, centre, off, idx, need) = (
-            &*self.nl_sum,
-            &*self.nl_centre,
-            &*self.nl_off,
-            &*self.nl_idx,
-            &*self.nl_need,
-        );
-        let mut cs = chunks(&mut *self.nl_avg, 3, nc, size);
-        let f: &(dyn Fn(&mut Chunk<'_>) + Sync) = &|ch| {
-            for (k, out) in ch.out.chunks_exact_mut(3).enumerate() {
+        {
+            let inv_l2 = 1.0 / (self.mat.band_length * self.mat.band_length);
+            let (sum, centre, off, idx, need) = (
+                &*self.nl_sum,
+                &*self.nl_centre,
+                &*self.nl_off,
+                &*self.nl_idx,
+                &*self.nl_need,
+            );
+            let (q0, phase, wq, tau) = (&*self.nl_q0, &*self.phase, &*self.wq, &*self.tau);
+            // `Σ w σ₁` over a cell's intact points (read for the few cells whose own stress
+            // reaches `σ_c`, so summed where needed, not for every cell each step)
+            let cell_stress = |j: usize| {
+                let mut ss = 0.0;
+                for q in q0[j] as usize..q0[j + 1] as usize {
+                    if phase[q] == Phase::Intact as u32 {
+                        ss += wq[q] * max_principal(&stress_at(tau, q), dim);
+                    }
+                }
+                ss
+            };
+            let mut cs = chunks(&mut *self.nl_avg, NL_AVG, nc, size);
+            let f: &(dyn Fn(&mut Chunk<'_>) + Sync) = &|ch| {
+                for (k, out) in ch.out.chunks_exact_mut(NL_AVG).enumerate() {
+                    let i = ch.first + k;
+                    // (a cell without intact points reads nothing, and one whose neighbourhood has
+                    // zero sums reads exactly the values of material at rest)
+                    if sum[NL_SUMS * i + 2] == 0.0 || need[i] == 0 {
+                        out.copy_from_slice(&[t0, 0.0, 0.0, 0.0]);
+                        continue;
+                    }
+                    // (`σ̃₁` is read only where the cell's own stress reaches `σ_c`: computed there
+                    // alone, 0 elsewhere, whether or not the skip is on)
+                    let stress = sc > 0.0 && sum[NL_SUMS * i + 5] >= sc;
+                    let (x, y, z) = (centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
+                    let (mut wm, mut st, mut w, mut se, mut sr, mut ss) =
+                        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+                    for &j in &idx[off[i] as usize..off[i + 1] as usize] {
+                        let j = j as usize;
+                        let (dx, dy, dz) = (
+                            centre[3 * j] - x,
+                            centre[3 * j + 1] - y,
+                            centre[3 * j + 2] - z,
+                        );
+                        let u = 1.0 - (dx * dx + dy * dy + dz * dz) * inv_l2;
+                        let kk = u * u;
+                        let s = &sum[NL_SUMS * j..NL_SUMS * (j + 1)];
+                        wm += kk * s[0];
+                        st += kk * s[1];
+                        w += kk * s[2];
+                        se += kk * s[3];
+                        sr += kk * s[4];
+                        if stress {
+                            ss += kk * cell_stress(j);
+                        }
+                    }
+                    // (`w ≥` this cell's own intact volume `> 0`, and `wm ≥ w`)
+                    let s1 = if stress { ss / w } else { 0.0 };
+                    out.copy_from_slice(&[t0 + st / wm, se / w, sr / w, s1]);
+                }
+            };
+            exec.for_each(&mut cs, f);
+        }
+        if sc > 0.0 {
+            self.cleave_stage(exec, size);
+        }
+    }
+
+    /// Which cells cleave in this step ([`Material::sigma_cr_nl`]): a cell passes where its
+    /// largest point stress `max σ₁` and its average `σ̃₁` both reach `σ_c`; it cleaves if no
+    /// passing cell in its list has a larger `max σ₁` (equal: the lower cell). A gather over
+    /// the lists, each cell deciding only its own flag: the same bits for any executor.
+    ///
+    /// [`Material::sigma_cr_nl`]: crate::Material::sigma_cr_nl
+    fn cleave_stage<E: Executor>(&mut self, exec: &E, size: usize) {
+        let nc = self.nl_q0.len() - 1;
+        let sc = self.mat.sigma_cr_nl;
+        let (sum, avg, off, idx) = (&*self.nl_sum, &*self.nl_avg, &*self.nl_off, &*self.nl_idx);
+        let passes = |i: usize| sum[NL_SUMS * i + 5] >= sc && avg[NL_AVG * i + 3] >= sc;
+        let mut cs = chunks(&mut *self.nl_cleave, 1, nc, size);
+        let f: &(dyn Fn(&mut Chunk<'_, u32>) + Sync) = &|ch| {
+            for (k, out) in ch.out.iter_mut().enumerate() {
                 let i = ch.first + k;
-                // (a cell without intact points reads nothing, and one whose neighbourhood has
-                // zero sums reads exactly the values of material at rest)
-                if sum[NL_SUMS * i + 2] == 0.0 || need[i] == 0 {
-                    out.copy_from_slice(&[t0, 0.0, 0.0]);
+                *out = 0;
+                if !passes(i) {
                     continue;
                 }
-                let (x, y, z) = (centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
-                let (mut wm, mut st, mut w, mut se, mut sr) = (0.0, 0.0, 0.0, 0.0, 0.0);
-                for &j in &idx[off[i] as usize..off[i + 1] as usize] {
+                let si = sum[NL_SUMS * i + 5];
+                let beaten = idx[off[i] as usize..off[i + 1] as usize].iter().any(|&j| {
                     let j = j as usize;
-                    let (dx, dy, dz) = (
-                        centre[3 * j] - x,
-                        centre[3 * j + 1] - y,
-                        centre[3 * j + 2] - z,
-                    );
-                    let u = 1.0 - (dx * dx + dy * dy + dz * dz) * inv_l2;
-                    let kk = u * u;
-                    let s = &sum[NL_SUMS * j..NL_SUMS * (j + 1)];
-                    wm += kk * s[0];
-                    st += kk * s[1];
-                    w += kk * s[2];
-                    se += kk * s[3];
-                    sr += kk * s[4];
-                }
-                // (`w ≥` this cell's own intact volume `> 0`, and `wm ≥ w`)
-                out.copy_from_slice(&[t0 + st / wm, se / w, sr / w]);
+                    let sj = sum[NL_SUMS * j + 5];
+                    j != i && passes(j) && (sj > si || (sj == si && j < i))
+                });
+                *out = u32::from(!beaten);
             }
         };
         exec.for_each(&mut cs, f);

@@ -5,7 +5,7 @@
 use super::chunks::run_fused;
 use super::forces::scatter_point;
 use super::qp::{PathCounts, QpChunk, QpCtx, Scatter, QP_CHUNKS};
-use super::update::{load, qp_update, store};
+use super::update::{load, log_event, qp_update, store};
 use super::Sim;
 use crate::error::{Quantity, StepError};
 use crate::event::{Event, CHUNK_EVENTS};
@@ -31,6 +31,12 @@ pub(super) fn qp_stage_with(
         let mut e = i + 1;
         while e < m && ctx.qp_cell[c.start + e] == cell {
             e += 1;
+        }
+        // (cleavage with a length: the cell was chosen at the start of the step)
+        if ctx.nl.as_ref().is_some_and(|nl| nl.cleaves(c.start + i)) {
+            erode_chosen(ctx, c, i, e);
+            i = e;
+            continue;
         }
         let mut cleaved = false;
         for l in i..e {
@@ -67,6 +73,37 @@ pub(super) fn qp_stage_with(
             }
         }
         i = e;
+    }
+}
+
+/// Erode the cell `[i, e)` that cleavage with a length chose at the start of the step
+/// ([`crate::Material::sigma_cr_nl`]): its cleavage event is at its most stressed intact point
+/// (the lowest on a tie), and every point of the cell is eroded with it, as in the paper's
+/// cell rule. No point of it is updated in this step.
+fn erode_chosen(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, i: usize, e: usize) {
+    let mut at = None;
+    let mut top = f64::NEG_INFINITY;
+    for l in i..e {
+        if c.phase[l] == Phase::Intact as u32 {
+            let s = load(c, l);
+            let s1 = material::max_principal(&s.tau, ctx.dim);
+            if s1 > top {
+                (top, at) = (s1, Some(l));
+            }
+        }
+    }
+    if let Some(l) = at {
+        let _ = log_event(ctx, c, c.start + l, Transition::Cleavage);
+    }
+    let dd = ctx.dim * ctx.dim;
+    for l in i..e {
+        if c.phase[l] != Phase::Cleaved as u32 {
+            let mut s = load(c, l);
+            material::erode(ctx.mat, &mut s);
+            store(c, l, &s);
+        }
+        c.paths.eroded += 1;
+        c.pw[l * dd..(l + 1) * dd].fill(0.0);
     }
 }
 
@@ -244,7 +281,7 @@ impl Sim<'_> {
                 * self.scene.spec().bulk_viscosity
                 * self.mat.dilatational_speed(),
             step: self.step + 1,
-            nl: super::nonlocal::NlView::of(self.q_ncell, self.nl_avg),
+            nl: super::nonlocal::NlView::of(self.q_ncell, self.nl_avg, self.nl_cleave),
         };
         let has_alpha = !self.alpha.is_empty();
         let mut rest = PointArrays {

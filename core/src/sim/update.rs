@@ -359,7 +359,12 @@ fn nominal_stress(
 
 /// Log the event of point `q`'s transition `tr`, if any.
 #[inline(always)]
-fn log_event(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, q: usize, tr: Transition) -> Option<Transition> {
+pub(super) fn log_event(
+    ctx: &QpCtx<'_>,
+    c: &mut QpChunk<'_>,
+    q: usize,
+    tr: Transition,
+) -> Option<Transition> {
     let kind = match tr {
         Transition::None => return Some(tr),
         Transition::BandOnset => EventKind::BandOnset,

@@ -379,6 +379,10 @@ material_file! {
     /// average).
     #[serde(skip_serializing_if = "is_unit")]
     nonlocal_m: f64,
+    /// Pa (the strength of cleavage with a length, over the regularised band's ℓ; 0: the
+    /// paper's local test on sigma_cr, not written).
+    #[serde(skip_serializing_if = "is_off")]
+    sigma_cr_nl: f64,
 }
 
 fn is_unit(v: &f64) -> bool {

@@ -11,10 +11,12 @@ pub enum Unit {
     Time,
     /// 1/s.
     Rate,
+    /// Pa (also MPa; a bare number is GPa).
+    Stress,
 }
 
 /// Parse `text` as a value of `unit`, into SI. A bare number is taken in the unit's
-/// customary CLI scale: m/s, mm, µs, 1/s.
+/// customary CLI scale: m/s, mm, µs, 1/s, GPa.
 pub fn parse(text: &str, unit: Unit) -> Result<f64, String> {
     let t = text.trim();
     let split = t
@@ -41,12 +43,16 @@ pub fn parse(text: &str, unit: Unit) -> Result<f64, String> {
         (Unit::Time, "ms") => 1e-3,
         (Unit::Time, "ns") => 1e-9,
         (Unit::Rate, "" | "/s" | "1/s") => 1.0,
+        (Unit::Stress, "" | "GPa") => 1e9,
+        (Unit::Stress, "MPa") => 1e6,
+        (Unit::Stress, "Pa") => 1.0,
         _ => {
             let allowed = match unit {
                 Unit::Velocity => "m/s, km/s",
                 Unit::Length => "mm, m, cm, um",
                 Unit::Time => "us, ms, ns, s",
                 Unit::Rate => "/s",
+                Unit::Stress => "GPa, MPa, Pa",
             };
             return Err(format!(
                 "`{text}`: unknown unit `{suffix}` (allowed: {allowed})"
@@ -67,6 +73,9 @@ mod tests {
         assert!((parse("0.5mm", Unit::Length).unwrap() - 5e-4).abs() < 1e-18);
         assert!((parse("100us", Unit::Time).unwrap() - 1e-4).abs() < 1e-18);
         assert_eq!(parse("1e4/s", Unit::Rate).unwrap(), 1e4);
+        assert_eq!(parse("3GPa", Unit::Stress).unwrap(), 3e9);
+        assert_eq!(parse("3", Unit::Stress).unwrap(), 3e9);
+        assert_eq!(parse("2500MPa", Unit::Stress).unwrap(), 2.5e9);
         assert!((parse("2.5e-1mm", Unit::Length).unwrap() - 2.5e-4).abs() < 1e-18);
         assert!(parse("33 furlongs", Unit::Velocity).is_err());
         assert!(parse("fast", Unit::Velocity).is_err());

@@ -123,6 +123,13 @@ pub struct CaseArgs {
     /// average): a point reads (1 − m) x + m x̃ of each averaged variable.
     #[arg(long)]
     nonlocal_m: Option<f64>,
+    /// Cleavage with a length: its strength, e.g. 3GPa (default 0: the paper's local test on
+    /// the material's sigma_cr). A cell cleaves when a point's largest principal stress and
+    /// that stress averaged over the band length both reach it, one cell of a neighbourhood
+    /// at a time, the most stressed (docs/model.md, "Cleavage with a length"). Needs
+    /// --band-length (or band_length in the case file).
+    #[arg(long)]
+    sigma_cr_nl: Option<String>,
     /// `single` (every point at the finest cells' step, the default) or `multi` (each
     /// Gauss point at the step of its neighbours' spacing, in powers of two: a graded plate
     /// updates its coarse levels 2, 4, ... times less often). Changes the bits, not the
@@ -147,6 +154,7 @@ struct Quantities {
     projectile_diameter: Option<f64>,
     band_width: Option<f64>,
     band_length: Option<f64>,
+    sigma_cr_nl: Option<f64>,
 }
 
 /// The case `c` names with its options applied, and its name (the preset's, or the case
@@ -193,6 +201,7 @@ fn quantities(c: &CaseArgs) -> Result<Quantities, Fail> {
         projectile_diameter: num(&c.projectile_diameter, Unit::Length, "projectile-diameter")?,
         band_width: num(&c.band_width, Unit::Length, "band-width")?,
         band_length: num(&c.band_length, Unit::Length, "band-length")?,
+        sigma_cr_nl: num(&c.sigma_cr_nl, Unit::Stress, "sigma-cr-nl")?,
     };
     if let Some(l) = q.band_length {
         if !(l == 0.0 || shearband_core::material::BAND_LENGTH_RANGE.contains(&l)) {
@@ -396,6 +405,9 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
     }
     if let Some(m) = c.nonlocal_m {
         spec.material.nonlocal_m = m;
+    }
+    if let Some(s) = q.sigma_cr_nl {
+        spec.material.sigma_cr_nl = s;
     }
     for b in spec.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
         if c.half_velocity {

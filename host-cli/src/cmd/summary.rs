@@ -25,6 +25,12 @@ pub fn print_summary(s: &Summary) {
             s.band_length_over_h,
             s.nonlocal_m
         );
+        if s.sigma_cr_nl > 0.0 {
+            say!(
+                "criteria    cleavage with a length: σ₁ ≥ {} GPa at a point and averaged over the band's length, one cell of a neighbourhood at a time",
+                s.sigma_cr_nl * 1e-9
+            );
+        }
     } else if s.band.params.fluid {
         say!("criteria    the paper's; the band counts fluid points whatever their temperature");
     }

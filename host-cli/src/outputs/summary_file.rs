@@ -63,6 +63,8 @@ struct SummaryFile<'a> {
     regularisation_length_mm: f64,
     regularisation_length_over_h: f64,
     nonlocal_m: f64,
+    /// (0: the paper's local cleavage test)
+    sigma_cr_nl_gpa: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     digest: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -183,6 +185,7 @@ pub fn summary_json(s: &Summary) -> String {
         regularisation_length_mm: s.band_length * 1e3,
         regularisation_length_over_h: s.band_length_over_h,
         nonlocal_m: s.nonlocal_m,
+        sigma_cr_nl_gpa: s.sigma_cr_nl * 1e-9,
         digest: s.digest.map(|(n, d)| format!("{n}:{d:016x}")),
         ranks: s.dist.as_ref().map(|d| d.ranks),
         per_rank: s.dist.as_ref().map(|d| {

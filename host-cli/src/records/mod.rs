@@ -121,6 +121,8 @@ pub struct Summary {
     pub band_length_over_h: f64,
     /// The over-nonlocal factor `m` (1: the plain average).
     pub nonlocal_m: f64,
+    /// The strength of cleavage with a length `σ_c` (Pa; 0: the paper's local test).
+    pub sigma_cr_nl: f64,
     /// The largest step ratio of multi-rate stepping (1: single-rate,
     /// [`Sim::sync_steps`]).
     pub step_ratio: u64,

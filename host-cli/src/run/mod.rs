@@ -282,6 +282,7 @@ pub(crate) fn summary(
         band_length: sim.material().band_length,
         band_length_over_h: crate::records::length_over_h(sim.scene()),
         nonlocal_m: sim.material().nonlocal_m,
+        sigma_cr_nl: sim.material().sigma_cr_nl,
         step_ratio: sim.sync_steps(),
         multi_rate: sim.scene().spec().time_stepping == shearband_core::TimeStepping::Multi,
     }
