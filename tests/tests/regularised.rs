@@ -345,8 +345,8 @@ fn the_tied_band_does_the_steels_work_at_the_velocity_it_was_tied_at() {
     assert!(tied40 > 1.5 * reference40, "{tied40:e} vs {reference40:e}");
 }
 
-/// [`regularised_zrr`] with cleavage with a length at `sc` (Pa) and the local test at
-/// `local` (Pa).
+/// [`regularised_zrr`] with cleavage with a length: the averaged strength `sc` and the
+/// point test's `local` (Pa).
 fn cleaving_zrr(sc: f64, local: f64) -> SceneSpec {
     let mut spec = regularised_zrr();
     spec.material.sigma_cr_nl = sc;
@@ -392,13 +392,13 @@ fn cell_size(scene: &Scene, p: [f64; 3]) -> f64 {
 }
 
 /// Cleavage with a length keeps every digest property: thread counts, a work-stealing pool,
-/// the skip of cold neighbourhoods and a checkpoint mid-run give the same bits. At 1 GPa the
-/// notch root cleaves within the 400 steps (28 cells measured; the test asks for at least
-/// one, or the rule would not be exercised), and the run's bits differ from the same scene
-/// without it.
+/// the skip of cold neighbourhoods and a checkpoint mid-run give the same bits. At 1 GPa (both
+/// strengths) the notch root cleaves within the 400 steps (28 cells measured; the test asks
+/// for at least one, or the rule would not be exercised), and the run's bits differ from the
+/// same scene without it.
 #[test]
 fn cleavage_with_a_length_keeps_the_bits_for_any_executor_and_across_a_restart() {
-    let spec = cleaving_zrr(1e9, 6e9);
+    let spec = cleaving_zrr(1e9, 1e9);
     assert!(
         !cleavages(spec.clone(), STEPS).is_empty(),
         "the rule must act"
@@ -417,7 +417,7 @@ fn cleavage_with_a_length_keeps_the_bits_for_any_executor_and_across_a_restart()
         d0,
         "rayon"
     );
-    assert_ne!(run(cleaving_zrr(0.0, 6e9), STEPS, None::<&Team>), d0);
+    assert_ne!(run(cleaving_zrr(0.0, 1e9), STEPS, None::<&Team>), d0);
     let scene = Scene::new_checked(spec).unwrap();
     let run_with = |skip: bool| {
         let mut b = Buffers::for_scene(&scene);
@@ -455,7 +455,7 @@ fn cleavage_with_a_length_keeps_the_bits_for_any_executor_and_across_a_restart()
 /// at once (docs/validation.md), so this can fail.
 #[test]
 fn cleavage_with_a_length_erodes_one_cell_of_a_neighbourhood_a_step() {
-    let spec = cleaving_zrr(0.5e9, 6e9);
+    let spec = cleaving_zrr(0.5e9, 0.5e9);
     let ell = spec.material.band_length;
     let scene = Scene::new_checked(spec.clone()).unwrap();
     let notch = spec.slots[0];
@@ -487,14 +487,50 @@ fn cleavage_with_a_length_erodes_one_cell_of_a_neighbourhood_a_step() {
     assert!(pairs > 0);
 }
 
-/// With a length the paper's local test is off: a local strength of 0.1 GPa, which cleaves
-/// the notch root at once without the option, cleaves nothing when the averaged strength is
-/// out of reach (1 TPa).
+/// With a length the paper's point test is not enough: a point strength of 0.1 GPa, which
+/// cleaves the notch root at once without the option, cleaves nothing when the averaged
+/// strength is out of reach (1 TPa); and the point test still holds the averaged one back (an
+/// averaged strength of 0.5 GPa cleaves fewer cells under a point strength of 1 GPa than
+/// under 0.5 GPa: 173 and 417 measured).
 #[test]
-fn cleavage_with_a_length_replaces_the_local_test() {
+fn cleavage_with_a_length_asks_both_tests() {
     let (ev, dropped) = cleavages_dropped(cleaving_zrr(0.0, 1e8), STEPS);
     assert!(ev.len() as u64 + dropped > 0);
     assert!(cleavages(cleaving_zrr(1e12, 1e8), STEPS).is_empty());
+    let both = cleavages(cleaving_zrr(0.5e9, 1e9), STEPS).len();
+    assert!(both > 0 && both < cleavages(cleaving_zrr(0.5e9, 0.5e9), STEPS).len());
+}
+
+/// The averaged strength for a toughness, `0.6333 K_c/√ℓ`, is the band's weighted average of
+/// the mode-I tip field `K cos(θ/2)(1 + |sin(θ/2)|)/√(2π r)` over the disc of radius `ℓ`:
+/// integrated here by quadrature (`r = u²` removes the singularity; midpoint rules of 2000 ×
+/// 2000 points, whose error is far below the 1e-6 asked).
+#[test]
+fn the_averaged_strength_for_a_toughness_is_the_tip_fields_average() {
+    let mut m = Material::c300();
+    m.band_length = 1e-3;
+    let (ell, k) = (m.band_length, 85e6);
+    let n = 2000;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..n {
+        let u = (i as f64 + 0.5) / n as f64 * ell.sqrt();
+        let r = u * u;
+        let w = (1.0 - r * r / (ell * ell)).powi(2) * r * 2.0 * u; // K(r) r dr, dr = 2u du
+        for j in 0..n {
+            let th =
+                -std::f64::consts::PI + (j as f64 + 0.5) / n as f64 * 2.0 * std::f64::consts::PI;
+            let s1 = k * (th / 2.0).cos() * (1.0 + (th / 2.0).sin().abs())
+                / (2.0 * std::f64::consts::PI * r).sqrt();
+            num += w * s1;
+            den += w;
+        }
+    }
+    let avg = num / den;
+    let got = m.cleavage_strength_for(k);
+    assert!((got / avg - 1.0).abs() < 1e-6, "{got:e} against {avg:e}");
+    assert!((got - 1.702e9).abs() < 1e6, "{got:e}");
+    m.band_length = 0.0;
+    assert_eq!(m.cleavage_strength_for(k), 0.0);
 }
 
 /// Its strength is checked at the boundary: 0 or positive and finite, and only with ℓ > 0.

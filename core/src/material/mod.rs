@@ -138,19 +138,17 @@ pub struct Material {
     /// 1 (the default) is the plain nonlocal average; `m > 1` is the over-nonlocal form, which
     /// limits the width of a softening band where the plain average does not. Allowed: 1 to 4.
     pub nonlocal_m: f64,
-    /// `σ_c`, the strength of the cleavage test with a length (Pa); 0 (the default) is the
-    /// paper's local test on [`Material::sigma_cr`]. With `σ_c > 0` (and `ℓ > 0`: the test
-    /// reads the regularised band's averaging lists) the local test is off and a background
-    /// cell cleaves at the start of a step when (docs/model.md, "Cleavage with a length"):
+    /// `σ_nl`, the averaged strength of cleavage with a length (Pa); 0 (the default) is the
+    /// paper's local test on [`Material::sigma_cr`] alone. With `σ_nl > 0` (and `ℓ > 0`: the
+    /// test reads the regularised band's averaging lists) a background cell cleaves at the
+    /// start of a step when (docs/model.md, "Cleavage with a length"):
     ///
-    /// * the largest principal stress of one of its intact points reaches `σ_c`,
+    /// * the largest principal stress of one of its intact points reaches `σ_cr` (the
+    ///   paper's test: the stress condition),
     /// * the principal stress averaged over the intact material within `ℓ`, `σ̃₁`, reaches
-    ///   `σ_c` there too, and
+    ///   `σ_nl` (a toughness condition: see [`Material::cleavage_strength_for`]), and
     /// * no cell within `ℓ` that passes both has a larger point stress (the lower cell on a
     ///   tie): one cell of a neighbourhood at a time, the most stressed.
-    ///
-    /// No default strength: it is tied to the band's length (a value is a model statement;
-    /// docs/validation.md gives the one the studies use and how it was found).
     pub sigma_cr_nl: f64,
 }
 
@@ -374,6 +372,26 @@ impl Material {
         };
         let dg_dt = self.sigma0 * hard * dsoft;
         (g, dg_de, dg_dt)
+    }
+
+    /// The averaged strength [`Material::sigma_cr_nl`] that asks a crack tip for the stress
+    /// intensity `k_c` (Pa √m) at this band length `ℓ`: the mode-I field
+    /// `σ₁ = K cos(θ/2) (1 + |sin(θ/2)|) / √(2π r)` averaged over a disc of radius `ℓ` about
+    /// the tip with the band's weights `(1 − r²/ℓ²)²` is
+    ///
+    /// ```text
+    /// σ̃₁ = K/√(2π) · [∫₀^ℓ r^½ (1 − r²/ℓ²)² dr / ∫₀^ℓ r (1 − r²/ℓ²)² dr] · [mean over θ]
+    ///    = K/√(2π) · (384/231)/√ℓ · 3/π = 0.6333 K/√ℓ,
+    /// ```
+    ///
+    /// so `σ_nl = 0.6333 k_c/√ℓ`. The elastic field: it holds where the tip's plastic zone,
+    /// `(K/σ₀)²/(3π)` (0.19 mm for C-300 at 85 MPa√m), is small against `ℓ`. 0 without `ℓ`.
+    pub fn cleavage_strength_for(&self, k_c: f64) -> f64 {
+        if self.band_length <= 0.0 {
+            return 0.0;
+        }
+        let pi = core::f64::consts::PI;
+        (384.0 / 231.0) * (3.0 / pi) / libm::sqrt(2.0 * pi) * k_c / libm::sqrt(self.band_length)
     }
 
     /// The temperature rise at which the thermal softening reaches zero flow stress,

@@ -56,7 +56,7 @@ fn stress_at(tau: &[f64], q: usize) -> Sym {
 
 /// Sums per cell: the material volume `Σ w` and `Σ w min(T − T₀, ΔT_sat)` over the points
 /// not eroded; the solid volume `Σ w`, `Σ w ε̄` and `Σ w ε̄̇` over the intact points; with
-/// cleavage with a length, `max σ₁` over the intact points where it reaches `σ_c` (else 0).
+/// cleavage with a length, `max σ₁` over the intact points where it reaches `σ_cr` (else 0).
 pub(crate) const NL_SUMS: usize = 6;
 
 /// Averages per cell: `T̃, ε̃, ε̃̇, σ̃₁`.
@@ -265,7 +265,8 @@ impl Sim<'_> {
         let size = NL_CHUNK.max(nc.div_ceil(MAX_CHUNKS));
         let t0 = self.mat.t0;
         let dim = self.dim;
-        let sc = self.mat.sigma_cr_nl;
+        // cleavage with a length: the point test's `σ_cr` and the averaged test's `σ_nl`
+        let (sc, sp) = (self.mat.sigma_cr_nl, self.mat.sigma_cr);
         {
             let (q0, temp, ebar, rate, phase, wq, tau) = (
                 &*self.nl_q0,
@@ -297,11 +298,11 @@ impl Sim<'_> {
                         w += wv;
                         se += wv * ebar[q];
                         sr += wv * rate[q];
-                        // (a point certainly below `σ_c` cannot make the cell pass: the
+                        // (a point certainly below `σ_cr` cannot make the cell pass: the
                         // bound skips the exact value, so `smax` is exact where it passes)
                         if sc > 0.0 {
                             let t = stress_at(tau, q);
-                            if !principal_below(&t, dim, sc) {
+                            if !principal_below(&t, dim, sp) {
                                 smax = smax.max(max_principal(&t, dim));
                             }
                         }
@@ -312,7 +313,7 @@ impl Sim<'_> {
             exec.for_each(&mut cs, f);
         }
         // Which cells need their averages computed: those with a cell of nonzero sums in their
-        // list, and with cleavage with a length those whose own largest stress reaches `σ_c`
+        // list, and with cleavage with a length those whose own largest stress reaches `σ_cr`
         // (only they read `σ̃₁`). The lists are symmetric (`plan::nonlocal_blocked`), so marking
         // the lists of the cells with nonzero sums marks exactly those; every other cell's
         // averages are `(T₀, 0, 0)` to the bit (zero sums over a positive volume), and are
@@ -320,7 +321,7 @@ impl Sim<'_> {
         self.nl_need.fill(if self.nl_skip { 0 } else { 1 });
         for j in (0..nc).filter(|_| self.nl_skip) {
             let s = &self.nl_sum[NL_SUMS * j..NL_SUMS * (j + 1)];
-            if sc > 0.0 && s[5] >= sc {
+            if sc > 0.0 && s[5] >= sp {
                 self.nl_need[j] = 1;
             }
             if s[1] != 0.0 || s[3] != 0.0 || s[4] != 0.0 {
@@ -340,7 +341,7 @@ impl Sim<'_> {
             );
             let (q0, phase, wq, tau) = (&*self.nl_q0, &*self.phase, &*self.wq, &*self.tau);
             // `Σ w σ₁` over a cell's intact points (read for the few cells whose own stress
-            // reaches `σ_c`, so summed where needed, not for every cell each step)
+            // reaches `σ_cr`, so summed where needed, not for every cell each step)
             let cell_stress = |j: usize| {
                 let mut ss = 0.0;
                 for q in q0[j] as usize..q0[j + 1] as usize {
@@ -360,9 +361,9 @@ impl Sim<'_> {
                         out.copy_from_slice(&[t0, 0.0, 0.0, 0.0]);
                         continue;
                     }
-                    // (`σ̃₁` is read only where the cell's own stress reaches `σ_c`: computed there
+                    // (`σ̃₁` is read only where the cell's own stress reaches `σ_cr`: computed there
                     // alone, 0 elsewhere, whether or not the skip is on)
-                    let stress = sc > 0.0 && sum[NL_SUMS * i + 5] >= sc;
+                    let stress = sc > 0.0 && sum[NL_SUMS * i + 5] >= sp;
                     let (x, y, z) = (centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
                     let (mut wm, mut st, mut w, mut se, mut sr, mut ss) =
                         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
@@ -398,16 +399,17 @@ impl Sim<'_> {
     }
 
     /// Which cells cleave in this step ([`Material::sigma_cr_nl`]): a cell passes where its
-    /// largest point stress `max σ₁` and its average `σ̃₁` both reach `σ_c`; it cleaves if no
+    /// largest point stress `max σ₁` reaches `σ_cr` and its average `σ̃₁` reaches `σ_nl`; it
+    /// cleaves if no
     /// passing cell in its list has a larger `max σ₁` (equal: the lower cell). A gather over
     /// the lists, each cell deciding only its own flag: the same bits for any executor.
     ///
     /// [`Material::sigma_cr_nl`]: crate::Material::sigma_cr_nl
     fn cleave_stage<E: Executor>(&mut self, exec: &E, size: usize) {
         let nc = self.nl_q0.len() - 1;
-        let sc = self.mat.sigma_cr_nl;
+        let (sc, sp) = (self.mat.sigma_cr_nl, self.mat.sigma_cr);
         let (sum, avg, off, idx) = (&*self.nl_sum, &*self.nl_avg, &*self.nl_off, &*self.nl_idx);
-        let passes = |i: usize| sum[NL_SUMS * i + 5] >= sc && avg[NL_AVG * i + 3] >= sc;
+        let passes = |i: usize| sum[NL_SUMS * i + 5] >= sp && avg[NL_AVG * i + 3] >= sc;
         let mut cs = chunks(&mut *self.nl_cleave, 1, nc, size);
         let f: &(dyn Fn(&mut Chunk<'_, u32>) + Sync) = &|ch| {
             for (k, out) in ch.out.iter_mut().enumerate() {

@@ -123,11 +123,12 @@ pub struct CaseArgs {
     /// average): a point reads (1 − m) x + m x̃ of each averaged variable.
     #[arg(long)]
     nonlocal_m: Option<f64>,
-    /// Cleavage with a length: its strength, e.g. 3GPa (default 0: the paper's local test on
-    /// the material's sigma_cr). A cell cleaves when a point's largest principal stress and
-    /// that stress averaged over the band length both reach it, one cell of a neighbourhood
-    /// at a time, the most stressed (docs/model.md, "Cleavage with a length"). Needs
-    /// --band-length (or band_length in the case file).
+    /// Cleavage with a length: its averaged strength, e.g. 1.7GPa (default 0: the paper's
+    /// test alone). A cell cleaves when a point's largest principal stress reaches the
+    /// material's sigma_cr and that stress averaged over the band length reaches this, one
+    /// cell of a neighbourhood at a time, the most stressed (docs/model.md, "Cleavage with a
+    /// length"): 0.6333 K_c / √ℓ asks a crack tip for the toughness K_c (1.7GPa: 85 MPa√m at
+    /// ℓ = 1 mm). Needs --band-length (or band_length in the case file).
     #[arg(long)]
     sigma_cr_nl: Option<String>,
     /// `single` (every point at the finest cells' step, the default) or `multi` (each
