@@ -154,6 +154,34 @@ fn wasm_under_node_gives_the_native_regularised_bits() {
     );
 }
 
+/// Cleavage with a length gives the native bits in wasm32 too: the case of
+/// `tests/regularised.rs` whose notch root cleaves within its 400 steps (both strengths
+/// 1 GPa, 28 cells), against the same case natively through the core.
+#[test]
+fn wasm_under_node_gives_the_native_bits_of_cleavage_with_a_length() {
+    if !build("wasm_under_node_gives_the_native_bits_of_cleavage_with_a_length") {
+        return;
+    }
+    let node = node_eval("m.digestAfterCleavingRegularised('zrr', 37, 2, 400, 4, 2, 1, 1)");
+    let core = {
+        let mut spec = shearband_tests::cases::regularised_zrr();
+        spec.material.sigma_cr = 1e9;
+        spec.material.sigma_cr_nl = 1e9;
+        let (n, d) = shearband_tests::cases::digest_on(spec, 400, None::<&shearband_core::Serial>);
+        format!("{n} {d:016x}")
+    };
+    let native = {
+        let _g = arena_lock();
+        shearband_wasm::digestAfterCleavingRegularised("zrr", 37.0, 2.0, 400, 4, 2.0, 1.0, 1.0)
+            .unwrap()
+    };
+    assert_eq!(native, core, "the wasm crate natively vs the core");
+    assert_eq!(
+        node, native,
+        "wasm32 under node vs native, cleavage with a length"
+    );
+}
+
 /// One case of the page's pair: a notched preset at the page's resolution (`spacing` mm, band
 /// path refined `refine` times), a velocity and a loading.
 #[derive(Clone, Copy)]

@@ -390,6 +390,27 @@ pub fn digestAfterRegularised(
     digest_of(name, velocity, spec, steps)
 }
 
+/// [`digestAfterRegularised`] with cleavage with a length: the point test at `sigmaCrGpa`
+/// (`Material::sigma_cr`) and the averaged one at `sigmaNlGpa` (`Material::sigma_cr_nl`).
+#[wasm_bindgen]
+#[allow(clippy::too_many_arguments)]
+pub fn digestAfterCleavingRegularised(
+    name: &str,
+    velocity: f64,
+    spacingMm: f64,
+    steps: u32,
+    refine: u32,
+    bandLengthMm: f64,
+    sigmaCrGpa: f64,
+    sigmaNlGpa: f64,
+) -> Result<String, String> {
+    let mut spec = graded(name, velocity, spacingMm, refine)?;
+    spec.material.band_length = bandLengthMm * 1e-3;
+    spec.material.sigma_cr = sigmaCrGpa * 1e9;
+    spec.material.sigma_cr_nl = sigmaNlGpa * 1e9;
+    digest_of(name, velocity, spec, steps)
+}
+
 /// A preset with its band-path strip refined `refine` times (graded; 0 or 1: none).
 fn graded(
     name: &str,
