@@ -22,7 +22,12 @@
 //!   time);
 //! * `ε̄` and `ε̄̇` over the intact points only: the fluid's strain and rate grow without bound
 //!   once it is fluid, and would turn every solid point within `ℓ` of a core fluid by
-//!   themselves, stressed or not.
+//!   themselves, stressed or not;
+//! * with cleavage with a length ([`Material::sigma_cr_nl`]), the largest principal stress
+//!   `σ₁` over the intact points, for the cells whose own largest point stress reaches
+//!   `σ_cr` (the only ones that can cleave). A last pass chooses, among the cells that pass
+//!   both tests, the most stressed of each neighbourhood ([`Sim::cleave_stage`]); the point
+//!   stage erodes them.
 //!
 //! The averages are taken from the state at the start of the step (the end of the last), so
 //! they are derived each step from the checkpointed point state and need no checkpoint of
@@ -37,6 +42,7 @@
 //! presets' notches lie on cell boundaries).
 //!
 //! [`Material::band_length`]: crate::Material::band_length
+//! [`Material::sigma_cr_nl`]: crate::Material::sigma_cr_nl
 //! [`Material::softening_limit`]: crate::Material::softening_limit
 //! [`material::update_nonlocal`]: crate::material::update_nonlocal
 
@@ -361,8 +367,8 @@ impl Sim<'_> {
                         out.copy_from_slice(&[t0, 0.0, 0.0, 0.0]);
                         continue;
                     }
-                    // (`σ̃₁` is read only where the cell's own stress reaches `σ_cr`: computed there
-                    // alone, 0 elsewhere, whether or not the skip is on)
+                    // (`σ̃₁` is read only where the cell's own stress reaches `σ_cr`:
+                    // computed there alone, 0 elsewhere, whether or not the skip is on)
                     let stress = sc > 0.0 && sum[NL_SUMS * i + 5] >= sp;
                     let (x, y, z) = (centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
                     let (mut wm, mut st, mut w, mut se, mut sr, mut ss) =

@@ -27,7 +27,7 @@ pub fn print_summary(s: &Summary) {
         );
         if s.sigma_cr_nl > 0.0 {
             say!(
-                "criteria    cleavage with a length: σ₁ ≥ σ_cr at a point and ≥ {} GPa averaged over the band's length, one cell of a neighbourhood at a time",
+                "criteria    cleavage with a length: σ₁ ≥ σ_cr at a point and ≥ {:.3} GPa averaged over the band's length, one cell of a neighbourhood at a time",
                 s.sigma_cr_nl * 1e-9
             );
         }
