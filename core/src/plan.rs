@@ -57,8 +57,8 @@ pub struct Plan {
 }
 
 /// `f64` words per cell of the regularised band's averages: the centre (3), the sums over
-/// its points (6, see `sim/nonlocal.rs`), the averages (4: `T̃`, `ε̃`, `ε̃̇`, `σ̃₁`).
-pub const NL_CELL_F64: usize = 13;
+/// its points (7, see `sim/nonlocal.rs`), the averages (4: `T̃`, `ε̃`, `ε̃̇`, `σ̃₁`).
+pub const NL_CELL_F64: usize = 14;
 
 /// The cells and pairs of the regularised band's averages (`(0, 0)` when the material's
 /// `band_length` is 0, or the material is elastic): every cell with a Gauss point, paired with every such cell (itself

@@ -538,8 +538,18 @@ fn bad_input_is_a_clear_error() {
             "--sigma-cr-nl",
         ),
         (
+            vec![
+                "check",
+                "smoke",
+                "--band-length",
+                "1mm",
+                "--sigma-cr-nl=-3GPa",
+            ],
+            "--sigma-cr-nl",
+        ),
+        (
             vec!["check", "smoke", "--sigma-cr-nl", "3GPa"],
-            "needs band_length",
+            "give one (--band-length",
         ),
         (vec!["check", "zrr", "--velocity=-5"], "above 0 m/s"),
         (vec!["check", "kalthoff", "--velocity", "0"], "above 0 m/s"),

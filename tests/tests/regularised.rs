@@ -547,3 +547,159 @@ fn bad_cleavage_lengths_are_refused() {
     m.band_length = 0.0;
     assert_eq!(m.validate(), Err("sigma_cr_nl"), "without ℓ");
 }
+
+/// The cells that cleave in a step are the ones the rule names, recomputed here from the state
+/// at the step's start: each cell's largest point stress `max σ₁` (intact points), its average
+/// `σ̃₁ = Σ_j K Σ_q w σ₁ / Σ_j K Σ_q w` over the solver's list (checked against the geometry
+/// in `averages_are_the_weighted_means_of_the_visible_intact_material`), in the solver's
+/// order so that the comparison with the thresholds is exact, and the winner of each
+/// neighbourhood. Over every step of the run that has cleavage (σ_cr 1 GPa, σ_nl 0.5 GPa).
+#[test]
+fn the_cells_that_cleave_are_the_ones_the_rule_names() {
+    let spec = cleaving_zrr(0.5e9, 1e9);
+    let scene = Scene::new_checked(spec).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let m = *sim.material();
+    let (sp, sc) = (m.sigma_cr, m.sigma_cr_nl);
+    let inv_l2 = 1.0 / (m.band_length * m.band_length);
+    let nq = sim.qpoints();
+    let cells = sim.qp_cells().to_vec();
+    let mut first: Vec<usize> = Vec::new();
+    let mut cell_of = vec![0usize; nq];
+    for q in 0..nq {
+        if q == 0 || cells[q] != cells[q - 1] {
+            first.push(q);
+        }
+        cell_of[q] = first.len() - 1;
+    }
+    let nc = first.len();
+    let ends: Vec<usize> = (0..nc)
+        .map(|i| first.get(i + 1).copied().unwrap_or(nq))
+        .collect();
+    let centre: Vec<[f64; 3]> = first
+        .iter()
+        .map(|&q| sim.scene().cell_centre(cells[q]))
+        .collect();
+    let index_of: std::collections::HashMap<u32, usize> = first
+        .iter()
+        .enumerate()
+        .map(|(i, &q)| (q as u32, i))
+        .collect();
+    let list: Vec<Vec<usize>> = first
+        .iter()
+        .map(|&q| sim.nonlocal_cells(q).map(|f| index_of[&f]).collect())
+        .collect();
+    let (mut steps_with, mut chosen_total) = (0, 0);
+    for _ in 0..STEPS {
+        // the rule, from the state at the start of the step
+        let intact = |q: usize| sim.phases()[q] == 0;
+        let smax: Vec<f64> = (0..nc)
+            .map(|i| {
+                (first[i]..ends[i])
+                    .filter(|&q| intact(q))
+                    .map(|q| sim.max_principal(q))
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let mut want = std::collections::BTreeSet::new();
+        let passes: Vec<bool> = (0..nc)
+            .map(|i| {
+                if smax[i] < sp {
+                    return false;
+                }
+                let (mut ss, mut w) = (0.0, 0.0);
+                for &j in &list[i] {
+                    let (mut sj, mut wj) = (0.0, 0.0);
+                    for q in (first[j]..ends[j]).filter(|&q| intact(q)) {
+                        wj += sim.qp_weights()[q];
+                        sj += sim.qp_weights()[q] * sim.max_principal(q);
+                    }
+                    let d: Vec<f64> = (0..3).map(|a| centre[j][a] - centre[i][a]).collect();
+                    let u = 1.0 - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * inv_l2;
+                    ss += u * u * sj;
+                    w += u * u * wj;
+                }
+                ss / w >= sc
+            })
+            .collect();
+        for i in (0..nc).filter(|&i| passes[i]) {
+            let beaten = list[i].iter().any(|&j| {
+                j != i && passes[j] && (smax[j] > smax[i] || (smax[j] == smax[i] && j < i))
+            });
+            if !beaten {
+                want.insert(i);
+            }
+        }
+        sim.step().unwrap();
+        let mut got = std::collections::BTreeSet::new();
+        sim.drain_events(|e| {
+            if e.kind == shearband_core::EventKind::Cleavage {
+                got.insert(cell_of[e.point as usize]);
+            }
+        });
+        assert_eq!(got, want, "step {}", sim.steps());
+        if !want.is_empty() {
+            steps_with += 1;
+            chosen_total += want.len();
+        }
+    }
+    // (measured: 173 cells over 93 steps)
+    assert!(
+        steps_with > 10 && chosen_total > steps_with,
+        "{steps_with} steps, {chosen_total} cells"
+    );
+}
+
+/// Under multi-rate stepping a cell cleaves only at a step where all its points are updated
+/// (as the paper's test, which runs in the update): every cleavage event's cell has step
+/// ratios dividing the step, some of them coarse; and the bits are the same on 1 and 2
+/// threads.
+#[test]
+fn cleavage_with_a_length_under_multi_rate_waits_for_the_cells_update() {
+    let mut spec = cleaving_zrr(0.5e9, 0.5e9);
+    spec.time_stepping = shearband_core::TimeStepping::Multi;
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    let cells = sim.qp_cells().to_vec();
+    let (mut events, mut coarse) = (0, 0);
+    for _ in 0..STEPS {
+        let ratios = sim.step_ratios().to_vec();
+        sim.step().unwrap();
+        let n = sim.steps();
+        let mut evs = Vec::new();
+        sim.drain_events(|e| {
+            if e.kind == shearband_core::EventKind::Cleavage {
+                evs.push(e.point as usize);
+            }
+        });
+        for q in evs {
+            events += 1;
+            let c = cells[q];
+            let (mut a, mut z) = (q, q);
+            while a > 0 && cells[a - 1] == c {
+                a -= 1;
+            }
+            while z + 1 < cells.len() && cells[z + 1] == c {
+                z += 1;
+            }
+            for p in a..=z {
+                assert!(
+                    n % ratios[p] as u64 == 0,
+                    "step {n}: point {p} of ratio {}",
+                    ratios[p]
+                );
+            }
+            if ratios[q] > 1 {
+                coarse += 1;
+            }
+        }
+    }
+    assert!(
+        events > 0 && coarse > 0,
+        "{events} events, {coarse} on coarse cells"
+    );
+    let d1 = run(spec.clone(), STEPS, Some(&Team::new(1)));
+    assert_eq!(run(spec, STEPS, Some(&Team::new(2))), d1);
+}

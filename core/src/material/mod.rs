@@ -147,8 +147,11 @@ pub struct Material {
     ///   paper's test: the stress condition),
     /// * the principal stress averaged over the intact material within `ℓ`, `σ̃₁`, reaches
     ///   `σ_nl` (a toughness condition: see [`Material::cleavage_strength_for`]), and
-    /// * no cell within `ℓ` that passes both has a larger point stress (the lower cell on a
-    ///   tie): one cell of a neighbourhood at a time, the most stressed.
+    /// * no cell of its list (within `ℓ`, visible) that passes both has a larger point stress
+    ///   (the lower cell on a tie): one cell of a neighbourhood at a time, the most stressed.
+    ///   Under multi-rate stepping only cells whose points are all due take part.
+    ///
+    /// The chosen cell is updated, then eroded whole (the paper's cell rule).
     pub sigma_cr_nl: f64,
 }
 

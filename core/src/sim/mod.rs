@@ -226,7 +226,7 @@ pub struct Sim<'a> {
     pub(crate) nl_centre: &'a mut [f64],
     /// Each cell's sums from the start of the step (`nonlocal::NL_SUMS` each: the volume and
     /// clipped temperature rise of its points not eroded, the volume, `ε̄` and `ε̄̇` of its
-    /// intact ones, and with cleavage with a length their `max σ₁`). Derived each
+    /// intact ones, and with cleavage with a length their `max σ₁` and `Σ w σ₁`). Derived each
     /// step, not state.
     pub(crate) nl_sum: &'a mut [f64],
     /// Each cell's averages `T̃`, `ε̃`, `ε̃̇`, `σ̃₁` (`nonlocal::NL_AVG` each). Derived each

@@ -62,8 +62,10 @@ fn stress_at(tau: &[f64], q: usize) -> Sym {
 
 /// Sums per cell: the material volume `Σ w` and `Σ w min(T − T₀, ΔT_sat)` over the points
 /// not eroded; the solid volume `Σ w`, `Σ w ε̄` and `Σ w ε̄̇` over the intact points; with
-/// cleavage with a length, `max σ₁` over the intact points where it reaches `σ_cr` (else 0).
-pub(crate) const NL_SUMS: usize = 6;
+/// cleavage with a length, `max σ₁` over the intact points where it reaches `σ_cr` (else 0)
+/// and `Σ w σ₁` over them (only for the cells in the list of a cell whose `max σ₁` reaches
+/// `σ_cr`, the only sums read; else 0).
+pub(crate) const NL_SUMS: usize = 7;
 
 /// Averages per cell: `T̃, ε̃, ε̃̇, σ̃₁`.
 pub(crate) const NL_AVG: usize = 4;
@@ -313,7 +315,7 @@ impl Sim<'_> {
                             }
                         }
                     }
-                    out.copy_from_slice(&[wm, st, w, se, sr, smax]);
+                    out.copy_from_slice(&[wm, st, w, se, sr, smax, 0.0]);
                 }
             };
             exec.for_each(&mut cs, f);
@@ -337,6 +339,9 @@ impl Sim<'_> {
             }
         }
         {
+            if sc > 0.0 {
+                self.stress_sums(exec, size);
+            }
             let inv_l2 = 1.0 / (self.mat.band_length * self.mat.band_length);
             let (sum, centre, off, idx, need) = (
                 &*self.nl_sum,
@@ -345,18 +350,6 @@ impl Sim<'_> {
                 &*self.nl_idx,
                 &*self.nl_need,
             );
-            let (q0, phase, wq, tau) = (&*self.nl_q0, &*self.phase, &*self.wq, &*self.tau);
-            // `Σ w σ₁` over a cell's intact points (read for the few cells whose own stress
-            // reaches `σ_cr`, so summed where needed, not for every cell each step)
-            let cell_stress = |j: usize| {
-                let mut ss = 0.0;
-                for q in q0[j] as usize..q0[j + 1] as usize {
-                    if phase[q] == Phase::Intact as u32 {
-                        ss += wq[q] * max_principal(&stress_at(tau, q), dim);
-                    }
-                }
-                ss
-            };
             let mut cs = chunks(&mut *self.nl_avg, NL_AVG, nc, size);
             let f: &(dyn Fn(&mut Chunk<'_>) + Sync) = &|ch| {
                 for (k, out) in ch.out.chunks_exact_mut(NL_AVG).enumerate() {
@@ -389,7 +382,7 @@ impl Sim<'_> {
                         se += kk * s[3];
                         sr += kk * s[4];
                         if stress {
-                            ss += kk * cell_stress(j);
+                            ss += kk * s[6];
                         }
                     }
                     // (`w ≥` this cell's own intact volume `> 0`, and `wm ≥ w`)
@@ -404,18 +397,70 @@ impl Sim<'_> {
         }
     }
 
+    /// `Σ w σ₁` over the intact points of every cell in the list of a cell whose own
+    /// `max σ₁` reaches `σ_cr` (the sums `σ̃₁` reads), into the 7th word of its sums: marked
+    /// serially in `nl_cleave` (free until [`Sim::cleave_stage`] writes it), summed in
+    /// parallel, each cell's points in order.
+    fn stress_sums<E: Executor>(&mut self, exec: &E, size: usize) {
+        let nc = self.nl_q0.len() - 1;
+        let sp = self.mat.sigma_cr;
+        self.nl_cleave.fill(0);
+        for i in 0..nc {
+            if self.nl_sum[NL_SUMS * i + 5] >= sp {
+                for &j in &self.nl_idx[self.nl_off[i] as usize..self.nl_off[i + 1] as usize] {
+                    self.nl_cleave[j as usize] = 1;
+                }
+            }
+        }
+        let dim = self.dim;
+        let (q0, phase, wq, tau, mark) = (
+            &*self.nl_q0,
+            &*self.phase,
+            &*self.wq,
+            &*self.tau,
+            &*self.nl_cleave,
+        );
+        let mut cs = chunks(&mut *self.nl_sum, NL_SUMS, nc, size);
+        let f: &(dyn Fn(&mut Chunk<'_>) + Sync) = &|ch| {
+            for (k, out) in ch.out.chunks_exact_mut(NL_SUMS).enumerate() {
+                let j = ch.first + k;
+                if mark[j] == 0 {
+                    continue;
+                }
+                let mut ss = 0.0;
+                for q in q0[j] as usize..q0[j + 1] as usize {
+                    if phase[q] == Phase::Intact as u32 {
+                        ss += wq[q] * max_principal(&stress_at(tau, q), dim);
+                    }
+                }
+                out[6] = ss;
+            }
+        };
+        exec.for_each(&mut cs, f);
+    }
+
     /// Which cells cleave in this step ([`Material::sigma_cr_nl`]): a cell passes where its
-    /// largest point stress `max σ₁` reaches `σ_cr` and its average `σ̃₁` reaches `σ_nl`; it
-    /// cleaves if no
-    /// passing cell in its list has a larger `max σ₁` (equal: the lower cell). A gather over
-    /// the lists, each cell deciding only its own flag: the same bits for any executor.
+    /// largest point stress `max σ₁` reaches `σ_cr`, its average `σ̃₁` reaches `σ_nl` and its
+    /// points are due; it cleaves if no passing cell in its list has a larger `max σ₁` (equal:
+    /// the lower cell). A gather over the lists, each cell deciding only its own flag: the
+    /// same bits for any executor.
     ///
     /// [`Material::sigma_cr_nl`]: crate::Material::sigma_cr_nl
     fn cleave_stage<E: Executor>(&mut self, exec: &E, size: usize) {
         let nc = self.nl_q0.len() - 1;
         let (sc, sp) = (self.mat.sigma_cr_nl, self.mat.sigma_cr);
         let (sum, avg, off, idx) = (&*self.nl_sum, &*self.nl_avg, &*self.nl_off, &*self.nl_idx);
-        let passes = |i: usize| sum[NL_SUMS * i + 5] >= sp && avg[NL_AVG * i + 3] >= sc;
+        // (multi-rate: a cell cleaves at a step where all its points are updated, as the
+        // paper's test does, after their update; a cell not due neither cleaves nor holds a
+        // neighbour back)
+        let (q0, ratio, next) = (&*self.nl_q0, &*self.q_ratio, self.step + 1);
+        let due = |i: usize| {
+            ratio.is_empty()
+                || ratio[q0[i] as usize..q0[i + 1] as usize]
+                    .iter()
+                    .all(|&r| r <= 1 || next.is_multiple_of(r as u64))
+        };
+        let passes = |i: usize| sum[NL_SUMS * i + 5] >= sp && avg[NL_AVG * i + 3] >= sc && due(i);
         let mut cs = chunks(&mut *self.nl_cleave, 1, nc, size);
         let f: &(dyn Fn(&mut Chunk<'_, u32>) + Sync) = &|ch| {
             for (k, out) in ch.out.iter_mut().enumerate() {

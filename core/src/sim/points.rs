@@ -32,13 +32,14 @@ pub(super) fn qp_stage_with(
         while e < m && ctx.qp_cell[c.start + e] == cell {
             e += 1;
         }
-        // (cleavage with a length: the cell was chosen at the start of the step)
-        if ctx.nl.as_ref().is_some_and(|nl| nl.cleaves(c.start + i)) {
-            erode_chosen(ctx, c, i, e);
-            i = e;
-            continue;
+        // (cleavage with a length: the cell was chosen at the start of the step; its event is
+        // at its most stressed point then, and it erodes after its update, as with the
+        // paper's test)
+        let chosen = ctx.nl.as_ref().is_some_and(|nl| nl.cleaves(c.start + i));
+        if chosen {
+            log_chosen(ctx, c, i, e);
         }
-        let mut cleaved = false;
+        let mut cleaved = chosen;
         for l in i..e {
             if let Some(t) = qp_update(ctx, c, l) {
                 if t == Transition::Cleavage {
@@ -76,11 +77,11 @@ pub(super) fn qp_stage_with(
     }
 }
 
-/// Erode the cell `[i, e)` that cleavage with a length chose at the start of the step
-/// ([`crate::Material::sigma_cr_nl`]): its cleavage event is at its most stressed intact point
-/// (the lowest on a tie), and every point of the cell is eroded with it, as in the paper's
-/// cell rule. No point of it is updated in this step.
-fn erode_chosen(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, i: usize, e: usize) {
+/// Log the cleavage event of the cell `[i, e)` that cleavage with a length chose at the start
+/// of the step ([`crate::Material::sigma_cr_nl`]): at its most stressed intact point then
+/// (the lowest on a tie). The point stage then updates the cell and erodes it whole, the
+/// paper's cell rule.
+fn log_chosen(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, i: usize, e: usize) {
     let mut at = None;
     let mut top = f64::NEG_INFINITY;
     for l in i..e {
@@ -94,16 +95,6 @@ fn erode_chosen(ctx: &QpCtx<'_>, c: &mut QpChunk<'_>, i: usize, e: usize) {
     }
     if let Some(l) = at {
         let _ = log_event(ctx, c, c.start + l, Transition::Cleavage);
-    }
-    let dd = ctx.dim * ctx.dim;
-    for l in i..e {
-        if c.phase[l] != Phase::Cleaved as u32 {
-            let mut s = load(c, l);
-            material::erode(ctx.mat, &mut s);
-            store(c, l, &s);
-        }
-        c.paths.eroded += 1;
-        c.pw[l * dd..(l + 1) * dd].fill(0.0);
     }
 }
 

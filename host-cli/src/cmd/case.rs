@@ -408,6 +408,19 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
         spec.material.nonlocal_m = m;
     }
     if let Some(s) = q.sigma_cr_nl {
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(Fail::input(format!(
+                "--sigma-cr-nl {}: {}",
+                c.sigma_cr_nl.as_deref().unwrap_or_default(),
+                shearband_core::Material::rule("sigma_cr_nl")
+            )));
+        }
+        if s > 0.0 && spec.material.band_length == 0.0 {
+            return Err(Fail::input(format!(
+                "--sigma-cr-nl {}: cleavage with a length averages over the band length: give one (--band-length, or band_length in the case file)",
+                c.sigma_cr_nl.as_deref().unwrap_or_default()
+            )));
+        }
         spec.material.sigma_cr_nl = s;
     }
     for b in spec.boundaries.iter_mut().filter(|b| b.amplitude != 0.0) {
