@@ -684,11 +684,10 @@ fn cleavage_with_a_length_under_multi_rate_waits_for_the_cells_update() {
             while z + 1 < cells.len() && cells[z + 1] == c {
                 z += 1;
             }
-            for p in a..=z {
+            for (p, &r) in ratios.iter().enumerate().take(z + 1).skip(a) {
                 assert!(
-                    n % ratios[p] as u64 == 0,
-                    "step {n}: point {p} of ratio {}",
-                    ratios[p]
+                    n.is_multiple_of(r as u64),
+                    "step {n}: point {p} of ratio {r}"
                 );
             }
             if ratios[q] > 1 {
