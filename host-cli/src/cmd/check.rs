@@ -54,10 +54,19 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
             plan.nl_pairs,
             plan.nl_pairs as f64 / plan.nl_cells as f64,
             (4 * plan.nl_pairs as usize
-                + 4 * (plan.qpoints as usize + 3 * plan.nl_cells as usize)
+                + 4 * (plan.qpoints as usize + 4 * plan.nl_cells as usize)
                 + 8 * shearband_core::plan::NL_CELL_F64 * plan.nl_cells as usize) as f64
                 / (1024.0 * 1024.0)
         );
+        let m = scene.spec().material;
+        if m.sigma_cr_nl > 0.0 {
+            say!(
+                "cleavage with a length: σ₁ ≥ {:.3} GPa at a point and ≥ {:.3} GPa averaged over the band length (a crack tip's K ≥ {:.1} MPa√m)",
+                m.sigma_cr * 1e-9,
+                m.sigma_cr_nl * 1e-9,
+                m.sigma_cr_nl / m.cleavage_strength_for(1.0) * 1e-6
+            );
+        }
         if let Some(w) = shearband_cli::records::length_warning(&scene) {
             say!("warning: {w}");
         }
