@@ -130,7 +130,8 @@ pub struct Material {
     /// model. With `ℓ > 0` the softening variables a solid point's update reads are averaged
     /// over the intact material within `ℓ` of it (`crate::sim` computes the averages, see
     /// docs/model.md, "The regularised band"): the temperature of the thermal softening, and
-    /// `ε̄` and `ε̄̇` of the band-damage test (71). Cleavage stays local. Allowed: 0 or
+    /// `ε̄` and `ε̄̇` of the band-damage test (71). Cleavage stays local unless
+    /// [`Material::sigma_cr_nl`] gives it the same length. Allowed: 0 or
     /// [`BAND_LENGTH_RANGE`]; not together with [`Material::band_width`].
     pub band_length: f64,
     /// `m`, the over-nonlocal factor of the regularised band: a point reads
