@@ -109,6 +109,16 @@ pub mod cases {
         spec
     }
 
+    /// [`regularised_zrr`] with cleavage with a length: the averaged strength `sc` and the
+    /// point test's `local` (Pa) (`Material::sigma_cr_nl`, `Material::sigma_cr`):
+    /// `tests/regularised.rs` and `tests/wasm.rs`.
+    pub fn cleaving_zrr(sc: f64, local: f64) -> SceneSpec {
+        let mut spec = regularised_zrr();
+        spec.material.sigma_cr_nl = sc;
+        spec.material.sigma_cr = local;
+        spec
+    }
+
     /// The digest after `steps` steps of `spec`: serially for `ex = None`, else on `ex`.
     pub fn digest_on<E: shearband_core::Executor>(
         spec: SceneSpec,

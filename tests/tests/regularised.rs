@@ -7,12 +7,67 @@
 use shearband_cli::{pool, Buffers, Rayon, Team};
 use shearband_core::checkpoint::{Reader, Writer};
 use shearband_core::{Executor, Material, Scene, SceneSpec, Sim};
-use shearband_tests::cases::{digest_on, regularised_zrr};
+use shearband_tests::cases::{cleaving_zrr, digest_on, regularised_zrr};
 
 const STEPS: u64 = 400;
 
 fn run<E: Executor>(spec: SceneSpec, steps: u64, ex: Option<&E>) -> (u64, u64) {
     digest_on(spec, steps, ex)
+}
+
+/// The serial digest of `spec` after [`STEPS`] steps, asserted equal on 1, 2 and 3 threads and
+/// a rayon pool.
+fn same_bits_on_every_executor(spec: &SceneSpec) -> (u64, u64) {
+    let d0 = run(spec.clone(), STEPS, None::<&Team>);
+    for t in [1, 2, 3] {
+        assert_eq!(
+            run(spec.clone(), STEPS, Some(&Team::new(t))),
+            d0,
+            "{t} threads"
+        );
+    }
+    let p = pool(2);
+    assert_eq!(
+        run(spec.clone(), STEPS, Some(&Rayon { pool: &p })),
+        d0,
+        "rayon"
+    );
+    d0
+}
+
+/// The digest of `spec` after [`STEPS`] serial steps with the skip of cold neighbourhoods on
+/// or off ([`Sim::set_nonlocal_skip`]).
+fn digest_with_skip(spec: &SceneSpec, skip: bool) -> (u64, u64) {
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    sim.set_nonlocal_skip(skip);
+    for _ in 0..STEPS {
+        sim.step().unwrap();
+    }
+    sim.digest()
+}
+
+/// The digest of `spec` after [`STEPS`] steps, the state saved after `at` of them and
+/// restored into a new solver that takes the rest.
+fn digest_through_restart(spec: &SceneSpec, at: u64) -> (u64, u64) {
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene.clone(), &mut b.f64s, &mut b.u32s).unwrap();
+    for _ in 0..at {
+        sim.step().unwrap();
+    }
+    let mut bytes = Vec::new();
+    let mut sink = |x: &[u8]| bytes.extend_from_slice(x);
+    sim.save_state(&mut Writer::new(&mut sink));
+    drop(sim);
+    let mut b2 = Buffers::for_scene(&scene);
+    let mut again = Sim::new(scene, &mut b2.f64s, &mut b2.u32s).unwrap();
+    again.restore_state(&mut Reader::new(&bytes)).unwrap();
+    for _ in at..STEPS {
+        again.step().unwrap();
+    }
+    again.digest()
 }
 
 /// Whether the segment p-q crosses the segment a-b (strictly on a-b's line, inclusive at
@@ -157,20 +212,7 @@ fn averages_are_the_weighted_means_of_the_visible_intact_material() {
 #[test]
 fn regularised_runs_are_thread_count_independent() {
     let spec = regularised_zrr();
-    let d0 = run(spec.clone(), STEPS, None::<&Team>);
-    for t in [1, 2, 3] {
-        assert_eq!(
-            run(spec.clone(), STEPS, Some(&Team::new(t))),
-            d0,
-            "{t} threads"
-        );
-    }
-    let p = pool(2);
-    assert_eq!(
-        run(spec.clone(), STEPS, Some(&Rayon { pool: &p })),
-        d0,
-        "rayon"
-    );
+    let d0 = same_bits_on_every_executor(&spec);
     let mut local = spec;
     local.material.band_length = 0.0;
     assert_ne!(
@@ -183,17 +225,11 @@ fn regularised_runs_are_thread_count_independent() {
 /// Skipping the averages of cells whose neighbourhood has zero sums changes no bit.
 #[test]
 fn skipping_cold_neighbourhoods_keeps_the_bits() {
-    let run_with = |skip: bool| {
-        let scene = Scene::new_checked(regularised_zrr()).unwrap();
-        let mut b = Buffers::for_scene(&scene);
-        let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
-        sim.set_nonlocal_skip(skip);
-        for _ in 0..STEPS {
-            sim.step().unwrap();
-        }
-        sim.digest()
-    };
-    assert_eq!(run_with(true), run_with(false));
+    let spec = regularised_zrr();
+    assert_eq!(
+        digest_with_skip(&spec, true),
+        digest_with_skip(&spec, false)
+    );
 }
 
 /// A state saved mid-run and restored into a new solver goes on to the same bits: the
@@ -201,24 +237,10 @@ fn skipping_cold_neighbourhoods_keeps_the_bits() {
 #[test]
 fn a_regularised_run_restarts_to_the_same_bits() {
     let spec = regularised_zrr();
-    let d_end = run(spec.clone(), STEPS, None::<&Team>);
-    let scene = Scene::new_checked(spec).unwrap();
-    let mut b = Buffers::for_scene(&scene);
-    let mut sim = Sim::new(scene.clone(), &mut b.f64s, &mut b.u32s).unwrap();
-    for _ in 0..STEPS / 2 {
-        sim.step().unwrap();
-    }
-    let mut bytes = Vec::new();
-    let mut sink = |x: &[u8]| bytes.extend_from_slice(x);
-    sim.save_state(&mut Writer::new(&mut sink));
-    drop(sim);
-    let mut b2 = Buffers::for_scene(&scene);
-    let mut again = Sim::new(scene, &mut b2.f64s, &mut b2.u32s).unwrap();
-    again.restore_state(&mut Reader::new(&bytes)).unwrap();
-    for _ in STEPS / 2..STEPS {
-        again.step().unwrap();
-    }
-    assert_eq!(again.digest(), d_end);
+    assert_eq!(
+        digest_through_restart(&spec, STEPS / 2),
+        run(spec, STEPS, None::<&Team>)
+    );
 }
 
 /// The model's inputs are checked at the boundary: ℓ out of range, ℓ with the crack-band
@@ -345,15 +367,6 @@ fn the_tied_band_does_the_steels_work_at_the_velocity_it_was_tied_at() {
     assert!(tied40 > 1.5 * reference40, "{tied40:e} vs {reference40:e}");
 }
 
-/// [`regularised_zrr`] with cleavage with a length: the averaged strength `sc` and the
-/// point test's `local` (Pa).
-fn cleaving_zrr(sc: f64, local: f64) -> SceneSpec {
-    let mut spec = regularised_zrr();
-    spec.material.sigma_cr_nl = sc;
-    spec.material.sigma_cr = local;
-    spec
-}
-
 /// The cleavage events of each step of `spec` over `steps` steps: (step, position), and the
 /// events dropped from a full log.
 fn cleavages_dropped(spec: SceneSpec, steps: u64) -> (Vec<(u64, [f64; 3])>, u64) {
@@ -403,49 +416,11 @@ fn cleavage_with_a_length_keeps_the_bits_for_any_executor_and_across_a_restart()
         !cleavages(spec.clone(), STEPS).is_empty(),
         "the rule must act"
     );
-    let d0 = run(spec.clone(), STEPS, None::<&Team>);
-    for t in [2, 3] {
-        assert_eq!(
-            run(spec.clone(), STEPS, Some(&Team::new(t))),
-            d0,
-            "{t} threads"
-        );
-    }
-    let p = pool(2);
-    assert_eq!(
-        run(spec.clone(), STEPS, Some(&Rayon { pool: &p })),
-        d0,
-        "rayon"
-    );
+    let d0 = same_bits_on_every_executor(&spec);
     assert_ne!(run(cleaving_zrr(0.0, 1e9), STEPS, None::<&Team>), d0);
-    let scene = Scene::new_checked(spec).unwrap();
-    let run_with = |skip: bool| {
-        let mut b = Buffers::for_scene(&scene);
-        let mut sim = Sim::new(scene.clone(), &mut b.f64s, &mut b.u32s).unwrap();
-        sim.set_nonlocal_skip(skip);
-        for _ in 0..STEPS {
-            sim.step().unwrap();
-        }
-        sim.digest()
-    };
-    assert_eq!(run_with(false), d0, "without the skip");
-    let mut b = Buffers::for_scene(&scene);
-    let mut sim = Sim::new(scene.clone(), &mut b.f64s, &mut b.u32s).unwrap();
+    assert_eq!(digest_with_skip(&spec, false), d0, "without the skip");
     // (mid-way through the notch root's cleavage, which starts near step 270)
-    for _ in 0..300 {
-        sim.step().unwrap();
-    }
-    let mut bytes = Vec::new();
-    let mut sink = |x: &[u8]| bytes.extend_from_slice(x);
-    sim.save_state(&mut Writer::new(&mut sink));
-    drop(sim);
-    let mut b2 = Buffers::for_scene(&scene);
-    let mut again = Sim::new(scene, &mut b2.f64s, &mut b2.u32s).unwrap();
-    again.restore_state(&mut Reader::new(&bytes)).unwrap();
-    for _ in 300..STEPS {
-        again.step().unwrap();
-    }
-    assert_eq!(again.digest(), d0, "restarted");
+    assert_eq!(digest_through_restart(&spec, 300), d0, "restarted");
 }
 
 /// A crack with a length grows one cell of a neighbourhood at a time: no two cleavage events

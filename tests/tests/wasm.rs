@@ -120,6 +120,13 @@ fn wasm_under_node_gives_the_native_multi_rate_bits() {
     );
 }
 
+/// The core's serial digest of `spec` after `steps` steps, written as the wasm crate writes
+/// it (`count hex`).
+fn core_digest(spec: shearband_core::SceneSpec, steps: u64) -> String {
+    let (n, d) = shearband_tests::cases::digest_on(spec, steps, None::<&shearband_core::Serial>);
+    format!("{n} {d:016x}")
+}
+
 /// The regularised band gives the native bits in wasm32 too: the graded zrr plate of
 /// `tests/regularised.rs` (2 mm, band path 0.5 mm, ℓ = 2 mm) through its band onset, against
 /// the same case run natively through the wasm crate and through the core (and unlike the
@@ -139,14 +146,7 @@ fn wasm_under_node_gives_the_native_regularised_bits() {
         shearband_wasm::digestAfterRegularised("zrr", 37.0, 2.0, 400, 4, 0.0).unwrap()
     };
     assert_ne!(native, local, "ℓ = 2 mm changes the bits");
-    let core = {
-        let (n, d) = shearband_tests::cases::digest_on(
-            shearband_tests::cases::regularised_zrr(),
-            400,
-            None::<&shearband_core::Serial>,
-        );
-        format!("{n} {d:016x}")
-    };
+    let core = core_digest(shearband_tests::cases::regularised_zrr(), 400);
     assert_eq!(native, core, "the wasm crate natively vs the core");
     assert_eq!(
         node, native,
@@ -163,13 +163,7 @@ fn wasm_under_node_gives_the_native_bits_of_cleavage_with_a_length() {
         return;
     }
     let node = node_eval("m.digestAfterCleavingRegularised('zrr', 37, 2, 400, 4, 2, 1, 1)");
-    let core = {
-        let mut spec = shearband_tests::cases::regularised_zrr();
-        spec.material.sigma_cr = 1e9;
-        spec.material.sigma_cr_nl = 1e9;
-        let (n, d) = shearband_tests::cases::digest_on(spec, 400, None::<&shearband_core::Serial>);
-        format!("{n} {d:016x}")
-    };
+    let core = core_digest(shearband_tests::cases::cleaving_zrr(1e9, 1e9), 400);
     let native = {
         let _g = arena_lock();
         shearband_wasm::digestAfterCleavingRegularised("zrr", 37.0, 2.0, 400, 4, 2.0, 1.0, 1.0)

@@ -385,8 +385,7 @@ pub fn digestAfterRegularised(
     refine: u32,
     bandLengthMm: f64,
 ) -> Result<String, String> {
-    let mut spec = graded(name, velocity, spacingMm, refine)?;
-    spec.material.band_length = bandLengthMm * 1e-3;
+    let spec = regularised(name, velocity, spacingMm, refine, bandLengthMm)?;
     digest_of(name, velocity, spec, steps)
 }
 
@@ -404,11 +403,23 @@ pub fn digestAfterCleavingRegularised(
     sigmaCrGpa: f64,
     sigmaNlGpa: f64,
 ) -> Result<String, String> {
-    let mut spec = graded(name, velocity, spacingMm, refine)?;
-    spec.material.band_length = bandLengthMm * 1e-3;
+    let mut spec = regularised(name, velocity, spacingMm, refine, bandLengthMm)?;
     spec.material.sigma_cr = sigmaCrGpa * 1e9;
     spec.material.sigma_cr_nl = sigmaNlGpa * 1e9;
     digest_of(name, velocity, spec, steps)
+}
+
+/// [`graded`] under the regularised band of length `band_length_mm`.
+fn regularised(
+    name: &str,
+    velocity: f64,
+    spacing_mm: f64,
+    refine: u32,
+    band_length_mm: f64,
+) -> Result<shearband_core::SceneSpec, String> {
+    let mut spec = graded(name, velocity, spacing_mm, refine)?;
+    spec.material.band_length = band_length_mm * 1e-3;
+    Ok(spec)
 }
 
 /// A preset with its band-path strip refined `refine` times (graded; 0 or 1: none).
