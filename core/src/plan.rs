@@ -256,7 +256,29 @@ impl Plan {
             + 2 * self.rod_nodes as usize // rod displacements and velocities
             + self.contact_rows as usize // the contact face's S⁻¹ 1
             + if self.multi_rate { d * d * q } else { 0 } // the last displacement gradients
-            + NL_CELL_F64 * self.nl_cells as usize // the averages' centres, sums, values
+            + self.nonlocal_f64_words()
+    }
+
+    /// `f64` words of the regularised band's averages: each cell's centre, sums and values.
+    fn nonlocal_f64_words(&self) -> usize {
+        NL_CELL_F64 * self.nl_cells as usize
+    }
+
+    /// `u32` words of the regularised band's averages: each point's cell, the cells' points
+    /// and lists (offsets), the lists, each cell's two marks; 0 without the band.
+    fn nonlocal_u32_words(&self) -> usize {
+        if self.nl_cells == 0 {
+            return 0;
+        }
+        self.qpoints as usize
+            + 2 * (self.nl_cells as usize + 1)
+            + self.nl_pairs as usize
+            + 2 * self.nl_cells as usize
+    }
+
+    /// Bytes of the regularised band's averages (part of [`Plan::bytes`]).
+    pub fn nonlocal_bytes(&self) -> usize {
+        8 * self.nonlocal_f64_words() + 4 * self.nonlocal_u32_words()
     }
 
     /// `u32` words of indices and flags.
@@ -278,15 +300,7 @@ impl Plan {
             + if self.has_maps() { n + q } else { 0 }
             + n // still
             + if self.multi_rate { q } else { 0 } // step ratios
-            + if self.nl_cells > 0 {
-                // each point's cell, the cells' points and lists (offsets), the lists, each
-                // cell's two marks
-                q + 2 * (self.nl_cells as usize + 1)
-                    + self.nl_pairs as usize
-                    + 2 * self.nl_cells as usize
-            } else {
-                0
-            }
+            + self.nonlocal_u32_words()
     }
 
     /// Total bytes of the two arenas.

@@ -67,6 +67,10 @@ fn stress_at(tau: &[f64], q: usize) -> Sym {
 /// `σ_cr`, the only sums read; else 0).
 pub(crate) const NL_SUMS: usize = 7;
 
+/// Where [`NL_SUMS`] holds a cell's `max σ₁` and its `Σ w σ₁`.
+const S_MAX: usize = 5;
+const S_STRESS: usize = 6;
+
 /// Averages per cell: `T̃, ε̃, ε̃̇, σ̃₁`.
 pub(crate) const NL_AVG: usize = 4;
 
@@ -329,7 +333,7 @@ impl Sim<'_> {
         self.nl_need.fill(if self.nl_skip { 0 } else { 1 });
         for j in (0..nc).filter(|_| self.nl_skip) {
             let s = &self.nl_sum[NL_SUMS * j..NL_SUMS * (j + 1)];
-            if sc > 0.0 && s[5] >= sp {
+            if sc > 0.0 && s[S_MAX] >= sp {
                 self.nl_need[j] = 1;
             }
             if s[1] != 0.0 || s[3] != 0.0 || s[4] != 0.0 {
@@ -338,10 +342,10 @@ impl Sim<'_> {
                 }
             }
         }
+        if sc > 0.0 {
+            self.stress_sums(exec, size);
+        }
         {
-            if sc > 0.0 {
-                self.stress_sums(exec, size);
-            }
             let inv_l2 = 1.0 / (self.mat.band_length * self.mat.band_length);
             let (sum, centre, off, idx, need) = (
                 &*self.nl_sum,
@@ -362,7 +366,7 @@ impl Sim<'_> {
                     }
                     // (`σ̃₁` is read only where the cell's own stress reaches `σ_cr`:
                     // computed there alone, 0 elsewhere, whether or not the skip is on)
-                    let stress = sc > 0.0 && sum[NL_SUMS * i + 5] >= sp;
+                    let stress = sc > 0.0 && sum[NL_SUMS * i + S_MAX] >= sp;
                     let (x, y, z) = (centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
                     let (mut wm, mut st, mut w, mut se, mut sr, mut ss) =
                         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
@@ -382,7 +386,7 @@ impl Sim<'_> {
                         se += kk * s[3];
                         sr += kk * s[4];
                         if stress {
-                            ss += kk * s[6];
+                            ss += kk * s[S_STRESS];
                         }
                     }
                     // (`w ≥` this cell's own intact volume `> 0`, and `wm ≥ w`)
@@ -398,7 +402,7 @@ impl Sim<'_> {
     }
 
     /// `Σ w σ₁` over the intact points of every cell in the list of a cell whose own
-    /// `max σ₁` reaches `σ_cr` (the sums `σ̃₁` reads), into the 7th word of its sums: marked
+    /// `max σ₁` reaches `σ_cr` (the sums `σ̃₁` reads), into its sums' [`S_STRESS`] word: marked
     /// serially in `nl_cleave` (free until [`Sim::cleave_stage`] writes it), summed in
     /// parallel, each cell's points in order.
     fn stress_sums<E: Executor>(&mut self, exec: &E, size: usize) {
@@ -406,7 +410,7 @@ impl Sim<'_> {
         let sp = self.mat.sigma_cr;
         self.nl_cleave.fill(0);
         for i in 0..nc {
-            if self.nl_sum[NL_SUMS * i + 5] >= sp {
+            if self.nl_sum[NL_SUMS * i + S_MAX] >= sp {
                 for &j in &self.nl_idx[self.nl_off[i] as usize..self.nl_off[i + 1] as usize] {
                     self.nl_cleave[j as usize] = 1;
                 }
@@ -433,7 +437,7 @@ impl Sim<'_> {
                         ss += wq[q] * max_principal(&stress_at(tau, q), dim);
                     }
                 }
-                out[6] = ss;
+                out[S_STRESS] = ss;
             }
         };
         exec.for_each(&mut cs, f);
@@ -460,7 +464,8 @@ impl Sim<'_> {
                     .iter()
                     .all(|&r| r <= 1 || next.is_multiple_of(r as u64))
         };
-        let passes = |i: usize| sum[NL_SUMS * i + 5] >= sp && avg[NL_AVG * i + 3] >= sc && due(i);
+        let passes =
+            |i: usize| sum[NL_SUMS * i + S_MAX] >= sp && avg[NL_AVG * i + 3] >= sc && due(i);
         let mut cs = chunks(&mut *self.nl_cleave, 1, nc, size);
         let f: &(dyn Fn(&mut Chunk<'_, u32>) + Sync) = &|ch| {
             for (k, out) in ch.out.iter_mut().enumerate() {
@@ -469,10 +474,10 @@ impl Sim<'_> {
                 if !passes(i) {
                     continue;
                 }
-                let si = sum[NL_SUMS * i + 5];
+                let si = sum[NL_SUMS * i + S_MAX];
                 let beaten = idx[off[i] as usize..off[i + 1] as usize].iter().any(|&j| {
                     let j = j as usize;
-                    let sj = sum[NL_SUMS * j + 5];
+                    let sj = sum[NL_SUMS * j + S_MAX];
                     j != i && passes(j) && (sj > si || (sj == si && j < i))
                 });
                 *out = u32::from(!beaten);

@@ -53,10 +53,7 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
             plan.nl_cells,
             plan.nl_pairs,
             plan.nl_pairs as f64 / plan.nl_cells as f64,
-            (4 * plan.nl_pairs as usize
-                + 4 * (plan.qpoints as usize + 4 * plan.nl_cells as usize)
-                + 8 * shearband_core::plan::NL_CELL_F64 * plan.nl_cells as usize) as f64
-                / (1024.0 * 1024.0)
+            plan.nonlocal_bytes() as f64 / (1024.0 * 1024.0)
         );
         let m = scene.spec().material;
         if m.sigma_cr_nl > 0.0 {
