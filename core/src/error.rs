@@ -59,9 +59,6 @@ pub enum BuildError {
         /// Ownership blocks of the scene (the most parts it can be split into).
         chunks: u32,
     },
-    /// A split run (more than one part) of a scene with the regularised band
-    /// (`band_length > 0`): its averages reach past a part's halo, which is not built yet.
-    NonlocalSplit,
     /// The scratch given to [`crate::Plan::new_part`] is shorter than two words per site.
     Scratch {
         /// Words needed.
@@ -93,10 +90,6 @@ impl core::fmt::Display for BuildError {
                 f,
                 "cannot split the scene into {ranks} parts: a part owns whole blocks of {} particles and this scene has {chunks} blocks (use at most {chunks} parts)",
                 crate::exec::PARTICLE_CHUNK
-            ),
-            BuildError::NonlocalSplit => write!(
-                f,
-                "the regularised band (band_length > 0) runs in one process only: its averages reach past a part's halo (use --threads, not --ranks)"
             ),
             BuildError::Scratch { needed } => {
                 write!(f, "the partition scratch needs {needed} words")

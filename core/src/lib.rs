@@ -74,4 +74,4 @@ pub use scene::{
     After, Boundary, Collocation, Disc, Enforcement, Face, KernelParams, Refine, Scene, SceneSpec,
     Shape, Slot, SpecError, TimeStepping,
 };
-pub use sim::{ContactState, Energy, PathCounts, Sim};
+pub use sim::{ContactState, Energy, PathCounts, Sim, NONLOCAL_SUMS};

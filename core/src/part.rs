@@ -161,6 +161,12 @@ pub(crate) fn share_unchecked(scene: &Scene, part: Part) -> Share {
 pub(crate) const LOCAL: u32 = 1;
 /// Flag bit: the site's cell is computed by the part (owned or halo points).
 pub(crate) const CELL: u32 = 2;
+/// Flag bit (regularised band): the site's cell lies within `ℓ` of a [`CELL`] cell.
+pub(crate) const NL_NEAR: u32 = 4;
+/// Flag bit (regularised band): the site's cell lies within `ℓ` of a [`NL_NEAR`] cell.
+pub(crate) const NL_FAR: u32 = 8;
+/// The flag bits of a cell the part's averages hold (computed, or summed by its owner).
+pub(crate) const NL_KEPT: u32 = CELL | NL_NEAR | NL_FAR;
 
 /// Local sizes of a part.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -238,4 +244,30 @@ pub(crate) fn mark(scene: &Scene, sh: &Share, gid: &mut [u32], flags: &mut [u32]
     }
     c.width = c.width.max(1);
     c
+}
+
+/// Mark the cells a part's regularised band keeps besides its computed ones ([`CELL`], marked
+/// by [`mark`]), with Gauss points: the [`NL_NEAR`] cells within `ell` of a computed cell
+/// and the [`NL_FAR`] cells within `ell` of those. A computed point reads its cell's averages
+/// (over the cells within `ℓ`) and, with cleavage with a length, whether a cell of that list
+/// passes (its averages: `ℓ` further), so the part needs the sums of every cell two lists
+/// away; those it does not compute, their owners send it each step (the host's cell halo).
+/// The lists are within distance `ell` of the cell centres ([`Scene::for_cells_within`]),
+/// a superset of the visible ones.
+pub(crate) fn mark_nonlocal(scene: &Scene, flags: &mut [u32], ell: f64) {
+    for pass in [CELL, NL_NEAR] {
+        let bit = if pass == CELL { NL_NEAR } else { NL_FAR };
+        for s in 0..scene.sites() {
+            // (a cell within `ell` of a computed cell's neighbours is already marked near:
+            // the second pass starts from the near cells that are not computed)
+            if flags[s as usize] & pass == 0 || (pass == NL_NEAR && flags[s as usize] & CELL != 0) {
+                continue;
+            }
+            scene.for_cells_within(&scene.cell_centre(s), ell, |t, _| {
+                if flags[t as usize] & NL_KEPT == 0 && scene.has_gauss(t) {
+                    flags[t as usize] |= bit;
+                }
+            });
+        }
+    }
 }

@@ -47,7 +47,8 @@ pub struct Plan {
     /// [`TimeStepping::Multi`]: crate::scene::TimeStepping::Multi
     pub multi_rate: bool,
     /// Cells of the regularised band's averages (those with a Gauss point; 0 when the
-    /// material's `band_length` is 0).
+    /// material's `band_length` is 0). A part keeps, besides the cells it computes, every
+    /// cell within two lists of them, whose sums its owner sends each step.
     pub nl_cells: u32,
     /// (cell, cell) pairs of the averages: centres closer than `band_length`, visible.
     pub nl_pairs: u64,
@@ -57,29 +58,40 @@ pub struct Plan {
 }
 
 /// `f64` words per cell of the regularised band's averages: the centre (3), the sums over
-/// its points (7, see `sim/nonlocal.rs`), the averages (4: `T̃`, `ε̃`, `ε̃̇`, `σ̃₁`).
-pub const NL_CELL_F64: usize = 14;
+/// its points (8, see `sim/nonlocal.rs`), the averages (4: `T̃`, `ε̃`, `ε̃̇`, `σ̃₁`).
+pub const NL_CELL_F64: usize = 15;
 
 /// The cells and pairs of the regularised band's averages (`(0, 0)` when the material's
 /// `band_length` is 0, or the material is elastic): every cell with a Gauss point, paired with every such cell (itself
 /// included) whose centre lies closer than `ℓ` and is visible from its own (the segment
 /// between the centres crosses no cut). The set-up (`sim/nonlocal.rs`) builds the same lists.
 pub fn nonlocal_counts(scene: &Scene) -> (u32, u64) {
+    nonlocal_counts_of(scene, |_| true)
+}
+
+/// The band's averages on, for this scene's material.
+pub(crate) fn nonlocal_enabled(scene: &Scene) -> bool {
     let m = &scene.spec().material;
-    let ell = m.band_length;
     // (an elastic material has no softening to average)
-    if !(ell > 0.0) || m.model == crate::material::Model::Elastic {
+    m.band_length > 0.0 && m.model != crate::material::Model::Elastic
+}
+
+/// [`nonlocal_counts`] over the cells with Gauss points whose site `kept` holds (a part's:
+/// see [`part::mark_nonlocal`]): their lists run over the kept cells only.
+pub(crate) fn nonlocal_counts_of(scene: &Scene, kept: impl Fn(u32) -> bool) -> (u32, u64) {
+    if !nonlocal_enabled(scene) {
         return (0, 0);
     }
+    let ell = scene.spec().material.band_length;
     let (mut cells, mut pairs) = (0u32, 0u64);
     for s in 0..scene.sites() {
-        if !scene.has_gauss(s) {
+        if !kept(s) || !scene.has_gauss(s) {
             continue;
         }
         cells += 1;
         let c = scene.cell_centre(s);
         scene.for_cells_within(&c, ell, |t, ct| {
-            if scene.has_gauss(t) && !nonlocal_blocked(scene, s, &c, t, &ct) {
+            if kept(t) && scene.has_gauss(t) && !nonlocal_blocked(scene, s, &c, t, &ct) {
                 pairs += 1;
             }
         });
@@ -137,9 +149,6 @@ impl Plan {
         if part.ranks == 1 {
             return Ok(Plan::new(scene));
         }
-        if scene.spec().material.band_length > 0.0 {
-            return Err(BuildError::NonlocalSplit);
-        }
         let sites = scene.sites() as usize;
         if scratch.len() < 2 * sites {
             return Err(BuildError::Scratch {
@@ -148,15 +157,14 @@ impl Plan {
         }
         let (gid, flags) = scratch[..2 * sites].split_at_mut(sites);
         let c = part::mark(scene, &sh, gid, flags);
-        Ok(Self::with_counts(
-            scene,
-            sh,
-            c.particles,
-            c.qpoints,
-            c.cells,
-            c.width,
-            c.pairs,
-        ))
+        let mut plan =
+            Self::with_counts(scene, sh, c.particles, c.qpoints, c.cells, c.width, c.pairs);
+        if nonlocal_enabled(scene) {
+            part::mark_nonlocal(scene, flags, scene.spec().material.band_length);
+            let kept = |s: u32| flags[s as usize] & part::NL_KEPT != 0;
+            (plan.nl_cells, plan.nl_pairs) = nonlocal_counts_of(scene, kept);
+        }
+        Ok(plan)
     }
 
     fn with_counts(
@@ -265,15 +273,27 @@ impl Plan {
     }
 
     /// `u32` words of the regularised band's averages: each point's cell, the cells' points
-    /// and lists (offsets), the lists, each cell's two marks; 0 without the band.
+    /// and lists (offsets), the lists, each cell's two marks, and in a part each cell's site;
+    /// 0 without the band.
     fn nonlocal_u32_words(&self) -> usize {
         if self.nl_cells == 0 {
             return 0;
         }
+        let nc = self.nl_cells as usize;
         self.qpoints as usize
-            + 2 * (self.nl_cells as usize + 1)
+            + 2 * (nc + 1)
             + self.nl_pairs as usize
-            + 2 * self.nl_cells as usize
+            + 2 * nc
+            + self.nonlocal_site_words()
+    }
+
+    /// `u32` words of a part's cell sites (for its cell halo; 0 in one process).
+    pub(crate) fn nonlocal_site_words(&self) -> usize {
+        if self.has_maps() {
+            self.nl_cells as usize
+        } else {
+            0
+        }
     }
 
     /// Bytes of the regularised band's averages (part of [`Plan::bytes`]).

@@ -1,8 +1,8 @@
 //! The regularised band (`Material::band_length` ℓ > 0): its averages are the weighted means
 //! its definition states (recomputed here from the state and the scene's geometry), the notch
 //! hides its faces from each other, and the new model keeps every digest property the local
-//! one has: the same bits for any thread count or executor and across a checkpoint; the
-//! cross-target checks are in `wasm.rs` (wasm32) and `determinism.rs` (bare metal).
+//! one has: the same bits for any thread count or executor, for any number of parts of a
+//! split run, and across a checkpoint; the cross-target checks are in `wasm.rs` (wasm32) and `determinism.rs` (bare metal).
 
 use shearband_cli::{pool, Buffers, Rayon, Team};
 use shearband_core::checkpoint::{Reader, Writer};
@@ -262,13 +262,6 @@ fn bad_regularisation_inputs_are_refused() {
         bad.nonlocal_m = m;
         assert_eq!(bad.validate(), Err(field), "ℓ {l}, w {w}, m {m}");
     }
-    let scene = Scene::new_checked(regularised_zrr()).unwrap();
-    let mut scratch = vec![0u32; 2 * scene.sites() as usize];
-    let part = shearband_core::Part { rank: 0, ranks: 2 };
-    assert_eq!(
-        shearband_core::Plan::new_part(&scene, part, &mut scratch),
-        Err(shearband_core::BuildError::NonlocalSplit)
-    );
 }
 
 /// The 2D shear layer (`shearband_tests::layer2d`: a strip in simple shear at 1e5 /s with a
@@ -676,4 +669,71 @@ fn cleavage_with_a_length_under_multi_rate_waits_for_the_cells_update() {
     );
     let d1 = run(spec.clone(), STEPS, Some(&Team::new(1)));
     assert_eq!(run(spec, STEPS, Some(&Team::new(2))), d1);
+}
+
+/// The digest after `steps` steps of `spec` split into `n` parts (ranks as threads), with the
+/// cell halo's exchange of the averaging sums, or without it (`exchange = false`: each part's
+/// cells it does not compute keep zero sums, as if nothing there had heated, strained or been
+/// stressed: the control showing the exchange is needed).
+fn split_digest(spec: &SceneSpec, steps: u64, n: usize, exchange: bool) -> (u64, u64) {
+    use shearband_cli::dist::{self, Comm};
+    let d = dist::on_local_ranks(n, |comm: &dyn Comm| {
+        let scene = Scene::new_checked(spec.clone()).unwrap();
+        let part = shearband_core::Part {
+            rank: comm.rank() as u32,
+            ranks: n as u32,
+        };
+        let mut scratch = vec![0u32; 2 * scene.sites() as usize];
+        let plan = shearband_core::Plan::new_part(&scene, part, &mut scratch).unwrap();
+        let mut f64s = vec![0.0f64; plan.f64_words()];
+        let mut u32s = vec![0u32; plan.u32_words()];
+        let mut sim = Sim::with_plan(scene, plan, &mut f64s, &mut u32s).unwrap();
+        // (the parts keep cells they do not compute: what the exchange is for)
+        assert!(sim.nonlocal_sites().any(|(_, computed)| !computed));
+        let mut h = dist::halo(&sim, comm);
+        dist::exchange_field(sim.masses_mut(), 1, &mut h, comm);
+        let mut cells = dist::cell_halo(&sim, comm).unwrap();
+        for _ in 0..steps {
+            sim.step_split(
+                &shearband_core::Serial,
+                &mut |e| dist::agree(e, comm),
+                &mut |sums, w| {
+                    if exchange {
+                        dist::exchange_field(sums, w, &mut cells, comm)
+                    }
+                },
+            )
+            .unwrap();
+            let dim = sim.dim();
+            dist::exchange_field(sim.accelerations_mut(), dim, &mut h, comm);
+        }
+        let pending = dist::events(&mut sim, comm);
+        dist::digest(&sim, &pending, comm)
+    });
+    d[0].expect("rank 0")
+}
+
+/// A split run of the regularised band gives the single-process bits on 2 and 3 parts: the
+/// averages, cleavage with a length (its winner rule reaches two lists away), and both under
+/// multi-rate stepping (a cell is due when its points are, which its owner sends). Without
+/// the exchange of the cells' sums the bits differ, so the parts do read what they keep.
+#[test]
+fn regularised_split_runs_give_the_single_process_bits() {
+    let mut multi = cleaving_zrr(0.5e9, 0.5e9);
+    multi.time_stepping = shearband_core::TimeStepping::Multi;
+    for (name, spec) in [
+        ("band", regularised_zrr()),
+        ("cleavage with a length", cleaving_zrr(1e9, 1e9)),
+        ("multi-rate cleavage with a length", multi),
+    ] {
+        let d0 = run(spec.clone(), STEPS, None::<&Team>);
+        for n in [2, 3] {
+            assert_eq!(split_digest(&spec, STEPS, n, true), d0, "{name}, {n} parts");
+        }
+        assert_ne!(
+            split_digest(&spec, STEPS, 2, false),
+            d0,
+            "{name}: without the exchange"
+        );
+    }
 }

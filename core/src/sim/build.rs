@@ -178,6 +178,7 @@ impl<'a> Sim<'a> {
             nl_idx: cu.take(plan.nl_pairs as usize),
             nl_need: cu.take(nlc),
             nl_cleave: cu.take(nlc),
+            nl_site: cu.take(plan.nonlocal_site_words()),
             nl_skip: true,
             contact: Default::default(),
             plan,

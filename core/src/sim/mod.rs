@@ -72,6 +72,9 @@ mod state;
 mod step;
 mod update;
 
+/// Words of each averaging cell's sums a split run's parts exchange ([`Sim::step_split`]).
+pub use nonlocal::NL_SUMS as NONLOCAL_SUMS;
+
 use qp::QP_CHUNKS;
 
 pub use contact::{ContactState, CONTACT_LOG};
@@ -226,8 +229,8 @@ pub struct Sim<'a> {
     pub(crate) nl_centre: &'a mut [f64],
     /// Each cell's sums from the start of the step (`nonlocal::NL_SUMS` each: the volume and
     /// clipped temperature rise of its points not eroded, the volume, `ε̄` and `ε̄̇` of its
-    /// intact ones, and with cleavage with a length their `max σ₁` and `Σ w σ₁`). Derived each
-    /// step, not state.
+    /// intact ones, and with cleavage with a length their `max σ₁` and `Σ w σ₁`, and the
+    /// largest step ratio of its points). Derived each step, not state.
     pub(crate) nl_sum: &'a mut [f64],
     /// Each cell's averages `T̃`, `ε̃`, `ε̃̇`, `σ̃₁` (`nonlocal::NL_AVG` each). Derived each
     /// step, not state.
@@ -246,6 +249,8 @@ pub struct Sim<'a> {
     /// 1 for a cell that cleaves in this step (cleavage with a length,
     /// [`Material::sigma_cr_nl`](crate::Material::sigma_cr_nl)), else 0. Derived each step.
     pub(crate) nl_cleave: &'a mut [u32],
+    /// A part's cells' sites (its cell halo's addresses; empty in one process).
+    pub(crate) nl_site: &'a mut [u32],
     /// Skip the averages of cells whose neighbourhood has zero sums (see
     /// [`Sim::set_nonlocal_skip`]).
     pub(crate) nl_skip: bool,

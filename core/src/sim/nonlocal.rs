@@ -64,12 +64,15 @@ fn stress_at(tau: &[f64], q: usize) -> Sym {
 /// not eroded; the solid volume `Σ w`, `Σ w ε̄` and `Σ w ε̄̇` over the intact points; with
 /// cleavage with a length, `max σ₁` over the intact points where it reaches `σ_cr` (else 0)
 /// and `Σ w σ₁` over them (only for the cells in the list of a cell whose `max σ₁` reaches
-/// `σ_cr`, the only sums read; else 0).
-pub(crate) const NL_SUMS: usize = 7;
+/// `σ_cr`, the only sums read; else 0); the largest step ratio of its points (1 at a single
+/// rate). A split run's parts exchange them (the words of a cell a part keeps but does not
+/// compute come from its owner), so they hold all a cell's list needs to know of it.
+pub const NL_SUMS: usize = 8;
 
-/// Where [`NL_SUMS`] holds a cell's `max σ₁` and its `Σ w σ₁`.
+/// Where [`NL_SUMS`] holds a cell's `max σ₁`, its `Σ w σ₁` and its step ratio.
 const S_MAX: usize = 5;
 const S_STRESS: usize = 6;
+const S_RATIO: usize = 7;
 
 /// Averages per cell: `T̃, ε̃, ε̃̇, σ̃₁`.
 pub(crate) const NL_AVG: usize = 4;
@@ -159,7 +162,7 @@ impl Sim<'_> {
     /// The averages of the current state (what the next step will read): for inspection;
     /// the step computes them itself.
     pub fn refresh_nonlocal(&mut self) {
-        self.nonlocal_stage(&crate::exec::Serial);
+        self.nonlocal_stage(&crate::exec::Serial, &mut |_, _| {});
     }
 
     /// The cells the averages of Gauss point `q`'s cell run over, as the first Gauss point of
@@ -172,6 +175,27 @@ impl Sim<'_> {
             (0, 0)
         };
         self.nl_idx[a..b].iter().map(|&j| self.nl_q0[j as usize])
+    }
+
+    /// The averaging cells, in their order: each one's lattice site and whether this solver
+    /// computes its points (in one process, every cell; a split run's part also keeps the
+    /// cells within two lists of its own, whose sums their owners send it: the host's cell
+    /// halo is built from this). Empty without the regularised band.
+    pub fn nonlocal_sites(&self) -> impl Iterator<Item = (u32, bool)> + '_ {
+        let n = if self.nonlocal_on() {
+            self.nl_q0.len() - 1
+        } else {
+            0
+        };
+        (0..n).map(move |i| {
+            let (a, b) = (self.nl_q0[i] as usize, self.nl_q0[i + 1] as usize);
+            let site = if self.nl_site.is_empty() {
+                self.qp_cell[a]
+            } else {
+                self.nl_site[i]
+            };
+            (site, b > a)
+        })
     }
 
     /// Switch the skip of the averages of cells whose neighbourhood has zero sums (on by
@@ -201,26 +225,44 @@ impl Sim<'_> {
             available: available as u64,
         };
         let sites = self.scene.sites() as usize;
-        let map = &mut self.scratch[..sites];
-        map.fill(u32::MAX);
-        let mut nc = 0usize;
-        let mut last = u32::MAX;
-        for q in 0..qi {
-            let s = self.qp_cell[q];
-            if s != last {
-                if nc == cap {
-                    return Err(mismatch(nc + 1, cap));
-                }
-                map[s as usize] = nc as u32;
-                self.nl_q0[nc] = q as u32;
-                let c = self.scene.cell_centre(s);
-                self.nl_centre[3 * nc..3 * nc + 3].copy_from_slice(&c);
-                nc += 1;
-                last = s;
-            }
-            self.q_ncell[q] = (nc - 1) as u32;
+        let whole = !self.plan.has_maps();
+        if !whole {
+            // a part: the cells it computes, then those it keeps for its lists (as its plan)
+            let (gid, flags) = self.scratch.split_at_mut(sites);
+            crate::part::mark(&self.scene, &self.plan.share, gid, flags);
+            crate::part::mark_nonlocal(&self.scene, flags, self.mat.band_length);
         }
-        if nc != cap {
+        let (map, flags) = self.scratch.split_at_mut(sites);
+        map.fill(u32::MAX);
+        // the cells in site order (a part's points are too), each with its points, if any
+        let mut nc = 0usize;
+        let mut q = 0usize;
+        for s in 0..sites as u32 {
+            let kept = if whole {
+                q < qi && self.qp_cell[q] == s
+            } else {
+                flags[s as usize] & crate::part::NL_KEPT != 0 && self.scene.has_gauss(s)
+            };
+            if !kept {
+                continue;
+            }
+            if nc == cap {
+                return Err(mismatch(nc + 1, cap));
+            }
+            map[s as usize] = nc as u32;
+            self.nl_q0[nc] = q as u32;
+            let c = self.scene.cell_centre(s);
+            self.nl_centre[3 * nc..3 * nc + 3].copy_from_slice(&c);
+            if !whole {
+                self.nl_site[nc] = s;
+            }
+            while q < qi && self.qp_cell[q] == s {
+                self.q_ncell[q] = nc as u32;
+                q += 1;
+            }
+            nc += 1;
+        }
+        if nc != cap || q != qi {
             return Err(mismatch(nc, cap));
         }
         self.nl_q0[nc] = qi as u32;
@@ -237,7 +279,11 @@ impl Sim<'_> {
             ];
             let start = off;
             let idx = &mut *self.nl_idx;
-            let si = self.qp_cell[self.nl_q0[i] as usize];
+            let si = if whole {
+                self.qp_cell[self.nl_q0[i] as usize]
+            } else {
+                self.nl_site[i]
+            };
             scene.for_cells_within(&c, ell, |t, ct| {
                 let j = map[t as usize];
                 if j != u32::MAX && !crate::plan::nonlocal_blocked(scene, si, &c, t, &ct) {
@@ -258,7 +304,8 @@ impl Sim<'_> {
             return Err(mismatch(off + over, self.nl_idx.len()));
         }
         // (the scratch is the band tracker's from here on)
-        map.fill(0);
+        let used = if whole { sites } else { 2 * sites };
+        self.scratch[..used].fill(0);
         let t0 = self.mat.t0;
         for a in self.nl_avg.chunks_exact_mut(NL_AVG) {
             a.copy_from_slice(&[t0, 0.0, 0.0, 0.0]);
@@ -268,8 +315,15 @@ impl Sim<'_> {
     }
 
     /// The averages of every cell from the current point state (the start of the step), and
-    /// with cleavage with a length, which cells cleave in this step.
-    pub(super) fn nonlocal_stage<E: Executor>(&mut self, exec: &E) {
+    /// with cleavage with a length, which cells cleave in this step. `share(sums, NL_SUMS)`
+    /// gives a split run's part the sums of the cells it keeps but does not compute, from
+    /// their owners: called after the sums and, with cleavage with a length, after the
+    /// stress sums ([`Sim::step_split`]).
+    pub(super) fn nonlocal_stage<E: Executor>(
+        &mut self,
+        exec: &E,
+        share: &mut dyn FnMut(&mut [f64], usize),
+    ) {
         if !self.nonlocal_on() {
             return;
         }
@@ -280,7 +334,7 @@ impl Sim<'_> {
         // cleavage with a length: the point test's `σ_cr` and the averaged test's `σ_nl`
         let (sc, sp) = (self.mat.sigma_cr_nl, self.mat.sigma_cr);
         {
-            let (q0, temp, ebar, rate, phase, wq, tau) = (
+            let (q0, temp, ebar, rate, phase, wq, tau, q_ratio) = (
                 &*self.nl_q0,
                 &*self.temp,
                 &*self.ebar,
@@ -288,6 +342,7 @@ impl Sim<'_> {
                 &*self.phase,
                 &*self.wq,
                 &*self.tau,
+                &*self.q_ratio,
             );
             let sat = self.mat.softening_limit();
             let mut cs = chunks(&mut *self.nl_sum, NL_SUMS, nc, size);
@@ -296,7 +351,14 @@ impl Sim<'_> {
                     let i = ch.first + k;
                     let (mut wm, mut st, mut w, mut se, mut sr) = (0.0, 0.0, 0.0, 0.0, 0.0);
                     let mut smax = 0.0f64;
+                    // (the step ratios are powers of two, so every point is due exactly at
+                    // the steps the largest is: a cell of ratio `r` is due when `r` divides
+                    // the step)
+                    let mut ratio = 1u32;
                     for q in q0[i] as usize..q0[i + 1] as usize {
+                        if !q_ratio.is_empty() {
+                            ratio = ratio.max(q_ratio[q]);
+                        }
                         let p = phase[q];
                         if p == Phase::Cleaved as u32 {
                             continue;
@@ -319,11 +381,12 @@ impl Sim<'_> {
                             }
                         }
                     }
-                    out.copy_from_slice(&[wm, st, w, se, sr, smax, 0.0]);
+                    out.copy_from_slice(&[wm, st, w, se, sr, smax, 0.0, ratio as f64]);
                 }
             };
             exec.for_each(&mut cs, f);
         }
+        share(self.nl_sum, NL_SUMS);
         // Which cells need their averages computed: those with a cell of nonzero sums in their
         // list, and with cleavage with a length those whose own largest stress reaches `σ_cr`
         // (only they read `σ̃₁`). The lists are symmetric (`plan::nonlocal_blocked`), so marking
@@ -344,6 +407,7 @@ impl Sim<'_> {
         }
         if sc > 0.0 {
             self.stress_sums(exec, size);
+            share(self.nl_sum, NL_SUMS);
         }
         {
             let inv_l2 = 1.0 / (self.mat.band_length * self.mat.band_length);
@@ -457,12 +521,10 @@ impl Sim<'_> {
         // (multi-rate: a cell cleaves at a step where all its points are updated, as the
         // paper's test does, after their update; a cell not due neither cleaves nor holds a
         // neighbour back)
-        let (q0, ratio, next) = (&*self.nl_q0, &*self.q_ratio, self.step + 1);
+        let next = self.step + 1;
         let due = |i: usize| {
-            ratio.is_empty()
-                || ratio[q0[i] as usize..q0[i + 1] as usize]
-                    .iter()
-                    .all(|&r| r <= 1 || next.is_multiple_of(r as u64))
+            let r = sum[NL_SUMS * i + S_RATIO] as u64;
+            r <= 1 || next.is_multiple_of(r)
         };
         let passes =
             |i: usize| sum[NL_SUMS * i + S_MAX] >= sp && avg[NL_AVG * i + 3] >= sc && due(i);

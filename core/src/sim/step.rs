@@ -28,6 +28,20 @@ impl Sim<'_> {
         exec: &E,
         agree: &mut dyn FnMut(Option<StepError>) -> Option<StepError>,
     ) -> Result<(), StepError> {
+        self.step_split(exec, agree, &mut |_, _| {})
+    }
+
+    /// [`Sim::step_agreed`] for a part of a split run with the regularised band: `share(sums,
+    /// width)` receives the averaging cells' sums (`width` words a cell, in the order of
+    /// [`Sim::nonlocal_sites`]) and must overwrite those of every cell the part keeps but does
+    /// not compute with its owner's; it is called once or twice per step on every part
+    /// (twice with cleavage with a length), the same number of times on each.
+    pub fn step_split<E: Executor>(
+        &mut self,
+        exec: &E,
+        agree: &mut dyn FnMut(Option<StepError>) -> Option<StepError>,
+        share: &mut dyn FnMut(&mut [f64], usize),
+    ) -> Result<(), StepError> {
         if self.step == 0 && self.energy_tol > 0.0 && !self.plan.has_maps() {
             let e = self.energy();
             self.start_energy_check(&e);
@@ -39,7 +53,7 @@ impl Sim<'_> {
             return Err(e);
         }
         self.drift(exec);
-        self.nonlocal_stage(exec);
+        self.nonlocal_stage(exec, share);
         let t_new = self.time + self.dt;
         if let Some(e) = agree(self.point_stage(exec, t_new)) {
             return Err(e);

@@ -106,13 +106,6 @@ const OWN_OUTPUTS: [&str; 12] = [
 pub fn exec(args: Args) -> Result<Exit, Fail> {
     let (name, scene) = load(&args.case)?;
     let spec = scene.spec();
-    if spec.material.band_length > 0.0 && args.ranks > 1 {
-        return Err(Fail::input(format!(
-            "--ranks {}: {}",
-            args.ranks,
-            shearband_core::BuildError::NonlocalSplit
-        )));
-    }
     let v = spec.impact_velocity();
     let dir = args.out_dir.clone().unwrap_or_else(|| {
         PathBuf::from(format!(

@@ -9,6 +9,11 @@
 //! 2. owners send their ghosts' accelerations (`dim` words per ghost, to the ranks that keep
 //!    them); each part then kicks and drifts its ghosts itself, bit for bit as the owner.
 //!
+//! With the regularised band each part also keeps the averaging cells within two lists of the
+//! cells it computes; their owners send it those cells' sums once or twice per step, inside
+//! the step ([`cell_halo`], [`Sim::step_split`]), so every computed point reads the
+//! single-process averages.
+//!
 //! Energies are reduced from per-chunk sums in chunk order ([`Energy::from_parts`]), the band
 //! is tracked from every part's band cells, events are merged in (time, point) order (the
 //! single-process order), and the digest hashes the parts' slices in rank order: all give
@@ -127,8 +132,78 @@ pub fn halo(sim: &Sim<'_>, comm: &dyn Comm) -> Halo {
     }
 }
 
+/// Work out who sends which averaging cells' sums to whom (once, after set-up): each part asks
+/// the owner of every cell it keeps but does not compute ([`Sim::nonlocal_sites`]; the owner is
+/// the part whose lattice sites hold the cell, [`shearband_core::Share::sites`]). Empty
+/// without the regularised band. An error if an owner does not compute a cell asked of it
+/// (a part's cell marking and its owner's disagree: a bug, reported rather than run).
+pub fn cell_halo(sim: &Sim<'_>, comm: &dyn Comm) -> Result<Halo, String> {
+    let n = comm.size();
+    let sh = *sim.share();
+    let all = comm.allgather(&[sh.sites.0 as f64, sh.sites.1 as f64]);
+    let ranges: Vec<(u32, u32)> = all.iter().map(|v| (v[0] as u32, v[1] as u32)).collect();
+    let cells: Vec<(u32, bool)> = sim.nonlocal_sites().collect();
+    let mut want: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut lids: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (i, &(site, computed)) in cells.iter().enumerate() {
+        if !computed {
+            let o = owner(&ranges, site);
+            want[o].push(site);
+            lids[o].push(i as u32);
+        }
+    }
+    let counts = comm.allgather(&want.iter().map(|w| w.len() as f64).collect::<Vec<_>>());
+    let me = comm.rank();
+    let sends_req: Vec<(usize, Vec<f64>)> = (0..n)
+        .filter(|&o| !want[o].is_empty())
+        .map(|o| (o, want[o].iter().map(|&g| g as f64).collect()))
+        .collect();
+    let mut recv_req: Vec<(usize, Vec<f64>)> = (0..n)
+        .filter(|&r| counts[r][me] > 0.0)
+        .map(|r| (r, vec![0.0; counts[r][me] as usize]))
+        .collect();
+    {
+        let s: Vec<(usize, &[f64])> = sends_req.iter().map(|(o, v)| (*o, &v[..])).collect();
+        let mut r: Vec<(usize, &mut [f64])> =
+            recv_req.iter_mut().map(|(o, v)| (*o, &mut v[..])).collect();
+        comm.exchange(&s, &mut r);
+    }
+    // (the cells are in site order: a binary search finds each asked site)
+    let mut sends = Vec::new();
+    let mut missing = None;
+    for (r, sites) in recv_req {
+        let mut l = Vec::with_capacity(sites.len());
+        for site in sites.iter().map(|&x| x as u32) {
+            match cells.binary_search_by_key(&site, |c| c.0) {
+                Ok(i) if cells[i].1 => l.push(i as u32),
+                _ => missing = missing.or(Some((r, site))),
+            }
+        }
+        sends.push((r, l));
+    }
+    let recvs = lids
+        .into_iter()
+        .enumerate()
+        .filter(|(_, l)| !l.is_empty())
+        .collect();
+    let h = Halo {
+        sends,
+        recvs,
+        ..Halo::default()
+    };
+    all_ok(
+        match missing {
+            None => Ok(h),
+            Some((r, site)) => Err(format!(
+                "set-up failed: rank {r} asked rank {me} for the averages' cell at site {site}, which rank {me} does not compute"
+            )),
+        },
+        comm,
+    )
+}
+
 /// Send the owners' values of `width` words per particle to the ghosts (`field` is
-/// `width` words per local particle). The message buffers live in `h` (no allocation per step
+/// `width` words per local particle; or per averaging cell, with a [`cell_halo`]). The message buffers live in `h` (no allocation per step
 /// once they have grown to the widest field).
 pub fn exchange_field(field: &mut [f64], width: usize, h: &mut Halo, comm: &dyn Comm) {
     h.send_buf.resize(h.sends.len(), Vec::new());
@@ -468,10 +543,15 @@ pub fn digest_after(spec: SceneSpec, steps: u64, comm: &dyn Comm) -> Result<(u64
     )?;
     let mut h = halo(&sim, comm);
     exchange_field(sim.masses_mut(), 1, &mut h, comm);
+    let mut cells = cell_halo(&sim, comm)?;
     let dim = sim.dim();
     for _ in 0..steps {
-        sim.step_agreed(&shearband_core::Serial, &mut |e| agree(e, comm))
-            .map_err(|e| e.to_string())?;
+        sim.step_split(
+            &shearband_core::Serial,
+            &mut |e| agree(e, comm),
+            &mut |sums, w| exchange_field(sums, w, &mut cells, comm),
+        )
+        .map_err(|e| e.to_string())?;
         exchange_field(sim.accelerations_mut(), dim, &mut h, comm);
     }
     let pending = events(&mut sim, comm);

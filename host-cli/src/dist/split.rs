@@ -2,7 +2,9 @@
 //! process writes (the histories, the MCAP log, the plots, the summary) from the parts'
 //! reduced figures and gathered fields, every rank its VTU pieces of the snapshots.
 
-use super::{agree, all_ok, digest, energy, events, exchange_field, halo, track, Comm, Halo};
+use super::{
+    agree, all_ok, cell_halo, digest, energy, events, exchange_field, halo, track, Comm, Halo,
+};
 use crate::outputs::state::OutputState;
 use crate::outputs::{OutputSpec, Outputs};
 use crate::records::fields::ParticleFields;
@@ -146,8 +148,9 @@ fn run_from(
     let mut sim = all_ok(built.map_err(|e| format!("set-up failed: {e}")), comm)?;
     let mut h = halo(&sim, comm);
     exchange_field(sim.masses_mut(), 1, &mut h, comm);
+    let cells = cell_halo(&sim, comm)?;
     let setup_wall = t_setup.elapsed().as_secs_f64();
-    let info = dist_info(&sim, bytes, &h, comm);
+    let info = dist_info(&sim, bytes, &h, &cells, comm);
     let mut tracker = BandTracker::new(&sim, opts.track);
     let ex = Team::new(opts.threads);
     let (out, start) = if resume {
@@ -215,6 +218,7 @@ fn run_from(
         sim,
         tracker,
         halo: h,
+        cells,
         ex,
         out,
         comm,
@@ -265,14 +269,21 @@ fn plan_part(scene: &Scene, comm: &dyn Comm) -> Result<Plan, String> {
     all_ok(plan, comm)
 }
 
-/// Every rank's sizes and halo traffic (collective).
-fn dist_info(sim: &Sim<'_>, bytes: usize, h: &Halo, comm: &dyn Comm) -> DistInfo {
+/// Every rank's sizes and halo traffic (collective): the ghosts' accelerations and the
+/// averaging cells' sums (once a step, twice with cleavage with a length).
+fn dist_info(sim: &Sim<'_>, bytes: usize, h: &Halo, cells: &Halo, comm: &dyn Comm) -> DistInfo {
+    let sums = if sim.material().sigma_cr_nl > 0.0 {
+        2
+    } else {
+        1
+    };
+    let cell_words = sums * cells.words_sent(shearband_core::NONLOCAL_SUMS);
     let mine = [
         sim.particles() as f64,
         sim.owned_particles().len() as f64,
         sim.qpoints() as f64,
         bytes as f64,
-        (h.words_sent(sim.dim()) * 8) as f64,
+        ((h.words_sent(sim.dim()) + cell_words) * 8) as f64,
     ];
     DistInfo {
         ranks: comm.size(),
@@ -508,6 +519,8 @@ struct Rank<'r, 's> {
     sim: Sim<'s>,
     tracker: BandTracker,
     halo: Halo,
+    /// The averaging cells' sums (the regularised band; empty without).
+    cells: Halo,
     ex: Team,
     out: SplitOutputs<'r>,
     comm: &'r dyn Comm,
@@ -746,10 +759,12 @@ impl Rank<'_, '_> {
     /// One step of every part (the first error in the single-process order stops all), the
     /// ghosts' accelerations from their owners, and the energy check when it is due.
     fn step(&mut self) -> Result<(), StepError> {
-        let comm = self.comm;
-        let r = self
-            .sim
-            .step_agreed(&self.ex, &mut |e: Option<StepError>| agree(e, comm));
+        let (comm, cells) = (self.comm, &mut self.cells);
+        let r = self.sim.step_split(
+            &self.ex,
+            &mut |e: Option<StepError>| agree(e, comm),
+            &mut |sums, w| exchange_field(sums, w, cells, comm),
+        );
         self.fluid.add(&self.sim);
         r?;
         let dim = self.sim.dim();
