@@ -557,19 +557,6 @@ fn bad_input_is_a_clear_error() {
             vec!["sweep", "zrr", "--velocities=-5,10"],
             "must be above 0",
         ),
-        (
-            vec![
-                "run",
-                "smoke",
-                "--band-length",
-                "1mm",
-                "--ranks",
-                "2",
-                "--out-dir",
-                "/tmp/sb-nl-ranks",
-            ],
-            "one process only",
-        ),
         (vec!["check", "nonsense"], "presets are"),
         (vec!["check", "smoke", "--dim", "4"], "--dim"),
         (

@@ -1,5 +1,5 @@
 //! The MPI transport (`--features mpi`): `mpirun -n 1` and `-n 2` give the single-process
-//! digest on coarse 2D and 3D plates, report their halo, write per-rank snapshots, and a case
+//! digest on coarse 2D and 3D plates (and with the regularised band), report their halo, write per-rank snapshots, and a case
 //! too small to split stops with a clear error (no hang).
 #![cfg(feature = "mpi")]
 
@@ -125,6 +125,29 @@ fn mpirun_gives_the_single_process_digest_2d() {
             "33",
             "--end",
             "60us",
+        ],
+    );
+}
+
+/// The regularised band with cleavage with a length (the notch root first cleaves at 26.9 µs):
+/// the parts also exchange the averaging cells' sums inside each step (twice a step).
+#[test]
+fn mpirun_gives_the_single_process_digest_regularised() {
+    check_case(
+        "zrr2d-nl",
+        &[
+            "run",
+            "zrr",
+            "--spacing",
+            "1mm",
+            "--velocity",
+            "50",
+            "--end",
+            "30us",
+            "--band-length",
+            "4mm",
+            "--sigma-cr-nl",
+            "1",
         ],
     );
 }

@@ -516,6 +516,32 @@ fn resumed_split_run_ends_with_the_uninterrupted_bits() {
     assert!(!d.join("checkpoint.sbc").exists() && !d.join("checkpoint_r1.sbc").exists());
 }
 
+/// A split run of the regularised band with cleavage with a length (its parts exchange the
+/// averaging cells' sums inside the step), stopped between the notch root's first two
+/// cleavages and resumed, ends with the single process's bits and events.
+#[test]
+fn a_resumed_split_regularised_run_ends_with_the_single_process_bits() {
+    let base = with(&CASE_2D, &["--band-length", "4mm", "--sigma-cr-nl", "1"]);
+    let single = tmp("nl-single");
+    assert_eq!(code(&run(&with(&base, &["--threads", "1"]), &single)), 0);
+    let events = std::fs::read_to_string(single.join("events.csv")).unwrap();
+    assert!(
+        events.lines().filter(|l| l.contains("cleavage")).count() >= 2,
+        "the case must cleave: {events}"
+    );
+    let d = tmp("nl-split");
+    let split = with(&base, &["--ranks", "2"]);
+    let o = run(&with(&split, &["--stop-at", "30us"]), &d);
+    assert_eq!(code(&o), 130, "{}", stderr(&o));
+    let o = resume(&d, &["-q"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert_eq!(summary(&d)["digest"], summary(&single)["digest"]);
+    assert_eq!(
+        std::fs::read_to_string(d.join("events.csv")).unwrap(),
+        events
+    );
+}
+
 #[test]
 fn a_finished_run_kept_with_its_checkpoint_extends_to_the_longer_run() {
     let reference = tmp("ref-extend");
