@@ -1,7 +1,8 @@
-//! Steps three tiny cases on a Cortex-M4F from static storage (the plane-wave strip, the same
-//! under multi-rate stepping, and a yielding strip under the regularised band) and prints
-//! `digest[-multi|-nonlocal] <count> <hex>` over semihosting, then exits with status 0 (101
-//! on panic).
+//! Steps four tiny cases on a Cortex-M4F from static storage (the plane-wave strip, the same
+//! under multi-rate stepping, a yielding strip under the regularised band, and that strip
+//! pulled so that it cleaves under cleavage with a length) and prints
+//! `digest[-multi|-nonlocal|-cleaving] <count> <hex>` over semihosting, then exits with
+//! status 0 (101 on panic).
 #![no_std]
 #![no_main]
 
@@ -12,7 +13,7 @@ use cortex_m_semihosting::{debug, hprintln};
 use shearband_core::presets::{preset, PresetOptions};
 use shearband_core::{Plan, Refine, Scene, SceneSpec, Sim, TimeStepping};
 
-/// Storage for the two tiny cases (checked against the plan at run time).
+/// Storage for the tiny cases (checked against the plan at run time).
 const F64_WORDS: usize = 64_000;
 const U32_WORDS: usize = 64_000;
 static mut F64S: [f64; F64_WORDS] = [0.0; F64_WORDS];
@@ -23,7 +24,13 @@ const STEPS: u64 = 20;
 
 #[entry]
 fn main() -> ! {
-    let strip = || match preset("plane-wave", PresetOptions { spacing: Some(4e-3), ..PresetOptions::default() }) {
+    let strip = || match preset(
+        "plane-wave",
+        PresetOptions {
+            spacing: Some(4e-3),
+            ..PresetOptions::default()
+        },
+    ) {
         Some(s) => s,
         None => exit(2),
     };
@@ -32,7 +39,9 @@ fn main() -> ! {
     // The same strip with its middle row of cells from X = 48 mm refined 2× under multi-rate
     // stepping (`shearband_tests::cases::tiny_multi`).
     let mut spec = strip();
-    let _ = spec.refine.push(Refine::new([48e-3, 8e-3], [100e-3, 12e-3], 2));
+    let _ = spec
+        .refine
+        .push(Refine::new([48e-3, 8e-3], [100e-3, 12e-3], 2));
     spec.time_stepping = TimeStepping::Multi;
     digest_of(spec, "digest-multi", 6);
     // The strip in the viscoplastic steel with a 200 MPa flow stress, under the regularised
@@ -41,7 +50,14 @@ fn main() -> ! {
     spec.material = shearband_core::Material::c300();
     spec.material.sigma0 = 2e8;
     spec.material.band_length = 8e-3;
-    digest_of(spec, "digest-nonlocal", 9);
+    digest_of(spec.clone(), "digest-nonlocal", 9);
+    // That strip pulled, with cleavage with a length: 300 MPa at a point, 200 MPa averaged
+    // (`shearband_tests::cases::tiny_cleaving`).
+    let mut spec = spec;
+    spec.boundaries[0].amplitude = -spec.boundaries[0].amplitude;
+    spec.material.sigma_cr = 3e8;
+    spec.material.sigma_cr_nl = 2e8;
+    digest_of(spec, "digest-cleaving", 12);
     exit(0)
 }
 

@@ -152,6 +152,19 @@ pub mod cases {
         s.material.band_length = 8e-3;
         s
     }
+
+    /// [`tiny_regularised`] pulled instead of pushed (a 460 MPa tensile wave) with cleavage
+    /// with a length: `σ_cr` 300 MPa at a point and 200 MPa averaged over the 8 mm length
+    /// (the pulled face's cells cleave, one of a neighbourhood a step: 10 events in 20 steps,
+    /// against 30 for the point test alone): the bare-metal program's fourth case
+    /// (`baremetal/src/main.rs` builds the same).
+    pub fn tiny_cleaving() -> SceneSpec {
+        let mut s = tiny_regularised();
+        s.boundaries[0].amplitude = -s.boundaries[0].amplitude;
+        s.material.sigma_cr = 3e8;
+        s.material.sigma_cr_nl = 2e8;
+        s
+    }
 }
 
 pub mod layer1d;

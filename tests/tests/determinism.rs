@@ -350,6 +350,17 @@ fn bare_metal_under_qemu_matches() {
         native,
         "Cortex-M4F regularised-band digest differs from native"
     );
+    // the fourth case: cleavage with a length, against the same case natively
+    let (n, d) = digest_line(&text, "digest-cleaving");
+    let native = digest_after(tiny_cleaving(), 20, 0);
+    let mut point = tiny_cleaving();
+    point.material.sigma_cr_nl = 0.0;
+    assert_ne!(native, digest_after(point, 20, 0), "the rule acts");
+    assert_eq!(
+        (n, d),
+        native,
+        "Cortex-M4F cleavage-with-a-length digest differs from native"
+    );
 }
 
 /// The projectile's contact (a serial solve in the constraint stage) gives the same bits for
