@@ -20,9 +20,12 @@
 //!   back along the band, not straight on), before the band has run on `near` past the tip it
 //!   had when the crack started. A band whose tip is nearer than `near` to the far edge starts
 //!   no tip crack (the ligament left is no longer than "at the tip"). Until then the crack
-//!   is *pending* ([`BandTracker::pending_crack`]); a band that runs on drops it
-//!   ([`BandTracker::passed_crack`]). A crack that pauses and grows again is the same crack
-//!   (its cells are connected). Cleavage at the tip of a band that is still running is recorded
+//!   is *pending* ([`BandTracker::pending_crack`]). A band that runs on `near` past it makes
+//!   it *passed* ([`BandTracker::passed_crack`]): still followed, it is the mode switch only
+//!   once it has also grown farther than the band has run since it started (the crack, not
+//!   the band, is what runs: at 0.125 mm a 33 m/s crack ran 25 mm down from a tip the band
+//!   had left, while the band ran 3 mm more and stopped). A crack that pauses and grows again
+//!   is the same crack (its cells are connected). Cleavage at the tip of a band that is still running is recorded
 //!   (`running_tip_cleavage`) and starts nothing, since the band goes on, except in the speed
 //!   window before an arrest is seen (those cells came as the tip stopped);
 //! * `penetrates`: the band tip comes within `edge` (1 mm) of the far edge;
@@ -178,6 +181,11 @@ pub struct TipCrack {
     pub line: [f64; 2],
     /// A crack at the notch tip before any band grew (a brittle candidate), not at a band tip.
     pub notch: bool,
+    /// It must outrun the band: the band ran on `near` past the tip it started at before it
+    /// had grown `grow` (a passed crack), or it started at the tip of a band still running.
+    /// Still followed, it is the mode switch only once it has also grown farther than the
+    /// band has run since it started.
+    pub outrun: bool,
     id: u32,
 }
 
@@ -246,8 +254,8 @@ pub struct BandTracker {
     /// First cleavage within `near` of the tip of a band that was still running (not the
     /// mode switch: the band went on; reported, and the band may still arrest or penetrate).
     pub running_tip_cleavage: Option<(f64, [f64; 3])>,
-    /// The latest pending crack the band ran past (dropped, with how far it had grown), and
-    /// how many were dropped in all.
+    /// The latest pending crack the band ran past ([`TipCrack::outrun`], still followed:
+    /// with how far it has grown), and how many were passed in all.
     pub passed_crack: Option<TipCrack>,
     /// Number of pending cracks the band ran past.
     pub passed_cracks: u32,
@@ -359,6 +367,7 @@ impl BandTracker {
         if self.outcome != Outcome::Undecided {
             return;
         }
+        self.settle_running();
         // a pending crack growing (it may grow beyond `near` of the tip)
         if let Some(id) = self.linked(p) {
             self.grow_crack(id, p, e.time);
@@ -374,7 +383,7 @@ impl BandTracker {
                 self.notch_cleavage = Some((e.time, e.at));
             }
             if self.notch_crack.is_none() {
-                self.start_crack(e.time, e.at, true);
+                self.start_crack(e.time, e.at, true, false);
             }
             return;
         }
@@ -387,7 +396,7 @@ impl BandTracker {
                 }
             } else if self.arrest.is_some() {
                 // A crack at the tip of a grown band that has arrested: pending until it grows.
-                self.start_crack(e.time, e.at, false);
+                self.start_crack(e.time, e.at, false, false);
             } else {
                 // A crack at the tip of a band still running: cells erode in the tip's stress
                 // concentration but the band goes on (seen at 0.125 mm, 37 m/s); recorded,
@@ -396,6 +405,8 @@ impl BandTracker {
                 if self.running_tip_cleavage.is_none() {
                     self.running_tip_cleavage = Some((e.time, e.at));
                 }
+                // followed all the same: a crack that outruns the band is what runs
+                self.start_crack(e.time, e.at, false, true);
                 let w = self.params.window + 1e-12;
                 while self.tip_events.front().is_some_and(|f| e.time - f.time > w) {
                     self.tip_events.pop_front();
@@ -416,6 +427,20 @@ impl BandTracker {
         while let Some(e) = self.tip_events.pop_front() {
             if t - e.time <= w {
                 self.on_event(&e);
+            }
+        }
+    }
+
+    /// Once the band has arrested, the cracks that started at its tip while it ran and that it
+    /// has not run `near` past are cracks at the arrested tip (no longer to outrun it).
+    fn settle_running(&mut self) {
+        if self.arrest.is_none() {
+            return;
+        }
+        let (length, near) = (self.length, self.params.near);
+        for k in self.pending.iter_mut() {
+            if k.outrun && !k.notch && length < k.length + near {
+                k.outrun = false;
             }
         }
     }
@@ -453,9 +478,10 @@ impl BandTracker {
         true
     }
 
-    /// A new pending crack at the current (arrested) band tip, or at the notch tip (`notch`);
-    /// when the stores are full, the pending crack that has grown least makes room.
-    fn start_crack(&mut self, t: f64, at: [f64; 3], notch: bool) {
+    /// A new pending crack at the current band tip (arrested, or running: `outrun`, see
+    /// [`TipCrack::outrun`]), or at the notch tip (`notch`); when the stores are full, the
+    /// pending crack that has grown least makes room.
+    fn start_crack(&mut self, t: f64, at: [f64; 3], notch: bool, outrun: bool) {
         if self.pending.is_full() || self.crack.is_full() {
             self.evict(None);
         }
@@ -468,6 +494,7 @@ impl BandTracker {
             far: [at[0], at[1]],
             line: if notch { [0.0, 0.0] } else { self.line() },
             notch,
+            outrun,
             id: self.next_id,
         };
         if self.pending.push(c).is_err() || self.crack.push(([at[0], at[1]], c.id)).is_err() {
@@ -503,7 +530,13 @@ impl BandTracker {
             k.growth = g;
             k.far = p;
         }
-        if k.growth < self.params.grow {
+        if k.outrun && self.passed_crack.is_some_and(|c| c.id == k.id) {
+            self.passed_crack = Some(*k);
+        }
+        // (a crack the band ran past decides only once it has grown farther than the band
+        // has run since it started: then the crack, not the band, is what runs)
+        let outrun = self.length - k.length;
+        if k.growth < self.params.grow || (k.outrun && k.growth < outrun) {
             return;
         }
         let k = *k;
@@ -577,7 +610,7 @@ impl BandTracker {
             return None;
         }
         let mut best: Option<TipCrack> = None;
-        for k in self.pending.iter().filter(|k| !k.notch) {
+        for k in self.pending.iter().filter(|k| !k.notch && !k.outrun) {
             if best.is_none_or(|b| k.growth > b.growth) {
                 best = Some(*k);
             }
@@ -686,6 +719,7 @@ impl BandTracker {
             && speed < self.params.arrest_speed
         {
             self.arrest = Some((t, best));
+            self.settle_running();
             // cracks at the tip within the speed window before the arrest was seen: the band
             // was already stopping, so they start at the arrested tip
             self.seed_from_tip_events(t);
@@ -704,24 +738,21 @@ impl BandTracker {
         }
     }
 
-    /// Drop, with their events, the pending cracks the band has run `near` past (longer by
-    /// `near` than when they started).
+    /// Mark the pending cracks the band has run `near` past (longer by `near` than when they
+    /// started) as passed ([`TipCrack::outrun`]; they are still followed), and drop a notch
+    /// crack, with its events, once a band has grown (it can no longer be brittle).
     fn drop_passed(&mut self, length: f64) {
         let near = self.params.near;
-        // a notch crack goes once a band has grown (it can no longer be brittle)
-        let passed = |k: &TipCrack| length >= k.length + near || (k.notch && length > near);
-        let mut dropped = false;
-        for k in self.pending.iter() {
-            if k.notch && passed(k) {
-                dropped = true;
-            } else if passed(k) {
+        for k in self.pending.iter_mut() {
+            if !k.notch && !k.outrun && length >= k.length + near {
+                k.outrun = true;
                 self.passed_crack = Some(*k);
                 self.passed_cracks += 1;
-                dropped = true;
             }
         }
-        if dropped {
-            self.pending.retain(|k| !passed(k));
+        let gone = |k: &TipCrack| k.notch && length > near;
+        if self.pending.iter().any(gone) {
+            self.pending.retain(|k| !gone(k));
             let pending = &self.pending;
             self.crack
                 .retain(|&(_, id)| pending.iter().any(|k| k.id == id));
@@ -835,6 +866,7 @@ impl crate::checkpoint::Field for TipCrack {
         w.put(&self.far);
         w.put(&self.line);
         w.put(&self.notch);
+        w.put(&self.outrun);
         w.put(&self.id);
     }
     fn get(
@@ -849,6 +881,7 @@ impl crate::checkpoint::Field for TipCrack {
             far: r.get()?,
             line: r.get()?,
             notch: r.get()?,
+            outrun: r.get()?,
             id: r.get()?,
         })
     }

@@ -14,7 +14,7 @@
 use crate::event::{Event, EventKind};
 
 /// Version of the core's part of the checkpoint format (raise it whenever a section changes).
-pub const FORMAT: u32 = 2;
+pub const FORMAT: u32 = 3;
 
 /// Why a checkpoint could not be read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -86,17 +86,21 @@ fn crack_at_the_notch_then_a_running_band_is_not_brittle() {
 fn a_crack_at_an_arrested_tip_that_grows_is_the_mode_switch() {
     with_tracker(|tr| {
         tr.initiation = Some(15e-6);
-        tr.length = 12e-3;
-        tr.tip = [62e-3, 49e-3];
+        tr.length = 8e-3;
+        tr.tip = [58e-3, 49.5e-3];
         // far from both tips: ignored
         tr.on_event(&cleavage(40e-6, 90e-3, 90e-3));
         assert_eq!(tr.outcome, Outcome::Undecided);
-        // at the tip of the band while it still runs: recorded, starts nothing
-        tr.on_event(&cleavage(50e-6, 62.5e-3, 49.5e-3));
+        // at the tip of the band while it still runs (8 mm): recorded and followed, not
+        // pending (it would have to outrun the band)
+        tr.on_event(&cleavage(50e-6, 58.5e-3, 49.5e-3));
         assert_eq!(tr.outcome, Outcome::Undecided, "the band is still running");
         assert_eq!(tr.running_tip_cleavage.unwrap().0, 50e-6);
         assert!(tr.pending_crack().is_none());
-        // the band arrests; a crack 1.4 mm from its tip, up and ahead: pending, not decided
+        // the band runs on to 12 mm, past it, and arrests; a crack 1.4 mm from its tip, up and
+        // ahead: pending, not decided
+        tr.length = 12e-3;
+        tr.tip = [62e-3, 49e-3];
         tr.arrest = Some((55e-6, 12e-3));
         tr.on_event(&cleavage(60e-6, 63e-3, 50e-3));
         assert_eq!(tr.outcome, Outcome::Undecided, "one cell: pending");
@@ -137,7 +141,8 @@ fn a_crack_at_an_arrested_tip_that_grows_is_the_mode_switch() {
 }
 
 /// A crack at an arrested tip that never grows leaves the run undecided, and a band that runs
-/// `near` (3 mm) past the tip it had drops it; one that pauses and grows again decides.
+/// `near` (3 mm) past the tip it had passes it (it decides only by outgrowing the band's run);
+/// one that pauses and grows again decides.
 #[test]
 fn a_crack_the_band_runs_past_is_not_the_mode_switch() {
     let us = 1e-6;
@@ -166,7 +171,7 @@ fn a_crack_the_band_runs_past_is_not_the_mode_switch() {
                 assert!(tr.pending_crack().is_some(), "2 mm past: still pending");
             }
         }
-        assert!(tr.pending_crack().is_none(), "15 mm ≥ 12 + 3 mm: dropped");
+        assert!(tr.pending_crack().is_none(), "15 mm ≥ 12 + 3 mm: passed");
         assert_eq!(tr.passed_cracks, 1);
         assert_eq!(tr.passed_crack.unwrap().start.0, 60.5 * us);
         // 2.6 mm below the dropped crack's cells: kept, this would have grown it 2.6 mm; now
@@ -176,6 +181,37 @@ fn a_crack_the_band_runs_past_is_not_the_mode_switch() {
         assert!(tr.pending_crack().is_none());
         tr.finish();
         assert_eq!(tr.outcome, Outcome::Undecided);
+    });
+    // the band runs on 3 mm past the crack and stops at 15 mm; the passed crack is still
+    // followed, and decides once it has grown farther than the band ran since it started
+    // (3 mm), not at the 2 mm of a crack the band did not pass
+    with_tracker(|tr| {
+        arrested_with_crack(tr);
+        for k in 61..=80u32 {
+            let t = k as f64 * us;
+            let l = 12e-3 + (t / us - 63.0).clamp(0.0, 3.0) * 1e-3;
+            tr.advance(t, 10, l, [50e-3 + l, 49e-3]);
+        }
+        assert_eq!(tr.passed_cracks, 1);
+        assert!(tr.pending_crack().is_none(), "passed: not pending");
+        for (i, y) in [48.2, 47.8, 47.4, 47.0, 46.6, 46.2, 45.8]
+            .into_iter()
+            .enumerate()
+        {
+            tr.on_event(&cleavage((81.0 + i as f64) * us, 62.3e-3, y * 1e-3));
+        }
+        let k = tr.passed_crack.unwrap();
+        assert!((k.growth - 2.8e-3).abs() < 1e-9, "{}", k.growth);
+        assert_eq!(
+            tr.outcome,
+            Outcome::Undecided,
+            "2.8 mm: grown, but less than the band ran"
+        );
+        tr.on_event(&cleavage(88.0 * us, 62.3e-3, 45.4e-3));
+        assert_eq!(tr.outcome, Outcome::ModeSwitch, "3.2 mm > 3 mm");
+        assert_eq!(tr.deciding_crack.unwrap().0, 60.5 * us);
+        assert_eq!(tr.decided_at, Some(88.0 * us));
+        assert!((tr.kink_deg.unwrap() - 90.0).abs() < 1e-6);
     });
     // the band stands: a crack that pauses and grows again is the same crack, its growth
     // counted from its first cell
@@ -479,6 +515,35 @@ fn a_recorded_band_that_runs_past_its_tip_crack_is_not_a_mode_switch() {
     assert!(tr.passed_cracks >= 1);
     let k = tr.passed_crack.unwrap();
     assert!(tr.length >= k.length + tr.params.near);
+}
+
+/// A recorded 33 m/s run at 0.125 mm with the tied m = 2 band and cleavage with a length at
+/// K_c = 100 MPa√m (the fixture's `case.toml`, `shearband run case.toml`; cleavage events only): the band pauses at
+/// 4.2 mm, a crack starts at its tip at 58.1 µs as it creeps on at 110-150 m/s (above the
+/// arrest speed, so "running"), and runs 12 mm down at about −64° while the band, running and
+/// pausing, ends at 11.4 mm. Until 2026-12-24 a crack at a running tip started nothing and
+/// the run was undecided; followed, it outgrows the band's run since it started and is the
+/// mode switch, decided within 2 µs of its start (as at 0.0625 mm: 59.5 µs).
+#[test]
+fn a_crack_that_outruns_a_creeping_band_is_the_mode_switch() {
+    let tr = replay("zrr-33ms-0125mm-kc100");
+    assert_eq!(tr.outcome, Outcome::ModeSwitch);
+    let (start, at) = tr.deciding_crack.unwrap();
+    let decided = tr.decided_at.unwrap();
+    assert!(
+        (58e-6..59e-6).contains(&start) && decided - start < 2e-6,
+        "{start} {decided}"
+    );
+    // started at the band's tip (within `near`), then outran the band's whole later run
+    let d = (at[0] - tr.crack_from[0]).hypot(at[1] - tr.crack_from[1]);
+    assert!(d <= tr.params.near, "{d}");
+    let k = tr.kink_deg.unwrap();
+    assert!(
+        (tr.params.kink_min_deg..=tr.params.kink_max_deg).contains(&k),
+        "{k}"
+    );
+    assert!(tr.crack_far.unwrap().0 > 10e-3, "{:?}", tr.crack_far);
+    assert!(tr.length < 12e-3, "the band stopped short: {}", tr.length);
 }
 
 /// A crack at an arrested tip that grows back along the band (more than 150° off its line) is
