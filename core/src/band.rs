@@ -68,7 +68,7 @@ pub struct TrackParams {
     /// Window of the tip-speed slope (s). Default 2 µs.
     pub window: f64,
     /// Distance within which cleavage counts as "at" the notch or band tip (m), and how far a
-    /// band must run past a pending crack to drop it. Default 3 mm ("within a few mm",
+    /// band must run past a pending crack to pass it (see [`TipCrack::outrun`]). Default 3 mm ("within a few mm",
     /// docs/model.md#tracker-constants).
     pub near: f64,
     /// Tip speed below which a grown band counts as arrested (m/s). Default 100.

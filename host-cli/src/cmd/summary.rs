@@ -185,7 +185,7 @@ pub fn print_band(b: &shearband_core::BandTracker) {
     }
     if let Some(k) = b.passed_crack {
         say!(
-            "            the band ran past {} crack{} at its arrested tip (the last from {:.1} us, ({:.1}, {:.1}) mm, grown {:.2} mm)",
+            "            the band ran past {} crack{} at its arrested tip (the last from {:.1} us, ({:.1}, {:.1}) mm, grown {:.2} mm; followed: it decides if it outgrows the band's run)",
             b.passed_cracks,
             if b.passed_cracks == 1 { "" } else { "s" },
             k.start.0 * 1e6,
