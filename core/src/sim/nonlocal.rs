@@ -160,7 +160,8 @@ impl Sim<'_> {
     }
 
     /// The averages of the current state (what the next step will read): for inspection;
-    /// the step computes them itself.
+    /// the step computes them itself. In one process only: a split run's part would average
+    /// zero sums for the cells it keeps but does not compute (the step receives their owners').
     pub fn refresh_nonlocal(&mut self) {
         self.nonlocal_stage(&crate::exec::Serial, &mut |_, _| {});
     }
