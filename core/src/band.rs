@@ -25,9 +25,10 @@
 //!   once it has also grown farther than the band has run since it started (the crack, not
 //!   the band, is what runs: at 0.125 mm a 33 m/s crack ran 25 mm down from a tip the band
 //!   had left, while the band ran 3 mm more and stopped). A crack that pauses and grows again
-//!   is the same crack (its cells are connected). Cleavage at the tip of a band that is still running is recorded
-//!   (`running_tip_cleavage`) and starts nothing, since the band goes on, except in the speed
-//!   window before an arrest is seen (those cells came as the tip stopped);
+//!   is the same crack (its cells are connected). Cleavage at the tip of a band that is still
+//!   running is recorded (`running_tip_cleavage`) and starts a crack that must outrun the band
+//!   likewise ([`TipCrack::outrun`]); when the band arrests, those it has not run `near` past
+//!   become pending cracks at the arrested tip;
 //! * `penetrates`: the band tip comes within `edge` (1 mm) of the far edge;
 //! * `undecided`: none of these by the end of the run (a pending crack that never grew, at a
 //!   band that never ran on, leaves the run undecided).
@@ -367,7 +368,6 @@ impl BandTracker {
         if self.outcome != Outcome::Undecided {
             return;
         }
-        self.settle_running();
         // a pending crack growing (it may grow beyond `near` of the tip)
         if let Some(id) = self.linked(p) {
             self.grow_crack(id, p, e.time);

@@ -257,10 +257,10 @@ pub(crate) fn mark(scene: &Scene, sh: &Share, gid: &mut [u32], flags: &mut [u32]
 pub(crate) fn mark_nonlocal(scene: &Scene, flags: &mut [u32], ell: f64) {
     for pass in [CELL, NL_NEAR] {
         let bit = if pass == CELL { NL_NEAR } else { NL_FAR };
+        // (near cells are never computed ones: the second pass grows from them alone, since
+        // the cells within `ell` of a computed cell are already kept)
         for s in 0..scene.sites() {
-            // (a cell within `ell` of a computed cell's neighbours is already marked near:
-            // the second pass starts from the near cells that are not computed)
-            if flags[s as usize] & pass == 0 || (pass == NL_NEAR && flags[s as usize] & CELL != 0) {
+            if flags[s as usize] & pass == 0 {
                 continue;
             }
             scene.for_cells_within(&scene.cell_centre(s), ell, |t, _| {

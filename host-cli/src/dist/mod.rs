@@ -76,6 +76,33 @@ fn owner(ranges: &[(u32, u32)], g: u32) -> usize {
     ranges.partition_point(|r| r.1 <= g)
 }
 
+/// Send each owner what this rank asks of it (`want[o]`: indices, in any numbering both sides
+/// share) and receive what every rank asks of this one: `(rank, indices)` for each rank that
+/// asks anything, in rank order (collective).
+fn ask_owners(want: &[Vec<u32>], comm: &dyn Comm) -> Vec<(usize, Vec<u32>)> {
+    let (n, me) = (comm.size(), comm.rank());
+    // counts matrix: counts[r][o] = how many rank r asks of o
+    let counts = comm.allgather(&want.iter().map(|w| w.len() as f64).collect::<Vec<_>>());
+    let sends: Vec<(usize, Vec<f64>)> = (0..n)
+        .filter(|&o| !want[o].is_empty())
+        .map(|o| (o, want[o].iter().map(|&g| g as f64).collect()))
+        .collect();
+    let mut recvs: Vec<(usize, Vec<f64>)> = (0..n)
+        .filter(|&r| counts[r][me] > 0.0)
+        .map(|r| (r, vec![0.0; counts[r][me] as usize]))
+        .collect();
+    {
+        let s: Vec<(usize, &[f64])> = sends.iter().map(|(o, v)| (*o, &v[..])).collect();
+        let mut r: Vec<(usize, &mut [f64])> =
+            recvs.iter_mut().map(|(o, v)| (*o, &mut v[..])).collect();
+        comm.exchange(&s, &mut r);
+    }
+    recvs
+        .into_iter()
+        .map(|(r, v)| (r, v.into_iter().map(|x| x as u32).collect()))
+        .collect()
+}
+
 /// Work out who sends which particles to whom (once, after set-up).
 pub fn halo(sim: &Sim<'_>, comm: &dyn Comm) -> Halo {
     let n = comm.size();
@@ -92,31 +119,12 @@ pub fn halo(sim: &Sim<'_>, comm: &dyn Comm) -> Halo {
         want[o].push(g);
         lids[o].push(i as u32);
     }
-    // counts matrix: counts[r][o] = how many rank r asks of o
-    let counts = comm.allgather(&want.iter().map(|w| w.len() as f64).collect::<Vec<_>>());
-    let me = comm.rank();
-    let sends_req: Vec<(usize, Vec<f64>)> = (0..n)
-        .filter(|&o| !want[o].is_empty())
-        .map(|o| (o, want[o].iter().map(|&g| g as f64).collect()))
-        .collect();
-    let mut recv_req: Vec<(usize, Vec<f64>)> = (0..n)
-        .filter(|&r| counts[r][me] > 0.0)
-        .map(|r| (r, vec![0.0; counts[r][me] as usize]))
-        .collect();
-    {
-        let s: Vec<(usize, &[f64])> = sends_req.iter().map(|(o, v)| (*o, &v[..])).collect();
-        let mut r: Vec<(usize, &mut [f64])> =
-            recv_req.iter_mut().map(|(o, v)| (*o, &mut v[..])).collect();
-        comm.exchange(&s, &mut r);
-    }
+    let asked = ask_owners(&want, comm);
     let base = sh.particles.0;
-    let sends = recv_req
+    let sends = asked
         .into_iter()
         .map(|(r, gs)| {
-            let l: Vec<u32> = gs
-                .iter()
-                .map(|&g| (g as u32 - base) + own.start as u32)
-                .collect();
+            let l: Vec<u32> = gs.iter().map(|&g| (g - base) + own.start as u32).collect();
             (r, l)
         })
         .collect();
@@ -152,28 +160,14 @@ pub fn cell_halo(sim: &Sim<'_>, comm: &dyn Comm) -> Result<Halo, String> {
             lids[o].push(i as u32);
         }
     }
-    let counts = comm.allgather(&want.iter().map(|w| w.len() as f64).collect::<Vec<_>>());
+    let asked = ask_owners(&want, comm);
     let me = comm.rank();
-    let sends_req: Vec<(usize, Vec<f64>)> = (0..n)
-        .filter(|&o| !want[o].is_empty())
-        .map(|o| (o, want[o].iter().map(|&g| g as f64).collect()))
-        .collect();
-    let mut recv_req: Vec<(usize, Vec<f64>)> = (0..n)
-        .filter(|&r| counts[r][me] > 0.0)
-        .map(|r| (r, vec![0.0; counts[r][me] as usize]))
-        .collect();
-    {
-        let s: Vec<(usize, &[f64])> = sends_req.iter().map(|(o, v)| (*o, &v[..])).collect();
-        let mut r: Vec<(usize, &mut [f64])> =
-            recv_req.iter_mut().map(|(o, v)| (*o, &mut v[..])).collect();
-        comm.exchange(&s, &mut r);
-    }
     // (the cells are in site order: a binary search finds each asked site)
     let mut sends = Vec::new();
     let mut missing = None;
-    for (r, sites) in recv_req {
+    for (r, sites) in asked {
         let mut l = Vec::with_capacity(sites.len());
-        for site in sites.iter().map(|&x| x as u32) {
+        for site in sites {
             match cells.binary_search_by_key(&site, |c| c.0) {
                 Ok(i) if cells[i].1 => l.push(i as u32),
                 _ => missing = missing.or(Some((r, site))),
