@@ -377,3 +377,47 @@ pub fn strip_levels(f: u32, lo: [f64; 2], hi: [f64; 2]) -> heapless::Vec<Refine,
     }
     v
 }
+
+/// The regularised model of the convergence study (docs/validation.md, "First convergence
+/// pairs of the candidate model"), each value fixed before any outcome was seen:
+///
+/// * the band length `ℓ = 1 mm`, resolved by four cells at 0.25 mm, and the over-nonlocal
+///   factor `m = 2` (docs/model.md, "The regularised band");
+/// * the band damage's critical strains `ε₁ = 0.0136`, `ε₂ = 0.102`: the paper's 0.04 and
+///   0.30 times `k = 0.34`, the factor at which the averaged band's fracture energy in the
+///   2D shear layer equals the resolved 1D band's at 80 m/s ("zrr with the tied band");
+/// * cleavage with a length at `σ_nl = 0.6333 K_c / √ℓ = 1.702 GPa`, the toughness
+///   `K_c = 85 MPa√m` asked of a crack tip ("Cleavage with a length").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Regularised {
+    /// [`Material::band_length`] (m).
+    pub band_length: f64,
+    /// [`Material::nonlocal_m`].
+    pub nonlocal_m: f64,
+    /// [`Material::eps1`].
+    pub eps1: f64,
+    /// [`Material::eps2`].
+    pub eps2: f64,
+    /// [`Material::sigma_cr_nl`] (Pa).
+    pub sigma_cr_nl: f64,
+}
+
+/// The regularised model of the convergence study ([`Regularised`]).
+pub const REGULARISED: Regularised = Regularised {
+    band_length: 1e-3,
+    nonlocal_m: 2.0,
+    eps1: 0.0136,
+    eps2: 0.102,
+    sigma_cr_nl: 1.702e9,
+};
+
+impl Regularised {
+    /// Give `m` these values (the rest of it stays).
+    pub fn apply(&self, m: &mut Material) {
+        m.band_length = self.band_length;
+        m.nonlocal_m = self.nonlocal_m;
+        m.eps1 = self.eps1;
+        m.eps2 = self.eps2;
+        m.sigma_cr_nl = self.sigma_cr_nl;
+    }
+}

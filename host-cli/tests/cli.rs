@@ -551,6 +551,18 @@ fn bad_input_is_a_clear_error() {
             vec!["check", "smoke", "--sigma-cr-nl", "3GPa"],
             "give one (--band-length",
         ),
+        (
+            vec!["check", "smoke", "--critical-strains", "0.04"],
+            "--critical-strains",
+        ),
+        (
+            vec!["check", "smoke", "--critical-strains", "0.04,1.5"],
+            "at most 1",
+        ),
+        (
+            vec!["check", "smoke", "--regularised", "--band-width", "0.1mm"],
+            "use one",
+        ),
         (vec!["check", "zrr", "--velocity=-5"], "above 0 m/s"),
         (vec!["check", "kalthoff", "--velocity", "0"], "above 0 m/s"),
         (
@@ -1262,4 +1274,42 @@ fn an_under_resolved_band_length_warns() {
     let r = s["regularisation_length_over_h"].as_f64().unwrap();
     assert!(r > 0.0 && r < 4.0, "{r}");
     assert_eq!(s["sigma_cr_nl_gpa"].as_f64(), Some(3.0));
+}
+
+/// `--regularised` names the convergence study's model (docs/model.md, "The regularised
+/// model, named"): ℓ = 1 mm, m = 2, critical strains 0.34 × the paper's 0.04 / 0.30, σ_nl
+/// 1.702 GPa; an option given beside it wins.
+#[test]
+fn the_regularised_option_sets_the_named_model_and_its_options_win() {
+    let o = bin()
+        .args(["preset", "zrr", "--regularised", "--nonlocal-m", "3"])
+        .output()
+        .unwrap();
+    let toml = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let field = |k: &str| -> f64 {
+        toml.lines()
+            .find_map(|l| l.strip_prefix(&format!("{k} = ")))
+            .unwrap_or_else(|| panic!("{k} in\n{toml}"))
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(field("band_length"), 1e-3);
+    assert_eq!(field("nonlocal_m"), 3.0, "--nonlocal-m wins");
+    assert_eq!(field("eps1"), 0.0136);
+    assert_eq!(field("eps2"), 0.102);
+    assert_eq!(field("sigma_cr_nl"), 1.702e9);
+    let o = bin()
+        .args(["preset", "zrr", "--critical-strains", "0.02,0.2"])
+        .output()
+        .unwrap();
+    let toml = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        toml.contains("eps1 = 0.02\n") && toml.contains("eps2 = 0.2\n"),
+        "{toml}"
+    );
+    assert!(
+        !toml.contains("band_length"),
+        "the local model stays: {toml}"
+    );
 }

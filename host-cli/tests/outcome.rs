@@ -21,6 +21,11 @@ const T0: f64 = 293.0;
 /// decided or `end`) at `velocity` with only `summary.json`, history and events written, and
 /// returns its directory and summary.
 fn reduced_zrr(tag: &str, velocity: &str, end: &str) -> (PathBuf, serde_json::Value) {
+    zrr_with(tag, velocity, end, &["--refine", "4"])
+}
+
+/// [`reduced_zrr`] with the options `extra` in place of the 4× strip.
+fn zrr_with(tag: &str, velocity: &str, end: &str, extra: &[&str]) -> (PathBuf, serde_json::Value) {
     let d = std::env::temp_dir().join(format!("shearband-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
@@ -32,8 +37,6 @@ fn reduced_zrr(tag: &str, velocity: &str, end: &str) -> (PathBuf, serde_json::Va
             velocity,
             "--spacing",
             "1mm",
-            "--refine",
-            "4",
             "--end",
             end,
             "--stop-when-decided",
@@ -44,8 +47,9 @@ fn reduced_zrr(tag: &str, velocity: &str, end: &str) -> (PathBuf, serde_json::Va
             "--no-plots",
             "--vtu-every",
             "0",
-            "--out-dir",
         ])
+        .args(extra)
+        .arg("--out-dir")
         .arg(&d)
         .output()
         .unwrap();
@@ -159,5 +163,42 @@ fn reduced_zrr_at_35_m_s_mode_switches() {
         "crack at {angle} deg"
     );
     assert!(f("crack_reach_mm") > 0.5, "{s}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The regularised model (`--regularised`, docs/model.md "The regularised band") on the
+/// reduced plate: 37 m/s penetrates, the paper's and the experiment's outcome, and what the
+/// same model gives on the strip refined 8× (0.125 mm; `reduced_regularised_zrr_at_37_m_s_
+/// penetrates_at_0_125_mm`, ignored here: docs/validation.md, "First convergence pairs of the
+/// candidate model"). The bounds are the physical ones of [`reduced_zrr_at_37_m_s_penetrates`].
+/// About 2.7 min on one core.
+///
+/// The regularised model has no reduced mode switch to test beside it: at 0.25 and 0.125 mm
+/// its 100 mm plate decides nothing but penetrations (37 and 45 m/s with the clamp); the cells
+/// below 37 m/s stay undecided at 120 µs (docs/validation.md).
+#[test]
+fn reduced_regularised_zrr_at_37_m_s_penetrates() {
+    regularised_penetrates("4", "outcome-reg");
+}
+
+/// [`reduced_regularised_zrr_at_37_m_s_penetrates`] at 0.125 mm along the band path (69 k
+/// particles, about 10 min on one core): `cargo test --release -p shearband-cli --test
+/// outcome -- --ignored`.
+#[test]
+#[ignore = "about 10 min on one core"]
+fn reduced_regularised_zrr_at_37_m_s_penetrates_at_0_125_mm() {
+    regularised_penetrates("8", "outcome-reg8");
+}
+
+fn regularised_penetrates(refine: &str, tag: &str) {
+    let (d, s) = zrr_with(tag, "37", "140us", &["--refine", refine, "--regularised"]);
+    assert_eq!(s["outcome"], "penetrates", "{s}");
+    assert_eq!(s["stop"], "decided", "decided before the end time: {s}");
+    let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} in {s}"));
+    let tip_x = s["band_tip_mm"][0].as_f64().unwrap();
+    assert!(tip_x >= 99.0, "band tip at x = {tip_x} mm");
+    assert!(f("band_initiation_us") > FIRST_WAVE_AT_TIP_US, "{s}");
+    let v = f("peak_band_speed_m_s");
+    assert!(v > 500.0 && v < C_S, "peak band speed {v} m/s");
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -115,8 +115,7 @@ pub struct CaseArgs {
     /// within this distance, and its band-damage test the strain and strain rate averaged the
     /// same way (docs/model.md, "The regularised band"), so the band's width is set by this
     /// length, not by the spacing. Resolve it: at least 4 cells on the band path (a run
-    /// with fewer warns). 10 µm to 10 mm; not with --band-width; one process only (not
-    /// with --ranks).
+    /// with fewer warns). 10 µm to 10 mm; not with --band-width.
     #[arg(long)]
     band_length: Option<String>,
     /// The regularised band's over-nonlocal factor m, 1 to 4 (default 1: the plain
@@ -131,6 +130,18 @@ pub struct CaseArgs {
     /// ℓ = 1 mm). Needs --band-length (or band_length in the case file).
     #[arg(long)]
     sigma_cr_nl: Option<String>,
+    /// The regularised model of the convergence study (docs/validation.md, "First
+    /// convergence pairs of the candidate model"): band length 1 mm, over-nonlocal factor 2,
+    /// the band damage's critical strains 0.0136 and 0.102 (the paper's 0.04 and 0.30 times
+    /// 0.34, the band tied to the steel's fracture energy), cleavage with a length at
+    /// 1.702 GPa (K_c 85 MPa√m). --band-length, --nonlocal-m, --critical-strains and
+    /// --sigma-cr-nl given beside it win.
+    #[arg(long)]
+    regularised: bool,
+    /// The band damage's critical strains at very high and at low rate, `EPS1,EPS2` (the
+    /// paper's: 0.04,0.30), each above 0 and at most 1.
+    #[arg(long, value_name = "EPS1,EPS2")]
+    critical_strains: Option<String>,
     /// `single` (every point at the finest cells' step, the default) or `multi` (each
     /// Gauss point at the step of its neighbours' spacing, in powers of two: a graded plate
     /// updates its coarse levels 2, 4, ... times less often). Changes the bits, not the
@@ -401,6 +412,18 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
     if let Some(w) = q.band_width {
         spec.material.band_width = w;
     }
+    if c.regularised {
+        if spec.material.band_width > 0.0 {
+            return Err(Fail::input(
+                "--regularised gives the band a length; this case gives it a width (band_width): use one".to_string(),
+            ));
+        }
+        shearband_core::presets::REGULARISED.apply(&mut spec.material);
+    }
+    if let Some(v) = c.critical_strains.as_deref() {
+        let (e1, e2) = critical_strains(v)?;
+        (spec.material.eps1, spec.material.eps2) = (e1, e2);
+    }
     if let Some(l) = q.band_length {
         spec.material.band_length = l;
     }
@@ -456,4 +479,20 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
         None => {}
     }
     Ok(())
+}
+
+/// `EPS1,EPS2` of `--critical-strains`: two numbers above 0 and at most 1.
+fn critical_strains(v: &str) -> Result<(f64, f64), Fail> {
+    let bad = |why: &str| Fail::input(format!("--critical-strains {v:?}: {why}"));
+    let (a, b) = v
+        .split_once(',')
+        .ok_or_else(|| bad("give two numbers, EPS1,EPS2 (e.g. 0.04,0.30)"))?;
+    let num = |x: &str| {
+        x.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|e| *e > 0.0 && *e <= 1.0)
+            .ok_or_else(|| bad("each must be a number above 0 and at most 1"))
+    };
+    Ok((num(a)?, num(b)?))
 }
