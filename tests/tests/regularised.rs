@@ -737,3 +737,24 @@ fn regularised_split_runs_give_the_single_process_bits() {
         );
     }
 }
+
+/// `presets::REGULARISED` holds what docs/model.md says it does: the paper's critical strains
+/// times 0.34 and the averaged strength of a crack tip of toughness 85 MPa√m at its ℓ.
+#[test]
+fn the_named_regularised_model_is_its_documented_derivation() {
+    let r = shearband_core::presets::REGULARISED;
+    let paper = Material::c300();
+    assert!((r.eps1 / (0.34 * paper.eps1) - 1.0).abs() < 1e-12, "{r:?}");
+    assert!((r.eps2 / (0.34 * paper.eps2) - 1.0).abs() < 1e-12, "{r:?}");
+    let mut m = Material::c300();
+    r.apply(&mut m);
+    assert_eq!((m.band_length, m.nonlocal_m), (1e-3, 2.0));
+    // 1.702 GPa is the 85 MPa√m strength rounded to four figures
+    let k85 = m.cleavage_strength_for(85e6);
+    assert!(
+        (m.sigma_cr_nl / k85 - 1.0).abs() < 5e-4,
+        "{} vs {k85}",
+        m.sigma_cr_nl
+    );
+    assert_eq!(m.validate(), Ok(()));
+}
