@@ -169,6 +169,7 @@ pub mod cases {
 
 pub mod layer1d;
 pub mod layer2d;
+pub mod material_ref;
 
 #[path = "../../host-cli/tests/common/mod.rs"]
 mod common;

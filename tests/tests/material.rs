@@ -7,9 +7,10 @@
 //! and the reference changes by < 1e-6 when its step is halved: checked below).
 #![allow(clippy::needless_range_loop)]
 
-use shearband_core::linalg::{spin_terms, sym_dot, von_mises, Sym, M3};
+use shearband_core::linalg::{sym_dot, von_mises, Sym};
 use shearband_core::material::{update, Material, Phase, PointState, Transition};
 use shearband_core::material_point::{drive, PathKind, Sample};
+use shearband_tests::material_ref::{dw, path_errors, reference, rhs};
 
 fn steel() -> Material {
     let mut m = Material::c300();
@@ -18,115 +19,101 @@ fn steel() -> Material {
     m
 }
 
-fn dw(path: PathKind, r: f64) -> (Sym, M3) {
-    shearband_core::linalg::split_velocity_gradient(&path.velocity_gradient(r))
-}
-
-/// Right-hand side of the constitutive ODEs (std math: the test is independent of libm).
-fn rhs(m: &Material, d: &Sym, w: &M3, y: &[f64; 8]) -> [f64; 8] {
-    let tau: Sym = y[..6].try_into().unwrap();
-    let (ebar, temp) = (y[6], y[7]);
-    let g2 = 2.0 * m.shear_modulus();
-    let lam = m.lame();
-    let sbar = von_mises(&tau);
-    let g = m.sigma0
-        * (1.0 + ebar / m.eps0).powf(m.hardening)
-        * (1.0 - m.softening * (((temp - m.t0) / m.softening_temp).exp() - 1.0));
-    let rate = if sbar > 0.0 {
-        m.rate_ref * (sbar / g).powf(m.rate_exponent)
-    } else {
-        0.0
-    };
-    let tdot = m.taylor_quinney * sbar * rate / (m.density * m.specific_heat);
-    let p = tau.iter().take(3).sum::<f64>() / 3.0;
-    let mut dp = [0.0; 6];
-    if sbar > 0.0 {
-        for c in 0..6 {
-            let dev = if c < 3 { tau[c] - p } else { tau[c] };
-            dp[c] = rate * 1.5 * dev / sbar;
-        }
-    }
-    let mut de = [0.0; 6];
-    for c in 0..6 {
-        de[c] = d[c] - dp[c] - if c < 3 { m.expansion * tdot } else { 0.0 };
-    }
-    let tr = de[0] + de[1] + de[2];
-    let sp = spin_terms(w, &tau);
-    let mut out = [0.0; 8];
-    for c in 0..6 {
-        out[c] = g2 * de[c] + if c < 3 { lam * tr } else { 0.0 } + sp[c];
-    }
-    out[6] = rate;
-    out[7] = tdot;
-    out
-}
-
-/// Reference states at times `k · dt_out`, k = 0..=n_out.
-fn reference(
-    m: &Material,
-    path: PathKind,
-    r: f64,
-    dt_out: f64,
-    n_out: usize,
-    refine: usize,
-) -> Vec<[f64; 8]> {
-    let (d, w) = dw(path, r);
-    let relax = m.sigma0 / (3.0 * m.shear_modulus() * m.rate_exponent * r);
-    let sub = ((dt_out / (relax / 20.0)).ceil() as usize).max(1) * refine;
-    let h = dt_out / sub as f64;
-    let mut y = [0.0; 8];
-    y[7] = m.t0;
-    let mut out = vec![y];
-    for _ in 0..n_out {
-        for _ in 0..sub {
-            let k1 = rhs(m, &d, &w, &y);
-            let mut t = y;
-            for i in 0..8 {
-                t[i] = y[i] + 0.5 * h * k1[i];
-            }
-            let k2 = rhs(m, &d, &w, &t);
-            for i in 0..8 {
-                t[i] = y[i] + 0.5 * h * k2[i];
-            }
-            let k3 = rhs(m, &d, &w, &t);
-            for i in 0..8 {
-                t[i] = y[i] + h * k3[i];
-            }
-            let k4 = rhs(m, &d, &w, &t);
-            for i in 0..8 {
-                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
-        }
-        out.push(y);
-    }
-    out
-}
-
 fn run(m: &Material, path: PathKind, r: f64, dt: f64, until: f64) -> Vec<Sample> {
     let mut v = Vec::new();
     drive(m, path, r, dt, until, 2, |s| v.push(*s));
     v
 }
 
-/// Largest errors along the path: stress (relative to the peak |τ| of the reference), and
-/// ε̄, ΔT at the end (relative).
+/// Largest errors along the path (see [`path_errors`]) of the core's update.
 fn errors(m: &Material, path: PathKind, r: f64, dt: f64, until: f64) -> (f64, f64, f64) {
-    let sol = run(m, path, r, dt, until);
-    let refs = reference(m, path, r, dt, sol.len() - 1, 1);
-    let comp = if path == PathKind::SimpleShear { 3 } else { 0 };
-    let peak = refs.iter().map(|y| y[comp].abs()).fold(0.0, f64::max);
-    let mut es = 0.0f64;
-    for (s, y) in sol.iter().zip(&refs) {
-        es = es.max((s.tau[comp] - y[comp]).abs() / peak);
-    }
-    let (s, y) = (sol.last().unwrap(), refs.last().unwrap());
-    let ee = (s.ebar - y[6]).abs() / y[6];
-    let et = (s.temp - y[7]).abs() / (y[7] - m.t0);
-    (es, ee, et)
+    let sol: Vec<_> = run(m, path, r, dt, until)
+        .iter()
+        .map(|s| (s.tau, s.ebar, s.temp))
+        .collect();
+    path_errors(m, path, r, dt, &sol)
 }
 
 /// The solver's time steps: Δt = 0.5 h/c_d at h = 0.5 mm and 0.25 mm.
 const SOLVER_DT: [f64; 2] = [4.2633e-8, 2.1316e-8];
+
+/// The error bound of an update at the solver's steps, 1e3-1e6 /s: stress (largest along the
+/// path, over the peak), ε̄ and ΔT at the end. The sub-stepped default's worst is 2.56e-3
+/// (simple shear, 1e5 /s, 21.3 ns); the bound is the one issue 41 sets for any cheaper update.
+const ACCURACY: f64 = 2.6e-3;
+
+/// The implicit step where the sub-steps would be many (`implicit_above` = 1, 2, 4): within
+/// the same bound on every path, and where it runs far closer. It must run: at 1e6 /s it
+/// takes every step, so its path must differ from the sub-stepped one.
+#[test]
+fn the_implicit_step_holds_the_bound_where_it_runs() {
+    let base = steel();
+    for n in [1u32, 2, 4] {
+        let mut m = steel();
+        m.implicit_above = n;
+        for (path, until) in [
+            (PathKind::SimpleShear, 0.5),
+            (PathKind::UniaxialStrain, 0.3),
+        ] {
+            for r in [1e3, 1e4, 1e5, 1e6] {
+                for dt in SOLVER_DT {
+                    let dt = dt.min(until / r / 8.0);
+                    let (es, ee, et) = errors(&m, path, r, dt, until);
+                    eprintln!("N {n} {path:?} {r:8.0e} {dt:9.3e}  {es:9.2e}  {ee:9.2e}  {et:9.2e}");
+                    assert!(
+                        es < ACCURACY && ee < ACCURACY && et < ACCURACY,
+                        "N {n}, {path:?} at {r}/s, dt {dt}: {es} {ee} {et}"
+                    );
+                    if r >= 1e6 {
+                        // every step is implicit here (the sub-step rule asks for 29-64):
+                        // the bound of the implicit step alone, a decade inside the default's
+                        assert!(es < 1e-3 && ee < 1e-3 && et < 1e-3, "{es} {ee} {et}");
+                        let a = run(&m, path, r, dt, until);
+                        let b = run(&base, path, r, dt, until);
+                        let (a, b) = (a.last().unwrap(), b.last().unwrap());
+                        assert_ne!(
+                            a.ebar.to_bits(),
+                            b.ebar.to_bits(),
+                            "the implicit step did not run"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Through the transition to the band fluid at 1e5 and 1e6 /s: the implicit step's point
+/// turns fluid within one step of the sub-stepped one's (its ε̄ is within 3.2e-4 of the
+/// reference, and a step at 1e6 /s adds 0.024 to ε̄ against a critical strain of 0.05), and
+/// stays finite in the fluid for the rest of the path.
+#[test]
+fn the_implicit_step_is_stable_through_the_band_onset() {
+    for r in [1e5, 1e6] {
+        let mut base = Material::c300();
+        base.sigma_cr = f64::INFINITY;
+        let mut m = base;
+        m.implicit_above = 4;
+        let dt = SOLVER_DT[0];
+        let onset = |m: &Material| {
+            let sol = run(m, PathKind::SimpleShear, r, dt, 0.5);
+            for s in &sol {
+                assert!(
+                    s.tau.iter().all(|v| v.is_finite()) && s.temp.is_finite(),
+                    "{s:?}"
+                );
+            }
+            sol.iter().position(|s| s.phase == Phase::Band)
+        };
+        let (a, b) = (onset(&m), onset(&base));
+        eprintln!("{r:.0e} /s: band onset at step {a:?} (implicit), {b:?} (sub-steps)");
+        let (a, b) = (
+            a.expect("implicit: no band"),
+            b.expect("sub-steps: no band"),
+        );
+        assert!(a.abs_diff(b) <= 1, "{a} vs {b}");
+    }
+}
 
 #[test]
 fn update_matches_reference_at_solver_steps() {
@@ -145,8 +132,9 @@ fn update_matches_reference_at_solver_steps() {
                 let (es, ee, et) = errors(&m, path, r, dt, until);
                 let (ps, pe, pt) = errors(&plain, path, r, dt, until);
                 eprintln!("{path:?} {r:8.0e} {dt:9.3e}  {es:9.2e}  {ee:9.2e}  {et:9.2e}  | {ps:9.2e} {pe:9.2e} {pt:9.2e}");
+                // (the default's accuracy is the bound a cheaper update must hold: issue 41)
                 assert!(
-                    es < 0.01 && ee < 0.01 && et < 0.01,
+                    es < ACCURACY && ee < ACCURACY && et < ACCURACY,
                     "{path:?} at {r}/s, dt {dt}: {es} {ee} {et}"
                 );
             }

@@ -20,7 +20,7 @@ use shearband_core::Projectile;
 
 /// Every public field of [`Material`], in declaration order. The page must state each one
 /// (`Material::<field>`); [`material_field`] reads each one.
-const MATERIAL_FIELDS: [&str; 31] = [
+const MATERIAL_FIELDS: [&str; 32] = [
     "model",
     "young",
     "poisson",
@@ -40,6 +40,7 @@ const MATERIAL_FIELDS: [&str; 31] = [
     "backstress",
     "elastic_ratio",
     "substep_tol",
+    "implicit_above",
     "sigma_cr",
     "band_damage",
     "eps1",
@@ -175,6 +176,7 @@ fn material_field(m: &Material, f: &str) -> Option<Value> {
         "backstress" => num(m.backstress),
         "elastic_ratio" => num(m.elastic_ratio),
         "substep_tol" => num(m.substep_tol),
+        "implicit_above" => num(f64::from(m.implicit_above)),
         "sigma_cr" => num(m.sigma_cr),
         "band_damage" => Some(Value::Word(m.band_damage.to_string())),
         "eps1" => num(m.eps1),

@@ -154,6 +154,32 @@ fn wasm_under_node_gives_the_native_regularised_bits() {
     );
 }
 
+/// The implicit step (`Material::implicit_above = 1`: wherever a step would take sub-steps)
+/// gives the native bits in wasm32 too: the graded zrr plate (2 mm, band path 0.5 mm,
+/// 37 m/s) through its band onset, where the band's points take it (so its bits differ from
+/// the sub-stepped run's), against the core.
+#[test]
+fn wasm_under_node_gives_the_native_bits_of_the_implicit_step() {
+    if !build("wasm_under_node_gives_the_native_bits_of_the_implicit_step") {
+        return;
+    }
+    let node = node_eval("m.digestAfterImplicit('zrr', 37, 2, 400, 4, 1)");
+    let (native, substeps) = {
+        let _g = arena_lock();
+        (
+            shearband_wasm::digestAfterImplicit("zrr", 37.0, 2.0, 400, 4, 1).unwrap(),
+            shearband_wasm::digestAfterImplicit("zrr", 37.0, 2.0, 400, 4, 0).unwrap(),
+        )
+    };
+    assert_ne!(native, substeps, "the implicit step did not run");
+    let mut spec = shearband_tests::cases::regularised_zrr();
+    spec.material.band_length = 0.0;
+    spec.material.implicit_above = 1;
+    let core = core_digest(spec, 400);
+    assert_eq!(native, core, "the wasm crate natively vs the core");
+    assert_eq!(node, native, "wasm32 under node vs native, implicit step");
+}
+
 /// Cleavage with a length gives the native bits in wasm32 too: the case of
 /// `tests/regularised.rs` whose notch root cleaves within its 400 steps (both strengths
 /// 1 GPa, 28 cells), against the same case natively through the core.

@@ -389,6 +389,23 @@ pub fn digestAfterRegularised(
     digest_of(name, velocity, spec, steps)
 }
 
+/// [`digestAfterStepping`] (single-rate) with the implicit step where the sub-steps would
+/// be more than `implicitAbove` (`Material::implicit_above`): the cross-target check of its
+/// Newton iterations.
+#[wasm_bindgen]
+pub fn digestAfterImplicit(
+    name: &str,
+    velocity: f64,
+    spacingMm: f64,
+    steps: u32,
+    refine: u32,
+    implicitAbove: u32,
+) -> Result<String, String> {
+    let mut spec = graded(name, velocity, spacingMm, refine)?;
+    spec.material.implicit_above = implicitAbove;
+    digest_of(name, velocity, spec, steps)
+}
+
 /// [`digestAfterRegularised`] with cleavage with a length: the point test at `sigmaCrGpa`
 /// (`Material::sigma_cr`) and the averaged one at `sigmaNlGpa` (`Material::sigma_cr_nl`).
 #[wasm_bindgen]

@@ -26,6 +26,7 @@
 
 mod cleavage;
 mod fluid;
+mod implicit;
 mod solid;
 
 pub use cleavage::{erode, max_principal, principal_below};
@@ -93,6 +94,13 @@ pub struct Material {
     /// step per Δt. Default 0.05: < 1 % stress error against a converged integration at the
     /// solver's steps for 1e3-1e6 /s (`tests/material.rs`).
     pub substep_tol: f64,
+    /// Where the sub-step rule asks for more than this many sub-steps (a step many
+    /// relaxation times long), one implicit step instead: backward Euler on the plastic rate
+    /// over the part of the step after the onset of flow (`implicit.rs`; it falls back to the
+    /// sub-steps where it does not apply). 0 (default): never, the sub-steps everywhere.
+    /// Within 3.4e-4 of a converged integration where it runs at 1e5-1e6 /s and the
+    /// solver's steps, with N = 1 to 4 (`tests/material.rs`, docs/validation.md "Material").
+    pub implicit_above: u32,
     /// Cleavage threshold `σ_cr` on the maximum principal Kirchhoff stress (Pa);
     /// `f64::INFINITY` disables cleavage. `3σ₀ = 6 GPa` [paper eq. 69; docs/model.md#failure-constants].
     pub sigma_cr: f64,
@@ -197,6 +205,7 @@ impl Material {
             backstress: 0.0,
             elastic_ratio: 0.9,
             substep_tol: 0.05,
+            implicit_above: 0,
             sigma_cr: 6e9,
             band_damage: true,
             eps1: 0.04,

@@ -1,6 +1,7 @@
 //! The solid: one intact point's thermo-elasto-viscoplastic update over a step, by the
-//! adiabatic rate-tangent scheme, sub-stepped to the error tolerance (the equations are in
-//! the parent module's documentation).
+//! adiabatic rate-tangent scheme, sub-stepped to the error tolerance, or where that asks for
+//! more than [`Material::implicit_above`] sub-steps by one implicit step (`super::implicit`;
+//! the equations are in the parent module's documentation).
 
 use super::{Effort, Material, Model, Path, PointState};
 use crate::linalg::{cayley, rotate_sym, sym_dot, sym_tr, Sym, M3};
@@ -55,6 +56,15 @@ pub(super) fn solid_update(
         } else {
             1
         };
+        // (a stiff step: one implicit step instead of the sub-steps, where it applies)
+        if m.implicit_above > 0 && n > m.implicit_above && m.backstress == 0.0 {
+            if let Some(flows) = super::implicit::implicit_step(m, s, d, w, dt, g) {
+                effort.flows += flows;
+                effort.substeps = 1;
+                *g_cache = f64::NAN;
+                return Path::Viscoplastic;
+            }
+        }
         let h = dt / n as f64;
         // (worth computing ahead only for several sub-steps; an elastic one needs none)
         let ln_cap = if n > 1 { Some(m.ln_rate_cap()) } else { None };

@@ -352,6 +352,9 @@ material_file! {
     elastic_ratio: f64,
     /// – (0: one step per Δt, the paper's scheme).
     substep_tol: f64,
+    /// – (sub-steps above which one implicit step runs instead; 0, not written: never).
+    #[serde(skip_serializing_if = "is_zero")]
+    implicit_above: u32,
     /// Pa (`inf`: no cleavage).
     sigma_cr: f64,
     /// Band damage on.
