@@ -1279,6 +1279,30 @@ fn an_under_resolved_band_length_warns() {
 /// `--regularised` names the convergence study's model (docs/model.md, "The regularised
 /// model, named"): ℓ = 1 mm, m = 2, critical strains 0.34 × the paper's 0.04 / 0.30, σ_nl
 /// 1.702 GPa; an option given beside it wins.
+/// `--implicit-above N` writes the implicit step's threshold into the case; without it the
+/// case file has no such line (the sub-steps everywhere, the default's bits); a value that is
+/// not a count is refused with the flag's name.
+#[test]
+fn the_implicit_step_option_is_written_to_the_case_and_checked() {
+    let o = bin()
+        .args(["preset", "zrr", "--implicit-above", "4"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("\nimplicit_above = 4\n"));
+    let o = bin().args(["preset", "zrr"]).output().unwrap();
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("implicit_above"));
+    for bad in ["-1", "2.5", "many"] {
+        let o = bin()
+            .args(["preset", "zrr", &format!("--implicit-above={bad}")])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("--implicit-above"), "{bad}: {err}");
+    }
+}
+
 #[test]
 fn the_regularised_option_sets_the_named_model_and_its_options_win() {
     let o = bin()

@@ -142,6 +142,12 @@ pub struct CaseArgs {
     /// paper's: 0.04,0.30), each above 0 and at most 1.
     #[arg(long, value_name = "EPS1,EPS2")]
     critical_strains: Option<String>,
+    /// Where the viscoplastic update's sub-step rule asks for more than N sub-steps (a step
+    /// many relaxation times long), one implicit step instead: backward Euler on the plastic
+    /// rate after the onset of flow (docs/model.md, "The implicit step"). 0 (default): never.
+    /// Changes the bits; 4 is where it starts to cost less (docs/validation.md, "Material").
+    #[arg(long, value_name = "N")]
+    implicit_above: Option<u32>,
     /// `single` (every point at the finest cells' step, the default) or `multi` (each
     /// Gauss point at the step of its neighbours' spacing, in powers of two: a graded plate
     /// updates its coarse levels 2, 4, ... times less often). Changes the bits, not the
@@ -419,6 +425,9 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
             ));
         }
         shearband_core::presets::REGULARISED.apply(&mut spec.material);
+    }
+    if let Some(n) = c.implicit_above {
+        spec.material.implicit_above = n;
     }
     if let Some(v) = c.critical_strains.as_deref() {
         let (e1, e2) = critical_strains(v)?;
