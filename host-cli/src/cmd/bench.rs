@@ -47,6 +47,11 @@ pub struct Args {
     /// on each thread count.
     #[arg(long)]
     multi_rate: bool,
+    /// Only the material update's table: nanoseconds per Gauss-point update on each path
+    /// (elastic, one rate-tangent step, sub-stepped and implicit at 1e5 and 1e6 /s, band
+    /// fluid, eroded), one thread.
+    #[arg(long, conflicts_with = "multi_rate")]
+    material: bool,
     /// End time of the multi-rate table's runs, e.g. 20us.
     #[arg(long, default_value = "20us")]
     multi_end: String,
@@ -95,6 +100,10 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
             })
         })
         .collect::<Result<_, _>>()?;
+    if args.material {
+        material_table();
+        return Ok(Exit::Done);
+    }
     if args.multi_rate {
         let end = parse(&args.multi_end, Unit::Time)
             .map_err(|e| Fail::input(format!("--multi-end {e}")))?;

@@ -325,8 +325,9 @@ pub fn zrr_throughput(
     Ok((parts, n, wall, gathered))
 }
 
-/// Nanoseconds per quadrature-point update on each path: (elastic, viscoplastic, fluid, eroded).
-pub fn material_paths() -> [(&'static str, f64); 5] {
+/// Nanoseconds per quadrature-point update on each path: elastic, one rate-tangent step,
+/// sub-stepped and implicit (`implicit_above = 4`) at 1e5 and 1e6 /s, band fluid, eroded.
+pub fn material_paths() -> [(&'static str, f64); 8] {
     let m = Material::c300();
     let n = 2_000_000u32;
     let d = [1e3, -5e2, 0.0, 2e3, 0.0, 0.0];
@@ -355,12 +356,28 @@ pub fn material_paths() -> [(&'static str, f64); 5] {
     er.phase = Phase::Cleaved;
     let mut vp1 = m;
     vp1.substep_tol = 0.0;
+    let mut imp = m;
+    imp.implicit_above = 4;
+    let fast = [1e5, -1e5, 0.0, 0.0, 0.0, 0.0];
+    let faster = [1e6, -1e6, 0.0, 0.0, 0.0, 0.0];
     [
         ("elastic (sigma < 0.9 g)", time(el, &m, d, 4e-8)),
         ("viscoplastic, 1 step", time(vp, &vp1, d, 4e-8)),
         (
             "viscoplastic, sub-stepped at 1e5/s",
-            time(vp, &m, [1e5, -1e5, 0.0, 0.0, 0.0, 0.0], 4e-8),
+            time(vp, &m, fast, 4e-8),
+        ),
+        (
+            "viscoplastic, implicit step (N = 4) at 1e5/s",
+            time(vp, &imp, fast, 4e-8),
+        ),
+        (
+            "viscoplastic, sub-stepped at 1e6/s",
+            time(vp, &m, faster, 4e-8),
+        ),
+        (
+            "viscoplastic, implicit step (N = 4) at 1e6/s",
+            time(vp, &imp, faster, 4e-8),
         ),
         ("band fluid", time(fl, &m, d, 4e-8)),
         ("eroded", time(er, &m, d, 4e-8)),
