@@ -10,7 +10,7 @@
 use shearband_core::linalg::Sym;
 use shearband_core::material::{update_cached, Material, PointState};
 use shearband_core::material_point::PathKind;
-use shearband_tests::material_ref::{dw, path_errors};
+use shearband_tests::material_ref::{dw, path_errors, solver_cases};
 use std::time::Instant;
 
 fn steel() -> Material {
@@ -69,36 +69,28 @@ fn main() {
     let ns = if ns.is_empty() { vec![4] } else { ns };
     println!("| N | path | rate /s | Δt ns | stress | ε̄ | ΔT | flow evaluations / step | sub-steps / step | ns / update |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
-    for (path, until) in [
-        (PathKind::SimpleShear, 0.5),
-        (PathKind::UniaxialStrain, 0.3),
-    ] {
-        for r in [1e3, 1e4, 1e5, 1e6] {
-            for dt in [4.2633e-8f64, 2.1316e-8] {
-                let dt = dt.min(until / r / 8.0);
-                for n in std::iter::once(0).chain(ns.iter().copied()) {
-                    let mut m = steel();
-                    m.implicit_above = n;
-                    let (sol, flows, subs) = drive(&m, path, r, dt, until);
-                    let e = path_errors(&m, path, r, dt, &sol);
-                    let steps = (sol.len() - 1) as f64;
-                    let label = if n == 0 {
-                        "sub-steps".to_string()
-                    } else {
-                        n.to_string()
-                    };
-                    println!(
-                        "| {label} | {path:?} | {r:.0e} | {:.1} | {:.2e} | {:.2e} | {:.2e} | {:.2} | {:.2} | {:.0} |",
-                        dt * 1e9,
-                        e.0,
-                        e.1,
-                        e.2,
-                        flows as f64 / steps,
-                        subs as f64 / steps,
-                        ns_per_update(&m, path, r, dt, until)
-                    );
-                }
-            }
+    for (path, until, r, dt) in solver_cases() {
+        for n in std::iter::once(0).chain(ns.iter().copied()) {
+            let mut m = steel();
+            m.implicit_above = n;
+            let (sol, flows, subs) = drive(&m, path, r, dt, until);
+            let e = path_errors(&m, path, r, dt, &sol);
+            let steps = (sol.len() - 1) as f64;
+            let label = if n == 0 {
+                "sub-steps".to_string()
+            } else {
+                n.to_string()
+            };
+            println!(
+                "| {label} | {path:?} | {r:.0e} | {:.1} | {:.2e} | {:.2e} | {:.2e} | {:.2} | {:.2} | {:.0} |",
+                dt * 1e9,
+                e.0,
+                e.1,
+                e.2,
+                flows as f64 / steps,
+                subs as f64 / steps,
+                ns_per_update(&m, path, r, dt, until)
+            );
         }
     }
 }

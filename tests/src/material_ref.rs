@@ -118,3 +118,24 @@ pub fn path_errors(
     let et = (s.2 - y[7]).abs() / (y[7] - m.t0);
     (es, ee, et)
 }
+
+/// The solver's time steps: Δt = 0.5 h/c_d at h = 0.5 mm and 0.25 mm.
+pub const SOLVER_DT: [f64; 2] = [4.2633e-8, 2.1316e-8];
+
+/// The material test's table: `(path, until, rate, Δt)` for simple shear to γ = 0.5 and
+/// uniaxial strain to ε = 0.3, at 1e3-1e6 /s and the solver's steps, each step shortened
+/// where needed to keep at least 8 steps on the path (so the comparison means something).
+pub fn solver_cases() -> Vec<(PathKind, f64, f64, f64)> {
+    let mut v = Vec::new();
+    for (path, until) in [
+        (PathKind::SimpleShear, 0.5),
+        (PathKind::UniaxialStrain, 0.3),
+    ] {
+        for r in [1e3, 1e4, 1e5, 1e6] {
+            for dt in SOLVER_DT {
+                v.push((path, until, r, dt.min(until / r / 8.0)));
+            }
+        }
+    }
+    v
+}

@@ -10,7 +10,7 @@
 use shearband_core::linalg::{sym_dot, von_mises, Sym};
 use shearband_core::material::{update, Material, Phase, PointState, Transition};
 use shearband_core::material_point::{drive, PathKind, Sample};
-use shearband_tests::material_ref::{dw, path_errors, reference, rhs};
+use shearband_tests::material_ref::{dw, path_errors, reference, rhs, solver_cases, SOLVER_DT};
 
 fn steel() -> Material {
     let mut m = Material::c300();
@@ -34,9 +34,6 @@ fn errors(m: &Material, path: PathKind, r: f64, dt: f64, until: f64) -> (f64, f6
     path_errors(m, path, r, dt, &sol)
 }
 
-/// The solver's time steps: Δt = 0.5 h/c_d at h = 0.5 mm and 0.25 mm.
-const SOLVER_DT: [f64; 2] = [4.2633e-8, 2.1316e-8];
-
 /// The error bound of an update at the solver's steps, 1e3-1e6 /s: stress (largest along the
 /// path, over the peak), ε̄ and ΔT at the end. The sub-stepped default's worst is 2.56e-3
 /// (simple shear, 1e5 /s, 21.3 ns); the bound is the one issue 41 sets for any cheaper update.
@@ -51,33 +48,25 @@ fn the_implicit_step_holds_the_bound_where_it_runs() {
     for n in [1u32, 2, 4] {
         let mut m = steel();
         m.implicit_above = n;
-        for (path, until) in [
-            (PathKind::SimpleShear, 0.5),
-            (PathKind::UniaxialStrain, 0.3),
-        ] {
-            for r in [1e3, 1e4, 1e5, 1e6] {
-                for dt in SOLVER_DT {
-                    let dt = dt.min(until / r / 8.0);
-                    let (es, ee, et) = errors(&m, path, r, dt, until);
-                    eprintln!("N {n} {path:?} {r:8.0e} {dt:9.3e}  {es:9.2e}  {ee:9.2e}  {et:9.2e}");
-                    assert!(
-                        es < ACCURACY && ee < ACCURACY && et < ACCURACY,
-                        "N {n}, {path:?} at {r}/s, dt {dt}: {es} {ee} {et}"
-                    );
-                    if r >= 1e6 {
-                        // every step is implicit here (the sub-step rule asks for 29-64):
-                        // the bound of the implicit step alone, a decade inside the default's
-                        assert!(es < 1e-3 && ee < 1e-3 && et < 1e-3, "{es} {ee} {et}");
-                        let a = run(&m, path, r, dt, until);
-                        let b = run(&base, path, r, dt, until);
-                        let (a, b) = (a.last().unwrap(), b.last().unwrap());
-                        assert_ne!(
-                            a.ebar.to_bits(),
-                            b.ebar.to_bits(),
-                            "the implicit step did not run"
-                        );
-                    }
-                }
+        for (path, until, r, dt) in solver_cases() {
+            let (es, ee, et) = errors(&m, path, r, dt, until);
+            eprintln!("N {n} {path:?} {r:8.0e} {dt:9.3e}  {es:9.2e}  {ee:9.2e}  {et:9.2e}");
+            assert!(
+                es < ACCURACY && ee < ACCURACY && et < ACCURACY,
+                "N {n}, {path:?} at {r}/s, dt {dt}: {es} {ee} {et}"
+            );
+            if r >= 1e6 {
+                // every step is implicit here (the sub-step rule asks for 29-64):
+                // the bound of the implicit step alone, a decade inside the default's
+                assert!(es < 1e-3 && ee < 1e-3 && et < 1e-3, "{es} {ee} {et}");
+                let a = run(&m, path, r, dt, until);
+                let b = run(&base, path, r, dt, until);
+                let (a, b) = (a.last().unwrap(), b.last().unwrap());
+                assert_ne!(
+                    a.ebar.to_bits(),
+                    b.ebar.to_bits(),
+                    "the implicit step did not run"
+                );
             }
         }
     }
@@ -121,24 +110,15 @@ fn update_matches_reference_at_solver_steps() {
     let mut plain = steel();
     plain.substep_tol = 0.0; // the paper's single rate-tangent step per Δt, for the table
     eprintln!("path            rate      dt        stress err  ebar err   dT err   | one step per dt: stress ebar dT");
-    for (path, until) in [
-        (PathKind::SimpleShear, 0.5),
-        (PathKind::UniaxialStrain, 0.3),
-    ] {
-        for r in [1e3, 1e4, 1e5, 1e6] {
-            for dt in SOLVER_DT {
-                // keep at least 8 steps on the path so the comparison means something
-                let dt = dt.min(until / r / 8.0);
-                let (es, ee, et) = errors(&m, path, r, dt, until);
-                let (ps, pe, pt) = errors(&plain, path, r, dt, until);
-                eprintln!("{path:?} {r:8.0e} {dt:9.3e}  {es:9.2e}  {ee:9.2e}  {et:9.2e}  | {ps:9.2e} {pe:9.2e} {pt:9.2e}");
-                // (the default's accuracy is the bound a cheaper update must hold: issue 41)
-                assert!(
-                    es < ACCURACY && ee < ACCURACY && et < ACCURACY,
-                    "{path:?} at {r}/s, dt {dt}: {es} {ee} {et}"
-                );
-            }
-        }
+    for (path, until, r, dt) in solver_cases() {
+        let (es, ee, et) = errors(&m, path, r, dt, until);
+        let (ps, pe, pt) = errors(&plain, path, r, dt, until);
+        eprintln!("{path:?} {r:8.0e} {dt:9.3e}  {es:9.2e}  {ee:9.2e}  {et:9.2e}  | {ps:9.2e} {pe:9.2e} {pt:9.2e}");
+        // (the default's accuracy is the bound a cheaper update must hold: issue 41)
+        assert!(
+            es < ACCURACY && ee < ACCURACY && et < ACCURACY,
+            "{path:?} at {r}/s, dt {dt}: {es} {ee} {et}"
+        );
     }
 }
 

@@ -29,16 +29,18 @@
 //! sub-steps (`n > N` means `Δt > 0.05 N m` relaxation times at the steady stress).
 
 use super::{Material, PointState, RATE_CAP};
-use crate::linalg::{cayley, rotate_sym, sym_dot, Sym, M3};
+use crate::linalg::{cayley, rotate_sym, sym_dev, sym_dot, sym_tr, Sym, M3};
 
 /// Most Newton iterations of one implicit step before it gives up (and the caller
 /// sub-steps instead).
 pub const MAX_ITERATIONS: u32 = 40;
 
-/// The implicit step of `s` over `dt` where it applies, given `g_n = g(ε̄_n, T_n)`. Returns
-/// the flow-stress evaluations it made, or `None` with `s` untouched where it does not apply: no flow within the step
-/// (`σ̄* ≤ σ_on`), a flow stress at or below zero (beyond full softening), a rate beyond
-/// [`RATE_CAP`], or no convergence.
+/// The implicit step of `s` over `dt` where it applies, given what the sub-step rule has
+/// already computed: `g_n = g(ε̄_n, T_n)`, `σ̄_n` and `ε̇_eq = √(2/3 D':D')`. Returns the
+/// flow-stress evaluations it made, or `None` with `s` untouched where it does not apply: no
+/// flow within the step (`σ̄* ≤ σ_on`), a flow stress at or below zero (beyond full
+/// softening), a rate beyond [`RATE_CAP`], or no convergence.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn implicit_step(
     m: &Material,
     s: &mut PointState,
@@ -46,41 +48,27 @@ pub(super) fn implicit_step(
     w: &M3,
     dt: f64,
     g_n: f64,
+    sbar_n: f64,
+    deq: f64,
 ) -> Option<u32> {
+    if !(g_n > 0.0 && deq > 0.0) {
+        return None;
+    }
+    let s_on = g_n * libm::exp(libm::log(deq / m.rate_ref) / m.rate_exponent);
     let g2 = 2.0 * m.shear_modulus();
     let g3 = 3.0 * m.shear_modulus();
     let lam = m.lame();
-    let trd = d[0] + d[1] + d[2];
-    let q = cayley(w, dt);
-    let rot = rotate_sym(&q, &s.tau);
-    let mut tr = rot;
+    let trd = sym_tr(d);
+    let mut tr = rotate_sym(&cayley(w, dt), &s.tau);
     for c in 0..3 {
         tr[c] += dt * (lam * trd + g2 * d[c]);
     }
     for c in 3..6 {
         tr[c] += dt * (g2 * d[c]);
     }
-    let p = (tr[0] + tr[1] + tr[2]) / 3.0;
-    let sd = [tr[0] - p, tr[1] - p, tr[2] - p, tr[3], tr[4], tr[5]];
+    let p = sym_tr(&tr) / 3.0;
+    let sd = sym_dev(&tr);
     let sbar_tr = libm::sqrt(1.5 * sym_dot(&sd, &sd));
-    let pn0 = (rot[0] + rot[1] + rot[2]) / 3.0;
-    let sn = [
-        rot[0] - pn0,
-        rot[1] - pn0,
-        rot[2] - pn0,
-        rot[3],
-        rot[4],
-        rot[5],
-    ];
-    let sbar_n = libm::sqrt(1.5 * sym_dot(&sn, &sn));
-    let t3 = trd / 3.0;
-    let dd = [d[0] - t3, d[1] - t3, d[2] - t3, d[3], d[4], d[5]];
-    let deq = libm::sqrt(2.0 / 3.0 * sym_dot(&dd, &dd));
-    let mut flows = 0;
-    if !(g_n > 0.0 && deq > 0.0) {
-        return None;
-    }
-    let s_on = g_n * libm::exp(libm::log(deq / m.rate_ref) / m.rate_exponent);
     if !(sbar_tr > s_on) {
         return None;
     }
@@ -98,6 +86,7 @@ pub(super) fn implicit_step(
     let (mut lo, mut hi) = (0.0, sbar_tr / g3);
     let mut x = (sbar_tr - s_on) / g3;
     let mut converged = false;
+    let mut flows = 0;
     for _ in 0..MAX_ITERATIONS {
         flows += 1;
         let sb = sbar_tr - g3 * x;

@@ -58,7 +58,7 @@ pub(super) fn solid_update(
         };
         // (a stiff step: one implicit step instead of the sub-steps, where it applies)
         if m.implicit_above > 0 && n > m.implicit_above && m.backstress == 0.0 {
-            if let Some(flows) = super::implicit::implicit_step(m, s, d, w, dt, g) {
+            if let Some(flows) = super::implicit::implicit_step(m, s, d, w, dt, g, sbar, deq) {
                 effort.flows += flows;
                 effort.substeps = 1;
                 *g_cache = f64::NAN;
