@@ -407,6 +407,7 @@ impl Field for Event {
         let kind = match r.get::<u32>()? {
             1 => EventKind::BandOnset,
             2 => EventKind::Cleavage,
+            3 => EventKind::Softened,
             _ => return r.bad(),
         };
         Ok(Event {

@@ -8,6 +8,9 @@ pub enum EventKind {
     BandOnset = 1,
     /// A Gauss point reached the cleavage stress; its cell is eroded.
     Cleavage = 2,
+    /// A solid Gauss point of the regularised band reached full thermal softening before its
+    /// band test passed and became band fluid (`material::update_nonlocal`).
+    Softened = 3,
 }
 
 /// One state change of one Gauss point.

@@ -198,7 +198,34 @@ fn regularised_penetrates(refine: &str, tag: &str) {
     let tip_x = s["band_tip_mm"][0].as_f64().unwrap();
     assert!(tip_x >= 99.0, "band tip at x = {tip_x} mm");
     assert!(f("band_initiation_us") > FIRST_WAVE_AT_TIP_US, "{s}");
-    let v = f("peak_band_speed_m_s");
-    assert!(v > 500.0 && v < C_S, "peak band speed {v} m/s");
+    // The bound is a running tip's. The last 3 mm of ligament (the tracker's `near`) fail
+    // as a whole, all within one output interval (at 0.25 mm: 3.6 mm between 103 and 104 µs,
+    // every point by its band test), and the length's slope over that is the collapse's, not
+    // a tip's speed (3986 m/s there; docs/validation.md, "A fully softened point turns
+    // fluid"). So the speed is bounded while the tip is short of it.
+    let v = running_tip_peak_speed(&d, 100.0 - 3.0);
+    assert!(
+        v > 500.0 && v < C_S,
+        "peak band speed {v} m/s short of the edge"
+    );
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The largest tracked tip speed in `history.csv` of run `d` while the tip is at
+/// `x ≤ x_max` mm.
+fn running_tip_peak_speed(d: &std::path::Path, x_max: f64) -> f64 {
+    let h = std::fs::read_to_string(d.join("history.csv")).unwrap();
+    let mut lines = h.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|c| *c == n).unwrap();
+    let (x, v) = (col("tip_x_mm"), col("tip_speed_m_s"));
+    lines
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .filter(|r| r[x] <= x_max)
+        .map(|r| r[v])
+        .fold(0.0, f64::max)
 }

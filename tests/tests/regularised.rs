@@ -758,3 +758,56 @@ fn the_named_regularised_model_is_its_documented_derivation() {
     );
     assert_eq!(m.validate(), Ok(()));
 }
+
+/// A point far ahead of its neighbourhood, with the averages held: at 0.0625 mm on the zrr
+/// band path (37 m/s) a solid point of the band's core, whose fluid and eroded neighbours are
+/// out of the strain average, read `T + m (T̃ − T)` = −3904 K and `ε̄ + m (ε̃ − ε̄)` = −3.24
+/// at T = 4714 K and ε̄ = 3.83: it hardened as it heated (the over-nonlocal factor puts
+/// `1 − m = −1` on its own values) and its band test could never pass. By the material law
+/// a point at full thermal softening, `T − T₀ ≥ ΔT_sat`, has no flow stress left: no intact
+/// point may be that hot, so the update turns it to the band fluid.
+#[test]
+fn no_intact_point_of_the_regularised_band_outlives_full_softening() {
+    use shearband_core::material::{update_nonlocal, Nonlocal, Phase, PointState, Transition};
+    let mut m = Material::c300();
+    shearband_core::presets::REGULARISED.apply(&mut m);
+    let sat = m.softening_limit();
+    // (a cold, barely strained neighbourhood, held: the point's own band test reads
+    // `2 ε̃ − ε̄ ≤ 0.06`, below the critical strain at any rate the point reaches)
+    let nl = Nonlocal {
+        temp: m.t0 + 30.0,
+        ebar: 0.03,
+        rate: 1e3,
+    };
+    let rate = 1e5; // shear rate 2 d_xy (1/s)
+    let d = [0.0, 0.0, 0.0, rate / 2.0, 0.0, 0.0];
+    let w = [[0.0, rate / 2.0, 0.0], [-rate / 2.0, 0.0, 0.0], [0.0; 3]];
+    let dt = 2e-9;
+    let mut s = PointState::initial(&m);
+    let mut g = f64::NAN;
+    let mut hottest_intact = 0.0f64;
+    let mut onset = None;
+    for step in 0..20_000u32 {
+        let (_, tr, _) = update_nonlocal(&m, &mut s, &d, &w, 1.0, dt, 2, &mut g, &nl);
+        assert!(s.temp.is_finite() && s.ebar.is_finite(), "step {step}");
+        if s.phase == Phase::Intact {
+            hottest_intact = hottest_intact.max(s.temp - m.t0);
+        } else {
+            assert_eq!(tr, Transition::Softened, "step {step}: {:?}", s.phase);
+            onset = Some((step, s.temp - m.t0, s.ebar));
+            break;
+        }
+    }
+    assert!(
+        hottest_intact < sat,
+        "an intact point at {hottest_intact:.0} K above T0, past full softening at {sat:.0} K"
+    );
+    // (heating goes on at 40 µs of 1e5 /s shear: ε̄ ≈ 2.3, far past full softening)
+    let (step, dtemp, ebar) = onset.expect("the point never turned fluid");
+    // it turns at full softening (within one step's heat), not before: its band test alone
+    // never passes here
+    assert!(
+        dtemp >= sat && dtemp < sat + 5.0,
+        "step {step}: ΔT {dtemp}, ε̄ {ebar}"
+    );
+}

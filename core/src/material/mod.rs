@@ -419,6 +419,17 @@ impl Material {
         }
     }
 
+    /// Whether a point at temperature `temp` (K) is at full thermal softening,
+    /// `T − T₀ ≥ ΔT_sat` ([`Material::softening_limit`]), where its own flow stress is zero
+    /// or below: false without softening. Only a point past the bound
+    /// `ΔT_sat = κ ln(1 + 1/δ) > κ/(1 + δ)` evaluates the logarithm.
+    pub fn fully_softened(&self, temp: f64) -> bool {
+        let rise = temp - self.t0;
+        self.softening > 0.0
+            && rise > self.softening_temp / (1.0 + self.softening)
+            && rise >= self.softening_limit()
+    }
+
     /// Viscoplastic rate `ε̇₀ (σ̄/g)^m`, capped at [`RATE_CAP`]; 0 when `g ≤ 0` and `σ̄ = 0`.
     pub fn plastic_rate(&self, sbar: f64, g: f64) -> f64 {
         self.plastic_rate_below(sbar, g, self.ln_rate_cap())
@@ -549,6 +560,9 @@ pub enum Transition {
     None,
     /// The point turned into band fluid this step.
     BandOnset,
+    /// The point turned into band fluid this step at full thermal softening, its band test
+    /// not passed (the regularised band, [`update_nonlocal`]).
+    Softened,
     /// The point cleaved this step; the caller erodes its whole cell.
     Cleavage,
 }
@@ -618,7 +632,7 @@ pub fn update_cached(
     if m.model == Model::Elastic {
         return (path, Transition::None, effort);
     }
-    let tr = failure(m, s, dim, s.ebar, s.rate, g_cache);
+    let tr = failure(m, s, dim, s.ebar, s.rate, g_cache, false);
     (path, tr, effort)
 }
 
@@ -644,7 +658,15 @@ pub struct Nonlocal {
 ///   `ΔT_nl = m (T̃ − T_n)` fixed over the step (the heat the update adds still softens the
 ///   point within the step, through the rate tangent's `∂g/∂T`; the next step's average
 ///   spreads it), and the point keeps its own temperature `T_{n+1} = T_n + ΔT`;
-/// * the band test (71) reads `ε̄_{n+1} + m (ε̃ − ε̄_n) ≥ ε̄_cr(max(0, (1 − m) ε̄̇_{n+1} + m ε̃̇))`.
+/// * the band test (71) reads `ε̄_{n+1} + m (ε̃ − ε̄_n) ≥ ε̄_cr(max(0, (1 − m) ε̄̇_{n+1} + m ε̃̇))`;
+/// * and a point whose own temperature reaches full softening,
+///   `T_{n+1} − T₀ ≥ ΔT_sat` ([`Material::fully_softened`]), turns to the band fluid whatever
+///   the test reads. The over-nonlocal form puts `1 − m` on the point's own values: a point
+///   far ahead of a neighbourhood that stays cold (its fluid and eroded neighbours are out of
+///   the strain average) reads a lower temperature and strain the more it heats and strains.
+///   Without this rule such a point hardened as it heated and never passed the test (at
+///   0.0625 mm on the zrr band path: `T` = 4714 K read as −3904 K, `ε̄` = 3.83 read as −3.24,
+///   carrying 4.9 GPa), though by the material law it has no strength left.
 ///
 /// The flow-stress cache is not used (it holds `g` at the point's own state). Cleavage reads
 /// the point's own stress, as in the local model. A zero shift gives the local update's bits.
@@ -685,7 +707,8 @@ pub fn update_nonlocal(
     // (over-nonlocal, `m > 1`, can extrapolate below zero where the point is faster than its
     // neighbourhood: a rate is not negative, and (71) is singular at `ε̄̇ = −ε̇_r`)
     let rate = ((1.0 - k) * s.rate + k * nl.rate).max(0.0);
-    let tr = failure(m, s, dim, ebar, rate, g_cache);
+    let spent = m.band_damage && m.fully_softened(s.temp);
+    let tr = failure(m, s, dim, ebar, rate, g_cache, spent);
     (path, tr, effort)
 }
 
@@ -709,8 +732,9 @@ fn not_solid(
 }
 
 /// The failure checks after an intact point's update, in Li's order: the band test (71) on
-/// the strain `ebar` at the rate `rate` (the point's own in the local model), then cleavage
-/// on the point's own stress.
+/// the strain `ebar` at the rate `rate` (the point's own in the local model), passed outright
+/// when `spent` (the regularised band's fully softened point, see [`update_nonlocal`]), then
+/// cleavage on the point's own stress.
 fn failure(
     m: &Material,
     s: &mut PointState,
@@ -718,10 +742,15 @@ fn failure(
     ebar: f64,
     rate: f64,
     g_cache: &mut f64,
+    spent: bool,
 ) -> Transition {
-    if m.band_damage && ebar >= m.critical_strain(rate) {
+    if m.band_damage && (spent || ebar >= m.critical_strain(rate)) {
         s.phase = Phase::Band;
-        return Transition::BandOnset;
+        return if spent {
+            Transition::Softened
+        } else {
+            Transition::BandOnset
+        };
     }
     // (most points are far below the cleavage stress: the bound decides them cheaply; with a
     // length, `crate::sim` decides cleavage per cell at the start of the step)

@@ -368,6 +368,7 @@ pub(super) fn log_event(
     let kind = match tr {
         Transition::None => return Some(tr),
         Transition::BandOnset => EventKind::BandOnset,
+        Transition::Softened => EventKind::Softened,
         Transition::Cleavage => EventKind::Cleavage,
     };
     let ev = Event {

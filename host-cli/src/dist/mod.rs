@@ -362,10 +362,10 @@ pub fn events(sim: &mut Sim<'_>, comm: &dyn Comm) -> Vec<Event> {
                 .map(|c| Event {
                     time: c[0],
                     point: c[1] as u32,
-                    kind: if c[2] as u32 == EventKind::Cleavage as u32 {
-                        EventKind::Cleavage
-                    } else {
-                        EventKind::BandOnset
+                    kind: match c[2] as u32 {
+                        2 => EventKind::Cleavage,
+                        3 => EventKind::Softened,
+                        _ => EventKind::BandOnset,
                     },
                     at: [c[3], c[4], c[5]],
                 })

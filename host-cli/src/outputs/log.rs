@@ -366,6 +366,7 @@ impl McapLog {
             let what = match ev.kind {
                 shearband_core::EventKind::BandOnset => "band onset",
                 shearband_core::EventKind::Cleavage => "cleavage (cell eroded)",
+                shearband_core::EventKind::Softened => "band onset at full softening",
             };
             let msg = format!(
                 "{what} at point {} ({:.3}, {:.3}, {:.3}) mm, t = {:.3} us",

@@ -278,6 +278,7 @@ impl Outputs {
                 let k = match ev.kind {
                     EventKind::BandOnset => "band",
                     EventKind::Cleavage => "cleavage",
+                    EventKind::Softened => "softened",
                 };
                 writeln!(
                     f,
