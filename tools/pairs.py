@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Compare finished runs of one case at two spacings, as issue 40's convergence criterion asks.
+
+    python3 tools/pairs.py "LABEL=COARSE_DIR,FINE_DIR" ...
+
+For each pair of run directories (each with summary.json, history.csv, events.csv) prints one
+markdown row:
+
+* each run's outcome (P/MS/B with the decision time, U with the final band length);
+* the RMS between the two band-length histories, sampled at every whole microsecond from 0 to
+  the end of the shorter history (120 us, or the earlier decision), linearly interpolated
+  between the output steps, divided by the finer run's final band length;
+* whether they agree: the same outcome, and for two undecided runs final lengths within 15 %
+  of the finer one's;
+* the number of band onsets of each run that were `softened` (the regularised band's points
+  that turned fluid at full thermal softening).
+"""
+import csv
+import json
+import math
+import os
+import sys
+
+SHORT = {"penetrates": "P", "mode switch": "MS", "mode-switch": "MS", "brittle": "B", "undecided": "U"}
+
+
+def history(d):
+    with open(os.path.join(d, "history.csv")) as f:
+        rows = list(csv.DictReader(f))
+    return [(float(r["time_us"]), float(r["band_length_mm"])) for r in rows]
+
+
+def at(h, t):
+    """The band length at time t (us), linear between samples, the last one after the end."""
+    for (t0, l0), (t1, l1) in zip(h, h[1:]):
+        if t0 <= t <= t1:
+            return l0 if t1 == t0 else l0 + (l1 - l0) * (t - t0) / (t1 - t0)
+    return h[-1][1]
+
+
+def softened(d):
+    with open(os.path.join(d, "events.csv")) as f:
+        return sum(1 for r in csv.DictReader(f) if r["kind"] == "softened")
+
+
+def outcome(s):
+    o = SHORT.get(s["outcome"], s["outcome"])
+    if o == "U":
+        return o, f"U, {s['band_length_mm']:.1f} mm"
+    return o, f"{o} {s['decided_at_us']:.1f} µs"
+
+
+def main(args):
+    if not args:
+        print(__doc__)
+        return 2
+    print("| case | coarse | fine | RMS / fine final | agree | softened onsets |")
+    print("|---|---|---|---|---|---|")
+    for a in args:
+        label, dirs = a.split("=", 1)
+        dc, df = dirs.split(",")
+        sc, sf = (json.load(open(os.path.join(d, "summary.json"))) for d in (dc, df))
+        hc, hf = history(dc), history(df)
+        end = min(hc[-1][0], hf[-1][0])
+        ts = [float(t) for t in range(0, int(math.floor(end)) + 1)]
+        rms = math.sqrt(sum((at(hc, t) - at(hf, t)) ** 2 for t in ts) / len(ts))
+        (oc, tc), (of, tf) = outcome(sc), outcome(sf)
+        lf, lc = sf["band_length_mm"], sc["band_length_mm"]
+        if oc != of:
+            agree = "**no**"
+        elif oc == "U":
+            gap = abs(lc - lf) / lf if lf > 0 else float("inf")
+            agree = f"yes ({100 * gap:.0f} %)" if gap <= 0.15 else f"**no** ({100 * gap:.1f} %)"
+        else:
+            agree = "yes"
+        ratio = rms / lf if lf > 0 else float("inf")
+        print(
+            f"| {label} | {tc} | {tf} | {rms:.2f} / {lf:.1f} mm = {ratio:.3f} | {agree} "
+            f"| {softened(dc)} / {softened(df)} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
