@@ -174,8 +174,8 @@ fn reduced_zrr_at_35_m_s_mode_switches() {
 /// About 2.7 min on one core.
 ///
 /// The regularised model has no reduced mode switch to test beside it: at 0.25 and 0.125 mm
-/// its 100 mm plate decides nothing but penetrations (37 and 45 m/s with the clamp); the cells
-/// below 37 m/s stay undecided at 120 µs (docs/validation.md).
+/// its 100 mm plate decides nothing but penetrations (37 and 45 m/s with the clamp, and 33 m/s
+/// at 0.125 mm); the other cells stay undecided at 120 µs (docs/validation.md).
 #[test]
 fn reduced_regularised_zrr_at_37_m_s_penetrates() {
     regularised_penetrates("4", "outcome-reg");
