@@ -21,7 +21,7 @@ import math
 import os
 import sys
 
-SHORT = {"penetrates": "P", "mode switch": "MS", "mode-switch": "MS", "brittle": "B", "undecided": "U"}
+SHORT = {"penetrates": "P", "mode-switch": "MS", "brittle": "B", "undecided": "U"}
 
 
 def history(d):

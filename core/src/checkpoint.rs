@@ -404,11 +404,8 @@ impl Field for Event {
     fn get(r: &mut Reader<'_>) -> Result<Self, CheckpointError> {
         let time = r.get()?;
         let point = r.get()?;
-        let kind = match r.get::<u32>()? {
-            1 => EventKind::BandOnset,
-            2 => EventKind::Cleavage,
-            3 => EventKind::Softened,
-            _ => return r.bad(),
+        let Some(kind) = EventKind::from_code(r.get()?) else {
+            return r.bad();
         };
         Ok(Event {
             time,

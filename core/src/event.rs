@@ -13,6 +13,18 @@ pub enum EventKind {
     Softened = 3,
 }
 
+impl EventKind {
+    /// The kind of a stored or sent code (`kind as u32`), `None` for any other.
+    pub const fn from_code(code: u32) -> Option<Self> {
+        match code {
+            1 => Some(Self::BandOnset),
+            2 => Some(Self::Cleavage),
+            3 => Some(Self::Softened),
+            _ => None,
+        }
+    }
+}
+
 /// One state change of one Gauss point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Event {

@@ -203,7 +203,8 @@ fn regularised_penetrates(refine: &str, tag: &str) {
     // every point by its band test), and the length's slope over that is the collapse's, not
     // a tip's speed (3986 m/s there; docs/validation.md, "A fully softened point turns
     // fluid"). So the speed is bounded while the tip is short of it.
-    let v = running_tip_peak_speed(&d, 100.0 - 3.0);
+    let near_mm = shearband_core::TrackParams::default().near * 1e3;
+    let v = running_tip_peak_speed(&d, 100.0 - near_mm);
     assert!(
         v > 500.0 && v < C_S,
         "peak band speed {v} m/s short of the edge"

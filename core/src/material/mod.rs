@@ -707,7 +707,7 @@ pub fn update_nonlocal(
     // (over-nonlocal, `m > 1`, can extrapolate below zero where the point is faster than its
     // neighbourhood: a rate is not negative, and (71) is singular at `ε̄̇ = −ε̇_r`)
     let rate = ((1.0 - k) * s.rate + k * nl.rate).max(0.0);
-    let spent = m.band_damage && m.fully_softened(s.temp);
+    let spent = m.fully_softened(s.temp);
     let tr = failure(m, s, dim, ebar, rate, g_cache, spent);
     (path, tr, effort)
 }

@@ -362,11 +362,7 @@ pub fn events(sim: &mut Sim<'_>, comm: &dyn Comm) -> Vec<Event> {
                 .map(|c| Event {
                     time: c[0],
                     point: c[1] as u32,
-                    kind: match c[2] as u32 {
-                        2 => EventKind::Cleavage,
-                        3 => EventKind::Softened,
-                        _ => EventKind::BandOnset,
-                    },
+                    kind: EventKind::from_code(c[2] as u32).unwrap_or(EventKind::BandOnset),
                     at: [c[3], c[4], c[5]],
                 })
                 .collect::<Vec<_>>()
