@@ -151,6 +151,86 @@ fn chunks<'s, T>(
     v
 }
 
+/// Cells whose lists [`Lists::sums_lanes`] sums side by side. Each cell's sums keep their own
+/// order (its list's, one term after another), so the lanes change how many independent
+/// additions are in flight, not a bit of any sum. Two measured about 10 % faster than one on
+/// the 0.0625 mm plate (`examples/nonlocal_bench`); four slower (their 24 sums do not stay
+/// in registers).
+const LANES: usize = 2;
+
+/// What the averaging pass reads: the cells' sums and centres, their lists, and `1/ℓ²`.
+struct Lists<'s> {
+    sum: &'s [[f64; NL_SUMS]],
+    centre: &'s [[f64; 3]],
+    off: &'s [u32],
+    idx: &'s [u32],
+    inv_l2: f64,
+}
+
+impl Lists<'_> {
+    /// The kernel-weighted sums `Σ_j K(r_ij) (Σw, ΣwΔT, Σw_s, Σw_s ε̄, Σw_s ε̄̇, Σw_s σ₁)` of
+    /// cell `i` over its list from entry `from` on, added to `acc` in list order.
+    #[inline(always)]
+    fn sums_from<const D3: bool>(&self, i: usize, from: usize, acc: &mut [f64; 6]) {
+        let list = &self.idx[self.off[i] as usize..self.off[i + 1] as usize];
+        let c = self.centre[i];
+        let mut v = *acc;
+        for &j in &list[from.min(list.len())..] {
+            self.add_pair::<D3>(&c, j as usize, &mut v);
+        }
+        *acc = v;
+    }
+
+    /// One term of the sums: `K = (1 − r²/ℓ²)²` of the centres' distance times cell `j`'s
+    /// sums. In 2D (`D3` false) every centre has `z = 0`, so the `dz²` term the 3D form adds
+    /// is `+0` and leaving it out changes no bit.
+    #[inline(always)]
+    fn add_pair<const D3: bool>(&self, c: &[f64; 3], j: usize, acc: &mut [f64; 6]) {
+        let cj = &self.centre[j];
+        let (dx, dy) = (cj[0] - c[0], cj[1] - c[1]);
+        let r2 = if D3 {
+            let dz = cj[2] - c[2];
+            dx * dx + dy * dy + dz * dz
+        } else {
+            dx * dx + dy * dy
+        };
+        let u = 1.0 - r2 * self.inv_l2;
+        let kk = u * u;
+        let s = &self.sum[j];
+        acc[0] += kk * s[0];
+        acc[1] += kk * s[1];
+        acc[2] += kk * s[2];
+        acc[3] += kk * s[3];
+        acc[4] += kk * s[4];
+        acc[5] += kk * s[S_STRESS];
+    }
+
+    /// [`Lists::sums_from`] of `LANES` cells at once: their lists side by side up to the
+    /// shortest, then each one's rest.
+    #[inline(always)]
+    fn sums_lanes<const D3: bool>(&self, cells: &[usize; LANES], acc: &mut [[f64; 6]; LANES]) {
+        let mut c = [[0.0; 3]; LANES];
+        let mut lists: [&[u32]; LANES] = [&[]; LANES];
+        let mut len = usize::MAX;
+        for l in 0..LANES {
+            let i = cells[l];
+            c[l] = self.centre[i];
+            lists[l] = &self.idx[self.off[i] as usize..self.off[i + 1] as usize];
+            len = len.min(lists[l].len());
+        }
+        let mut v = *acc;
+        for p in 0..len {
+            for l in 0..LANES {
+                self.add_pair::<D3>(&c[l], lists[l][p] as usize, &mut v[l]);
+            }
+        }
+        for l in 0..LANES {
+            self.sums_from::<D3>(cells[l], len, &mut v[l]);
+        }
+        *acc = v;
+    }
+}
+
 impl Sim<'_> {
     /// The regularised band's averages `T̃, ε̃, ε̃̇` that Gauss point `q` read in the last step
     /// (from the state at its start), or after [`Sim::refresh_nonlocal`] of the current
@@ -388,81 +468,151 @@ impl Sim<'_> {
             exec.for_each(&mut cs, f);
         }
         share(self.nl_sum, NL_SUMS);
-        // Which cells need their averages computed: those with a cell of nonzero sums in their
-        // list, and with cleavage with a length those whose own largest stress reaches `σ_cr`
-        // (only they read `σ̃₁`). The lists are symmetric (`plan::nonlocal_blocked`), so marking
-        // the lists of the cells with nonzero sums marks exactly those; every other cell's
+        // Which cells need their averages computed (with cleavage with a length, also those
+        // whose own largest stress reaches `σ_cr`: only they read `σ̃₁`); every other cell's
         // averages are `(T₀, 0, 0)` to the bit (zero sums over a positive volume), and are
         // written so.
-        self.nl_need.fill(if self.nl_skip { 0 } else { 1 });
-        for j in (0..nc).filter(|_| self.nl_skip) {
-            let s = &self.nl_sum[NL_SUMS * j..NL_SUMS * (j + 1)];
-            if sc > 0.0 && s[S_MAX] >= sp {
-                self.nl_need[j] = 1;
-            }
-            if s[1] != 0.0 || s[3] != 0.0 || s[4] != 0.0 {
-                for &i in &self.nl_idx[self.nl_off[j] as usize..self.nl_off[j + 1] as usize] {
-                    self.nl_need[i as usize] = 1;
-                }
-            }
-        }
+        self.need_stage(exec, size);
         if sc > 0.0 {
             self.stress_sums(exec, size);
             share(self.nl_sum, NL_SUMS);
         }
         {
-            let inv_l2 = 1.0 / (self.mat.band_length * self.mat.band_length);
-            let (sum, centre, off, idx, need) = (
-                &*self.nl_sum,
-                &*self.nl_centre,
-                &*self.nl_off,
-                &*self.nl_idx,
-                &*self.nl_need,
-            );
+            let a = Lists {
+                sum: self.nl_sum.as_chunks::<NL_SUMS>().0,
+                centre: self.nl_centre.as_chunks::<3>().0,
+                off: &*self.nl_off,
+                idx: &*self.nl_idx,
+                inv_l2: 1.0 / (self.mat.band_length * self.mat.band_length),
+            };
+            let need = &*self.nl_need;
             let mut cs = chunks(&mut *self.nl_avg, NL_AVG, nc, size);
             let f: &(dyn Fn(&mut Chunk<'_>) + Sync) = &|ch| {
-                for (k, out) in ch.out.chunks_exact_mut(NL_AVG).enumerate() {
-                    let i = ch.first + k;
-                    // (a cell without intact points reads nothing, and one whose neighbourhood has
-                    // zero sums reads exactly the values of material at rest)
-                    if sum[NL_SUMS * i + 2] == 0.0 || need[i] == 0 {
-                        out.copy_from_slice(&[t0, 0.0, 0.0, 0.0]);
-                        continue;
-                    }
-                    // (`σ̃₁` is read only where the cell's own stress reaches `σ_cr`:
-                    // computed there alone, 0 elsewhere, whether or not the skip is on)
-                    let stress = sc > 0.0 && sum[NL_SUMS * i + S_MAX] >= sp;
-                    let (x, y, z) = (centre[3 * i], centre[3 * i + 1], centre[3 * i + 2]);
-                    let (mut wm, mut st, mut w, mut se, mut sr, mut ss) =
-                        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-                    for &j in &idx[off[i] as usize..off[i + 1] as usize] {
-                        let j = j as usize;
-                        let (dx, dy, dz) = (
-                            centre[3 * j] - x,
-                            centre[3 * j + 1] - y,
-                            centre[3 * j + 2] - z,
-                        );
-                        let u = 1.0 - (dx * dx + dy * dy + dz * dz) * inv_l2;
-                        let kk = u * u;
-                        let s = &sum[NL_SUMS * j..NL_SUMS * (j + 1)];
-                        wm += kk * s[0];
-                        st += kk * s[1];
-                        w += kk * s[2];
-                        se += kk * s[3];
-                        sr += kk * s[4];
-                        if stress {
-                            ss += kk * s[S_STRESS];
+                // the cells that need their lists summed, `LANES` at a time
+                let flush = |out: &mut [f64], lanes: &[usize; LANES], n: usize| {
+                    let mut acc = [[0.0; 6]; LANES];
+                    if n == LANES && dim == 2 {
+                        a.sums_lanes::<false>(lanes, &mut acc);
+                    } else if n == LANES {
+                        a.sums_lanes::<true>(lanes, &mut acc);
+                    } else {
+                        for l in 0..n {
+                            if dim == 2 {
+                                a.sums_from::<false>(lanes[l], 0, &mut acc[l]);
+                            } else {
+                                a.sums_from::<true>(lanes[l], 0, &mut acc[l]);
+                            }
                         }
                     }
-                    // (`w ≥` this cell's own intact volume `> 0`, and `wm ≥ w`)
-                    let s1 = if stress { ss / w } else { 0.0 };
-                    out.copy_from_slice(&[t0 + st / wm, se / w, sr / w, s1]);
+                    for l in 0..n {
+                        let i = lanes[l];
+                        let [wm, st, w, se, sr, ss] = acc[l];
+                        // (`σ̃₁` is read only where the cell's own stress reaches `σ_cr`:
+                        // computed there alone, 0 elsewhere, whether or not the skip is on;
+                        // `w ≥` this cell's own intact volume `> 0`, and `wm ≥ w`)
+                        let stress = sc > 0.0 && a.sum[i][S_MAX] >= sp;
+                        let s1 = if stress { ss / w } else { 0.0 };
+                        let k = i - ch.first;
+                        out[NL_AVG * k..NL_AVG * (k + 1)].copy_from_slice(&[
+                            t0 + st / wm,
+                            se / w,
+                            sr / w,
+                            s1,
+                        ]);
+                    }
+                };
+                let mut lanes = [0usize; LANES];
+                let mut n = 0;
+                for k in 0..ch.out.len() / NL_AVG {
+                    let i = ch.first + k;
+                    // (a cell without intact points reads nothing, and one whose neighbourhood
+                    // has zero sums reads exactly the values of material at rest)
+                    if a.sum[i][2] == 0.0 || need[i] == 0 {
+                        ch.out[NL_AVG * k..NL_AVG * (k + 1)].copy_from_slice(&[t0, 0.0, 0.0, 0.0]);
+                        continue;
+                    }
+                    lanes[n] = i;
+                    n += 1;
+                    if n == LANES {
+                        flush(ch.out, &lanes, n);
+                        n = 0;
+                    }
                 }
+                flush(ch.out, &lanes, n);
             };
             exec.for_each(&mut cs, f);
         }
         if sc > 0.0 {
             self.cleave_stage(exec, size);
+        }
+    }
+
+    /// Which cells need their averages computed (`nl_need`): with the skip on, those with a
+    /// cell of nonzero sums (`ΣwΔT`, `Σw ε̄`, `Σw ε̄̇`) in their list and, with cleavage with a
+    /// length, those whose own largest stress reaches `σ_cr`; without it, all.
+    ///
+    /// The cells' nonzero flags come first (a gather into `nl_cleave`, free until
+    /// [`Sim::stress_sums`] or [`Sim::cleave_stage`] writes it, and zeroed again for a
+    /// material without cleavage with a length, whose point stage reads it). The lists are
+    /// symmetric (`plan::nonlocal_blocked`), so marking the lists of the flagged cells and
+    /// asking of each cell whether its list holds a flagged one mark the same cells. The first costs a store a pair of the
+    /// flagged cells and runs serially (the lists overlap); the second a load a pair of the
+    /// others (up to the first flagged one) and runs in parallel, each cell writing only its
+    /// own flag. So the second is taken where at least half the cells are flagged (a grown
+    /// plastic zone), the first otherwise: the same flags either way.
+    fn need_stage<E: Executor>(&mut self, exec: &E, size: usize) {
+        let nc = self.nl_q0.len() - 1;
+        if !self.nl_skip {
+            self.nl_need.fill(1);
+            return;
+        }
+        let (sc, sp) = (self.mat.sigma_cr_nl, self.mat.sigma_cr);
+        {
+            let sum = self.nl_sum.as_chunks::<NL_SUMS>().0;
+            let mut cs = chunks(&mut *self.nl_cleave, 1, nc, size);
+            let f: &(dyn Fn(&mut Chunk<'_, u32>) + Sync) = &|ch| {
+                for (k, out) in ch.out.iter_mut().enumerate() {
+                    let s = &sum[ch.first + k];
+                    *out = u32::from(s[1] != 0.0 || s[3] != 0.0 || s[4] != 0.0);
+                }
+            };
+            exec.for_each(&mut cs, f);
+        }
+        let flagged = self.nl_cleave.iter().filter(|&&f| f != 0).count();
+        if 2 * flagged < nc {
+            self.nl_need.fill(0);
+            for j in 0..nc {
+                if sc > 0.0 && self.nl_sum[NL_SUMS * j + S_MAX] >= sp {
+                    self.nl_need[j] = 1;
+                }
+                if self.nl_cleave[j] != 0 {
+                    for &i in &self.nl_idx[self.nl_off[j] as usize..self.nl_off[j + 1] as usize] {
+                        self.nl_need[i as usize] = 1;
+                    }
+                }
+            }
+        } else {
+            let (sum, off, idx, nz) = (
+                self.nl_sum.as_chunks::<NL_SUMS>().0,
+                &*self.nl_off,
+                &*self.nl_idx,
+                &*self.nl_cleave,
+            );
+            let mut cs = chunks(&mut *self.nl_need, 1, nc, size);
+            let f: &(dyn Fn(&mut Chunk<'_, u32>) + Sync) = &|ch| {
+                for (k, out) in ch.out.iter_mut().enumerate() {
+                    let i = ch.first + k;
+                    let list = &idx[off[i] as usize..off[i + 1] as usize];
+                    let stressed = sc > 0.0 && sum[i][S_MAX] >= sp;
+                    *out = u32::from(
+                        stressed || nz[i] != 0 || list.iter().any(|&j| nz[j as usize] != 0),
+                    );
+                }
+            };
+            exec.for_each(&mut cs, f);
+        }
+        if sc <= 0.0 {
+            self.nl_cleave.fill(0);
         }
     }
 

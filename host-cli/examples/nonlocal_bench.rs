@@ -1,0 +1,57 @@
+//! Time the regularised band's averaging stage alone on a run's checkpoint (the state a long
+//! run is in, with its plastic zone grown), on one thread, and print a digest of the averages
+//! every Gauss point reads: two builds of the stage must print the same digest.
+//!
+//! `cargo run --release -p shearband-cli --example nonlocal_bench -- RUN_DIR [REPEATS]`
+
+use shearband_cli::case::CaseFile;
+use shearband_cli::run::checkpoint;
+use shearband_cli::Buffers;
+use shearband_core::band::{BandTracker, TrackParams};
+use shearband_core::{Scene, Sim};
+
+fn main() -> Result<(), String> {
+    let a: Vec<String> = std::env::args().collect();
+    if a.len() < 2 {
+        return Err("usage: nonlocal_bench RUN_DIR [REPEATS]".into());
+    }
+    let dir = std::path::PathBuf::from(&a[1]);
+    let repeats: u32 = a
+        .get(2)
+        .map_or(Ok(5), |t| t.parse())
+        .map_err(|e| format!("REPEATS: {e}"))?;
+    let text = std::fs::read_to_string(dir.join("case.toml")).map_err(|e| e.to_string())?;
+    let spec = CaseFile::parse(&text)?.to_spec()?;
+    let scene = Scene::new_checked(spec).map_err(|e| e.to_string())?;
+    let ck = checkpoint::read(&dir.join(checkpoint::FILE))?;
+    let mut buf = Buffers::for_plan(shearband_cli::run::plan_within_memory(&scene)?);
+    let mut sim = Sim::new(scene, &mut buf.f64s, &mut buf.u32s).map_err(|e| e.to_string())?;
+    let mut tracker = BandTracker::new(&sim, TrackParams::default());
+    ck.restore(&mut sim, &mut tracker)?;
+    let plan = *sim.plan();
+    let mut best = f64::INFINITY;
+    for _ in 0..repeats {
+        let t = std::time::Instant::now();
+        sim.refresh_nonlocal();
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    // FNV-1a over the bits of what every point reads
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for q in 0..sim.qpoints() {
+        let nl = sim.nonlocal_average(q).ok_or("no regularised band")?;
+        for v in [nl.temp, nl.ebar, nl.rate] {
+            for b in v.to_bits().to_le_bytes() {
+                h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+    }
+    println!(
+        "t = {:.2} us, {} cells, {} pairs: best of {repeats} {:.1} ms, {:.2} ns a pair; digest {h:016x}",
+        sim.time() * 1e6,
+        plan.nl_cells,
+        plan.nl_pairs,
+        best * 1e3,
+        best * 1e9 / plan.nl_pairs as f64
+    );
+    Ok(())
+}
