@@ -14,6 +14,15 @@ markdown row:
   of the finer one's;
 * the number of band onsets of each run that were `softened` (the regularised band's points
   that turned fluid at full thermal softening).
+
+    python3 tools/pairs.py --fluid "LABEL=COARSE_DIR,FINE_DIR" ...
+
+prints instead where the two runs' band fluid is, measured apart from the tracker (whose band
+is the cells with a point 50 K above T0): each run's band initiation (the tracker's), its first
+fluid onset, and its fluid reach, the largest distance from the notch tip (50, 50) mm of any
+fluid onset in events.csv by the end of the shorter run, with the gap between the reaches
+over the finer one's and the RMS between the two reach histories (every whole microsecond)
+over the finer final reach.
 """
 import csv
 import json
@@ -43,6 +52,52 @@ def softened(d):
         return sum(1 for r in csv.DictReader(f) if r["kind"] == "softened")
 
 
+def fluid_onsets(d, tip=(50.0, 50.0)):
+    """(time us, distance from the notch tip mm) of every fluid onset, in time order."""
+    out = []
+    with open(os.path.join(d, "events.csv")) as f:
+        for r in csv.DictReader(f):
+            if r["kind"] in ("band", "softened"):
+                x, y = float(r["x_mm"]) - tip[0], float(r["y_mm"]) - tip[1]
+                out.append((float(r["time_us"]), math.hypot(x, y)))
+    out.sort()
+    return out
+
+
+def reach(onsets, t):
+    """The fluid reach at time t: the farthest onset from the notch tip so far (0 before)."""
+    best = 0.0
+    for t0, r in onsets:
+        if t0 > t:
+            break
+        best = max(best, r)
+    return best
+
+
+def fluid_table(args):
+    print(
+        "| case | initiation (tracker) coarse / fine | first fluid | fluid reach at the end "
+        "| gap / fine | RMS / fine final |"
+    )
+    print("|---|---|---|---|---|---|")
+    for a in args:
+        label, dirs = a.split("=", 1)
+        dc, df = dirs.split(",")
+        sc, sf = (json.load(open(os.path.join(d, "summary.json"))) for d in (dc, df))
+        end = min(history(dc)[-1][0], history(df)[-1][0])
+        oc, of = fluid_onsets(dc), fluid_onsets(df)
+        rc, rf = reach(oc, end), reach(of, end)
+        ts = [float(t) for t in range(0, int(math.floor(end)) + 1)]
+        rms = math.sqrt(sum((reach(oc, t) - reach(of, t)) ** 2 for t in ts) / len(ts))
+        first = [o[0][0] if o else float("nan") for o in (oc, of)]
+        print(
+            f"| {label} | {sc['band_initiation_us']:.1f} / {sf['band_initiation_us']:.1f} µs "
+            f"| {first[0]:.1f} / {first[1]:.1f} µs | {rc:.1f} / {rf:.1f} mm at {end:.0f} µs "
+            f"| {100 * abs(rc - rf) / rf:.1f} % | {rms:.2f} / {rf:.1f} mm = {rms / rf:.3f} |"
+        )
+    return 0
+
+
 def outcome(s):
     o = SHORT.get(s["outcome"], s["outcome"])
     if o == "U":
@@ -54,6 +109,8 @@ def main(args):
     if not args:
         print(__doc__)
         return 2
+    if args[0] == "--fluid":
+        return fluid_table(args[1:])
     print("| case | coarse | fine | RMS / fine final | agree | softened onsets |")
     print("|---|---|---|---|---|---|")
     for a in args:

@@ -1,6 +1,7 @@
 //! Time the regularised band's averaging stage alone on a run's checkpoint (the state a long
 //! run is in, with its plastic zone grown), on one thread, and print a digest of the averages
-//! every Gauss point reads: two builds of the stage must print the same digest.
+//! every Gauss point reads (two builds of the stage must print the same digest), then the
+//! mean of three whole steps on one thread from there, for scale.
 //!
 //! `cargo run --release -p shearband-cli --example nonlocal_bench -- RUN_DIR [REPEATS]`
 
@@ -35,7 +36,30 @@ fn main() -> Result<(), String> {
         sim.refresh_nonlocal();
         best = best.min(t.elapsed().as_secs_f64());
     }
-    // FNV-1a over the bits of what every point reads
+    // whole steps on one thread, for scale (after the digest's state: the digest is taken
+    // first)
+    let digest = digest_of(&sim)?;
+    let team = shearband_cli::Team::new(1);
+    let steps = 3;
+    let t = std::time::Instant::now();
+    for _ in 0..steps {
+        sim.step_with(&team).map_err(|e| e.to_string())?;
+    }
+    let step = t.elapsed().as_secs_f64() / steps as f64;
+    println!(
+        "t = {:.2} us, {} cells, {} pairs: the averages best of {repeats} {:.1} ms ({:.2} ns a pair); a whole step {:.1} ms (mean of {steps}); digest {digest:016x}",
+        sim.time() * 1e6,
+        plan.nl_cells,
+        plan.nl_pairs,
+        best * 1e3,
+        best * 1e9 / plan.nl_pairs as f64,
+        step * 1e3,
+    );
+    Ok(())
+}
+
+/// FNV-1a over the bits of what every point reads.
+fn digest_of(sim: &Sim) -> Result<u64, String> {
     let mut h = 0xcbf2_9ce4_8422_2325u64;
     for q in 0..sim.qpoints() {
         let nl = sim.nonlocal_average(q).ok_or("no regularised band")?;
@@ -45,13 +69,5 @@ fn main() -> Result<(), String> {
             }
         }
     }
-    println!(
-        "t = {:.2} us, {} cells, {} pairs: best of {repeats} {:.1} ms, {:.2} ns a pair; digest {h:016x}",
-        sim.time() * 1e6,
-        plan.nl_cells,
-        plan.nl_pairs,
-        best * 1e3,
-        best * 1e9 / plan.nl_pairs as f64
-    );
-    Ok(())
+    Ok(h)
 }
