@@ -6,6 +6,7 @@
 
 use shearband_cli::{pool, Buffers, Rayon, Team};
 use shearband_core::checkpoint::{Reader, Writer};
+use shearband_core::sim::NeedMarking;
 use shearband_core::{Executor, Material, Scene, SceneSpec, Sim};
 use shearband_tests::cases::{cleaving_zrr, digest_on, regularised_zrr};
 
@@ -44,6 +45,20 @@ fn digest_with_skip(spec: &SceneSpec, skip: bool) -> (u64, u64) {
     sim.set_nonlocal_skip(skip);
     for _ in 0..STEPS {
         sim.step().unwrap();
+    }
+    sim.digest()
+}
+
+/// The digest of `spec` after [`STEPS`] steps on `threads` threads with the skip of cold
+/// neighbourhoods on and the cells to average found by `how` ([`Sim::set_need_marking`]).
+fn digest_with_marking(spec: &SceneSpec, how: NeedMarking, threads: usize) -> (u64, u64) {
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    sim.set_need_marking(how);
+    let team = Team::new(threads);
+    for _ in 0..STEPS {
+        sim.step_with(&team).unwrap();
     }
     sim.digest()
 }
@@ -230,6 +245,26 @@ fn skipping_cold_neighbourhoods_keeps_the_bits() {
         digest_with_skip(&spec, true),
         digest_with_skip(&spec, false)
     );
+}
+
+/// Marking the lists of the cells with nonzero sums and searching each cell's own list find
+/// the same cells to average (the lists are symmetric), with and without cleavage with a
+/// length (whose stressed cells are marked too, and whose point stage reads the flags the
+/// search borrows): each gives the bits of averaging every cell.
+#[test]
+fn both_ways_of_finding_the_cells_to_average_keep_the_bits() {
+    for spec in [regularised_zrr(), cleaving_zrr(1e9, 1e9)] {
+        let all = digest_with_skip(&spec, false);
+        for how in [NeedMarking::Lists, NeedMarking::Search, NeedMarking::Auto] {
+            for threads in [1, 2] {
+                assert_eq!(
+                    digest_with_marking(&spec, how, threads),
+                    all,
+                    "{how:?} on {threads} threads"
+                );
+            }
+        }
+    }
 }
 
 /// A state saved mid-run and restored into a new solver goes on to the same bits: the

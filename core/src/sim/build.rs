@@ -180,6 +180,7 @@ impl<'a> Sim<'a> {
             nl_cleave: cu.take(nlc),
             nl_site: cu.take(plan.nonlocal_site_words()),
             nl_skip: true,
+            nl_marking: super::NeedMarking::Auto,
             contact: Default::default(),
             plan,
             scene,

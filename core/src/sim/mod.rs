@@ -73,6 +73,7 @@ mod step;
 mod update;
 
 /// Words of each averaging cell's sums a split run's parts exchange ([`Sim::step_split`]).
+pub use nonlocal::NeedMarking;
 pub use nonlocal::NL_SUMS as NONLOCAL_SUMS;
 
 use qp::QP_CHUNKS;
@@ -254,4 +255,6 @@ pub struct Sim<'a> {
     /// Skip the averages of cells whose neighbourhood has zero sums (see
     /// [`Sim::set_nonlocal_skip`]).
     pub(crate) nl_skip: bool,
+    /// How the cells that need their averages are found ([`Sim::set_need_marking`]).
+    pub(crate) nl_marking: NeedMarking,
 }

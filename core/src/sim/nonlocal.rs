@@ -151,6 +151,19 @@ fn chunks<'s, T>(
     v
 }
 
+/// How [`Sim::set_need_marking`] finds the cells whose averages need computing (those with a
+/// cell of nonzero sums in their list). Each gives the same cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NeedMarking {
+    /// The lists of the cells with nonzero sums marked, serially, where fewer than half the
+    /// cells have nonzero sums; each cell's own list searched, in parallel, elsewhere.
+    Auto,
+    /// Always the marking of the lists.
+    Lists,
+    /// Always the search of each cell's list.
+    Search,
+}
+
 /// Cells whose lists [`Lists::sums_lanes`] sums side by side. Each cell's sums keep their own
 /// order (its list's, one term after another), so the lanes change how many independent
 /// additions are in flight, not a bit of any sum. Two measured about 10 % faster than one on
@@ -283,6 +296,12 @@ impl Sim<'_> {
     /// default; the same bits either way, only the work differs: for the determinism test).
     pub fn set_nonlocal_skip(&mut self, on: bool) {
         self.nl_skip = on;
+    }
+
+    /// Choose how the cells that need their averages are found (automatic by default; the
+    /// same bits whichever is taken, only the work differs: for the test that says so).
+    pub fn set_need_marking(&mut self, how: NeedMarking) {
+        self.nl_marking = how;
     }
 
     /// Whether the regularised band is on (its lists are built).
@@ -578,8 +597,12 @@ impl Sim<'_> {
             };
             exec.for_each(&mut cs, f);
         }
-        let flagged = self.nl_cleave.iter().filter(|&&f| f != 0).count();
-        if 2 * flagged < nc {
+        let lists = match self.nl_marking {
+            NeedMarking::Auto => 2 * self.nl_cleave.iter().filter(|&&f| f != 0).count() < nc,
+            NeedMarking::Lists => true,
+            NeedMarking::Search => false,
+        };
+        if lists {
             self.nl_need.fill(0);
             for j in 0..nc {
                 if sc > 0.0 && self.nl_sum[NL_SUMS * j + S_MAX] >= sp {
