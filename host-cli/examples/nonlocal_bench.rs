@@ -30,12 +30,21 @@ fn main() -> Result<(), String> {
     let mut tracker = BandTracker::new(&sim, TrackParams::default());
     ck.restore(&mut sim, &mut tracker)?;
     let plan = *sim.plan();
-    let mut best = f64::INFINITY;
+    let team2 = shearband_cli::Team::new(2);
+    let (mut best, mut best2) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats {
         let t = std::time::Instant::now();
         sim.refresh_nonlocal();
         best = best.min(t.elapsed().as_secs_f64());
+        let t = std::time::Instant::now();
+        sim.refresh_nonlocal_on(&team2);
+        best2 = best2.min(t.elapsed().as_secs_f64());
     }
+    println!(
+        "the averages on two threads: best {:.1} ms, {:.2}x one",
+        best2 * 1e3,
+        best / best2
+    );
     // whole steps on one thread, for scale (after the digest's state: the digest is taken
     // first)
     let digest = digest_of(&sim)?;

@@ -256,7 +256,12 @@ impl Sim<'_> {
     /// the step computes them itself. In one process only: a split run's part would average
     /// zero sums for the cells it keeps but does not compute (the step receives their owners').
     pub fn refresh_nonlocal(&mut self) {
-        self.nonlocal_stage(&crate::exec::Serial, &mut |_, _| {});
+        self.refresh_nonlocal_on(&crate::exec::Serial);
+    }
+
+    /// [`Sim::refresh_nonlocal`] on `exec` (the same bits on any executor): for timing.
+    pub fn refresh_nonlocal_on<E: Executor>(&mut self, exec: &E) {
+        self.nonlocal_stage(exec, &mut |_, _| {});
     }
 
     /// The cells the averages of Gauss point `q`'s cell run over, as the first Gauss point of
