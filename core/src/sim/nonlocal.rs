@@ -166,7 +166,7 @@ pub enum NeedMarking {
 
 /// Cells whose lists [`Lists::sums_lanes`] sums side by side. Each cell's sums keep their own
 /// order (its list's, one term after another), so the lanes change how many independent
-/// additions are in flight, not a bit of any sum. Two measured about 10 % faster than one on
+/// additions are in flight, not a bit of any sum. Two measured 6-9 % faster than one on
 /// the 0.0625 mm plate (`examples/nonlocal_bench`); four slower (their 24 sums do not stay
 /// in registers).
 const LANES: usize = 2;
