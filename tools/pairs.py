@@ -23,6 +23,11 @@ fluid onset, and its fluid reach, the largest distance from the notch tip (50, 5
 fluid onset in events.csv by the end of the shorter run, with the gap between the reaches
 over the finer one's and the RMS between the two reach histories (every whole microsecond)
 over the finer final reach.
+
+    python3 tools/pairs.py --reach 30,40,60 "LABEL=DIR" ...
+
+prints each run's fluid reach (as above) at the given times (us), one row a run, and the
+differences between successive rows (the runs given coarse to fine).
 """
 import csv
 import json
@@ -98,6 +103,23 @@ def fluid_table(args):
     return 0
 
 
+def reach_table(times, args):
+    ts = [float(t) for t in times.split(",")]
+    print("| run | " + " | ".join(f"{t:g} µs" for t in ts) + " |")
+    print("|---|" + "---|" * len(ts))
+    rows = []
+    for a in args:
+        label, d = a.split("=", 1)
+        end = history(d)[-1][0]
+        r = [reach(fluid_onsets(d), t) if t <= end else None for t in ts]
+        rows.append((label, r))
+        print(f"| {label} | " + " | ".join("–" if v is None else f"{v:.2f}" for v in r) + " |")
+    for (la, ra), (lb, rb) in zip(rows, rows[1:]):
+        cells = ["–" if x is None or y is None else f"{y - x:.2f}" for x, y in zip(ra, rb)]
+        print(f"| {la} → {lb} | " + " | ".join(cells) + " |")
+    return 0
+
+
 def outcome(s):
     o = SHORT.get(s["outcome"], s["outcome"])
     if o == "U":
@@ -111,6 +133,8 @@ def main(args):
         return 2
     if args[0] == "--fluid":
         return fluid_table(args[1:])
+    if args[0] == "--reach":
+        return reach_table(args[1], args[2:])
     print("| case | coarse | fine | RMS / fine final | agree | softened onsets |")
     print("|---|---|---|---|---|---|")
     for a in args:
