@@ -5,11 +5,9 @@
 //!
 //! `cargo run --release -p shearband-cli --example nonlocal_bench -- RUN_DIR [REPEATS]`
 
-use shearband_cli::case::CaseFile;
-use shearband_cli::run::checkpoint;
-use shearband_cli::Buffers;
-use shearband_core::band::{BandTracker, TrackParams};
-use shearband_core::{Scene, Sim};
+mod common;
+
+use shearband_core::Sim;
 
 fn main() -> Result<(), String> {
     let a: Vec<String> = std::env::args().collect();
@@ -21,14 +19,10 @@ fn main() -> Result<(), String> {
         .get(2)
         .map_or(Ok(5), |t| t.parse())
         .map_err(|e| format!("REPEATS: {e}"))?;
-    let text = std::fs::read_to_string(dir.join("case.toml")).map_err(|e| e.to_string())?;
-    let spec = CaseFile::parse(&text)?.to_spec()?;
-    let scene = Scene::new_checked(spec).map_err(|e| e.to_string())?;
-    let ck = checkpoint::read(&dir.join(checkpoint::FILE))?;
-    let mut buf = Buffers::for_plan(shearband_cli::run::plan_within_memory(&scene)?);
-    let mut sim = Sim::new(scene, &mut buf.f64s, &mut buf.u32s).map_err(|e| e.to_string())?;
-    let mut tracker = BandTracker::new(&sim, TrackParams::default());
-    ck.restore(&mut sim, &mut tracker)?;
+    common::with_restored(&dir, |sim| bench(sim, repeats))
+}
+
+fn bench(sim: &mut Sim<'_>, repeats: u32) -> Result<(), String> {
     let plan = *sim.plan();
     let team2 = shearband_cli::Team::new(2);
     let (mut best, mut best2) = (f64::INFINITY, f64::INFINITY);
@@ -47,7 +41,7 @@ fn main() -> Result<(), String> {
     );
     // whole steps on one thread, for scale (after the digest's state: the digest is taken
     // first)
-    let digest = digest_of(&sim)?;
+    let digest = digest_of(sim)?;
     let team = shearband_cli::Team::new(1);
     let steps = 3;
     let t = std::time::Instant::now();

@@ -5,11 +5,9 @@
 //!
 //! `cargo run --release -p shearband-cli --example probe_point -- RUN_DIR POINT STEPS EVERY [THREADS]`
 
-use shearband_cli::case::CaseFile;
-use shearband_cli::run::checkpoint;
-use shearband_cli::{Buffers, Team};
-use shearband_core::band::{BandTracker, TrackParams};
-use shearband_core::{Scene, Sim};
+mod common;
+
+use shearband_cli::Team;
 
 fn main() -> Result<(), String> {
     let a: Vec<String> = std::env::args().collect();
@@ -24,14 +22,16 @@ fn main() -> Result<(), String> {
         .get(5)
         .map_or(Ok(2), |t| t.parse())
         .map_err(|e| format!("{e}"))?;
-    let text = std::fs::read_to_string(dir.join("case.toml")).map_err(|e| e.to_string())?;
-    let spec = CaseFile::parse(&text)?.to_spec()?;
-    let scene = Scene::new_checked(spec).map_err(|e| e.to_string())?;
-    let ck = checkpoint::read(&dir.join(checkpoint::FILE))?;
-    let mut buf = Buffers::for_plan(shearband_cli::run::plan_within_memory(&scene)?);
-    let mut sim = Sim::new(scene, &mut buf.f64s, &mut buf.u32s).map_err(|e| e.to_string())?;
-    let mut tracker = BandTracker::new(&sim, TrackParams::default());
-    ck.restore(&mut sim, &mut tracker)?;
+    common::with_restored(&dir, |sim| probe(sim, q, steps, every, threads))
+}
+
+fn probe(
+    sim: &mut shearband_core::Sim<'_>,
+    q: usize,
+    steps: u64,
+    every: u64,
+    threads: usize,
+) -> Result<(), String> {
     let m = *sim.material();
     let k = m.nonlocal_m;
     let ex = Team::new(threads);
