@@ -218,6 +218,22 @@ impl Lists<'_> {
         acc[5] += kk * s[S_STRESS];
     }
 
+    /// The sums of the first `n` of `cells` (`LANES` of them side by side, fewer one by one),
+    /// in 2D or 3D.
+    #[inline(always)]
+    fn sums(&self, cells: &[usize; LANES], n: usize, d3: bool) -> [[f64; 6]; LANES] {
+        let mut acc = [[0.0; 6]; LANES];
+        match (n == LANES, d3) {
+            (true, false) => self.sums_lanes::<false>(cells, &mut acc),
+            (true, true) => self.sums_lanes::<true>(cells, &mut acc),
+            (false, false) => {
+                (0..n).for_each(|l| self.sums_from::<false>(cells[l], 0, &mut acc[l]))
+            }
+            (false, true) => (0..n).for_each(|l| self.sums_from::<true>(cells[l], 0, &mut acc[l])),
+        }
+        acc
+    }
+
     /// [`Lists::sums_from`] of `LANES` cells at once: their lists side by side up to the
     /// shortest, then each one's rest.
     #[inline(always)]
@@ -514,20 +530,7 @@ impl Sim<'_> {
             let f: &(dyn Fn(&mut Chunk<'_>) + Sync) = &|ch| {
                 // the cells that need their lists summed, `LANES` at a time
                 let flush = |out: &mut [f64], lanes: &[usize; LANES], n: usize| {
-                    let mut acc = [[0.0; 6]; LANES];
-                    if n == LANES && dim == 2 {
-                        a.sums_lanes::<false>(lanes, &mut acc);
-                    } else if n == LANES {
-                        a.sums_lanes::<true>(lanes, &mut acc);
-                    } else {
-                        for l in 0..n {
-                            if dim == 2 {
-                                a.sums_from::<false>(lanes[l], 0, &mut acc[l]);
-                            } else {
-                                a.sums_from::<true>(lanes[l], 0, &mut acc[l]);
-                            }
-                        }
-                    }
+                    let acc = a.sums(lanes, n, dim == 3);
                     for l in 0..n {
                         let i = lanes[l];
                         let [wm, st, w, se, sr, ss] = acc[l];
@@ -579,11 +582,12 @@ impl Sim<'_> {
     /// [`Sim::stress_sums`] or [`Sim::cleave_stage`] writes it, and zeroed again for a
     /// material without cleavage with a length, whose point stage reads it). The lists are
     /// symmetric (`plan::nonlocal_blocked`), so marking the lists of the flagged cells and
-    /// asking of each cell whether its list holds a flagged one mark the same cells. The first costs a store a pair of the
-    /// flagged cells and runs serially (the lists overlap); the second a load a pair of the
-    /// others (up to the first flagged one) and runs in parallel, each cell writing only its
-    /// own flag. So the second is taken where at least half the cells are flagged (a grown
-    /// plastic zone), the first otherwise: the same flags either way.
+    /// asking of each cell whether its list holds a flagged one mark the same cells. The
+    /// first costs a store a pair of the flagged cells and runs serially (the lists overlap);
+    /// the second a load a pair of the others (up to the first flagged one) and runs in
+    /// parallel, each cell writing only its own flag. So [`NeedMarking::Auto`] takes the
+    /// second where at least half the cells are flagged (a grown plastic zone), the first
+    /// otherwise: the same flags either way.
     fn need_stage<E: Executor>(&mut self, exec: &E, size: usize) {
         let nc = self.nl_q0.len() - 1;
         if !self.nl_skip {
