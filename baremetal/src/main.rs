@@ -74,7 +74,7 @@ fn digest_of(spec: SceneSpec, label: &str, code: u32) {
     hprintln!("plan f64 {} u32 {}", plan.f64_words(), plan.u32_words());
     #[allow(static_mut_refs)]
     let (f, u) = unsafe { (&mut F64S[..], &mut U32S[..]) };
-    let mut sim = match Sim::new(scene, f, u) {
+    let mut sim = match Sim::with_plan(scene, plan, f, u) {
         Ok(s) => s,
         Err(e) => {
             hprintln!("set-up: {}", e);

@@ -263,8 +263,8 @@ pub(crate) fn mark_nonlocal(scene: &Scene, flags: &mut [u32], ell: f64) {
             if flags[s as usize] & pass == 0 {
                 continue;
             }
-            scene.for_cells_within(&scene.cell_centre(s), ell, |t, _| {
-                if flags[t as usize] & NL_KEPT == 0 && scene.has_gauss(t) {
+            scene.for_cells_within_of(&scene.cell_centre(s), ell, |bi, t, ct| {
+                if flags[t as usize] & NL_KEPT == 0 && scene.has_gauss_at(bi, &ct) {
                     flags[t as usize] |= bit;
                 }
             });

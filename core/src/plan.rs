@@ -90,9 +90,16 @@ pub(crate) fn nonlocal_counts_of(scene: &Scene, kept: impl Fn(u32) -> bool) -> (
         }
         cells += 1;
         let c = scene.cell_centre(s);
-        scene.for_cells_within(&c, ell, |t, ct| {
-            if kept(t) && scene.has_gauss(t) && !nonlocal_blocked(scene, s, &c, t, &ct) {
-                pairs += 1;
+        // The relation is symmetric (the distance, the Gauss-point and kept tests are the
+        // cells' own, `nonlocal_blocked` is taken in site order), so each pair (s, t > s)
+        // counts for both lists and the other half is not tested.
+        scene.for_cells_within_of(&c, ell, |bi, t, ct| {
+            if t >= s
+                && kept(t)
+                && scene.has_gauss_at(bi, &ct)
+                && !nonlocal_blocked(scene, s, &c, t, &ct)
+            {
+                pairs += if t == s { 1 } else { 2 };
             }
         });
     }

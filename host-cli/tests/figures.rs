@@ -90,7 +90,7 @@ fn with_plate<R>(
     let spec = preset(name, o).unwrap();
     let scene = Scene::new_checked(spec).unwrap();
     let mut buf = Buffers::for_scene(&scene);
-    let mut sim = Sim::new(scene, &mut buf.f64s, &mut buf.u32s).unwrap();
+    let mut sim = Sim::with_plan(scene, buf.plan, &mut buf.f64s, &mut buf.u32s).unwrap();
     for _ in 0..5 {
         sim.step().unwrap();
     }

@@ -156,7 +156,7 @@ impl Simulation {
             ));
         }
         let (f, u) = arena::take().ok_or("another simulation is still alive: free() it first")?;
-        let sim = match Sim::new(scene, f, u) {
+        let sim = match Sim::with_plan(scene, plan, f, u) {
             Ok(s) => s,
             Err(e) => {
                 arena::release();

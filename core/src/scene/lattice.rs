@@ -117,12 +117,19 @@ impl Scene {
     /// Gauss points of the cell of site `s` that lie in material: calls `f(position, weight)`
     /// in a fixed order. Weights are the 2-point Gauss weights times the cell size
     /// (unit thickness in 2D).
-    pub fn for_cell_gauss(&self, s: u32, mut f: impl FnMut([f64; 3], f64)) {
+    pub fn for_cell_gauss(&self, s: u32, f: impl FnMut([f64; 3], f64)) {
         let (bi, ijk) = self.locate(s);
         if self.in_hole(bi, ijk) {
             return;
         }
-        let c = self.cell_centre(s);
+        self.for_gauss_at(bi, &self.centre_at(bi, ijk), f);
+    }
+
+    /// [`Scene::for_cell_gauss`] of the cell of block `bi` with centre `c` (not in its
+    /// block's hole).
+    #[inline]
+    fn for_gauss_at(&self, bi: usize, c: &[f64; 3], mut f: impl FnMut([f64; 3], f64)) {
+        let c = *c;
         let h = self.blocks[bi].h;
         let g = 0.5 / libm::sqrt(3.0);
         let dim = self.dim();
@@ -313,19 +320,38 @@ impl Scene {
     /// block in (k, j, i) order. The nonlocal averages' search (`crate::sim`'s
     /// `nonlocal.rs`); it does not test for Gauss points or visibility.
     pub fn for_cells_within(&self, x: &[f64; 3], r: f64, mut f: impl FnMut(u32, [f64; 3])) {
+        self.for_cells_within_of(x, r, |_, t, c| f(t, c));
+    }
+
+    /// [`Scene::has_gauss`] of the cell of block `bi` with centre `c` (a cell
+    /// [`Scene::for_cells_within_of`] gives), without locating its site again.
+    #[inline]
+    pub(crate) fn has_gauss_at(&self, bi: usize, c: &[f64; 3]) -> bool {
+        let mut any = false;
+        self.for_gauss_at(bi, c, |_, _| any = true);
+        any
+    }
+
+    /// [`Scene::for_cells_within`] with each cell's block index: `f(block, site, centre)`.
+    pub(crate) fn for_cells_within_of(
+        &self,
+        x: &[f64; 3],
+        r: f64,
+        mut f: impl FnMut(usize, u32, [f64; 3]),
+    ) {
         let dim = self.dim();
         // (the box a rounding wider, so that the distance test alone decides: a cell at
         // `r` on the lattice's own spacing is in or out by its computed distance)
         self.for_cells_in_boxes(
             x,
             |_, _| r * (1.0 + 1e-9),
-            |t, c| {
+            |bi, t, c| {
                 let mut r2 = 0.0;
                 for d in 0..dim {
                     r2 += (c[d] - x[d]) * (c[d] - x[d]);
                 }
                 if r2 < r * r {
-                    f(t, c);
+                    f(bi, t, c);
                 }
             },
         );
@@ -339,7 +365,7 @@ impl Scene {
         self.for_cells_in_boxes(
             &c,
             |b, d| 0.5 * (hs[d] + b.h[d]) * (1.0 + 1e-9),
-            |t, _| {
+            |_, t, _| {
                 if t != s {
                     f(t);
                 }
@@ -347,14 +373,14 @@ impl Scene {
         );
     }
 
-    /// Calls `f(site, centre)` for every cell of every block (not in its hole) in the box
-    /// about `x` of half-width `half(block, axis)` (`cell_range`), block by block and
+    /// Calls `f(block, site, centre)` for every cell of every block (not in its hole) in the
+    /// box about `x` of half-width `half(block, axis)` (`cell_range`), block by block and
     /// within a block in (k, j, i) order.
     fn for_cells_in_boxes(
         &self,
         x: &[f64; 3],
         half: impl Fn(&Block, usize) -> f64,
-        mut f: impl FnMut(u32, [f64; 3]),
+        mut f: impl FnMut(usize, u32, [f64; 3]),
     ) {
         for (bi, b) in self.blocks.iter().enumerate() {
             let Some((lo, hi)) = self.cell_range(b, x, |d| half(b, d)) else {
@@ -364,7 +390,11 @@ impl Scene {
                 for j in lo[1]..=hi[1] {
                     for i in lo[0]..=hi[0] {
                         if !self.in_hole(bi, [i, j, k]) {
-                            f(b.first + b.offset(i, j, k), self.centre_at(bi, [i, j, k]));
+                            f(
+                                bi,
+                                b.first + b.offset(i, j, k),
+                                self.centre_at(bi, [i, j, k]),
+                            );
                         }
                     }
                 }

@@ -17,7 +17,8 @@ pub fn with_restored<R>(
     let scene = Scene::new_checked(spec).map_err(|e| e.to_string())?;
     let ck = checkpoint::read(&dir.join(checkpoint::FILE))?;
     let mut buf = Buffers::for_plan(shearband_cli::run::plan_within_memory(&scene)?);
-    let mut sim = Sim::new(scene, &mut buf.f64s, &mut buf.u32s).map_err(|e| e.to_string())?;
+    let mut sim =
+        Sim::with_plan(scene, buf.plan, &mut buf.f64s, &mut buf.u32s).map_err(|e| e.to_string())?;
     let mut tracker = BandTracker::new(&sim, TrackParams::default());
     ck.restore(&mut sim, &mut tracker)?;
     f(&mut sim)

@@ -151,7 +151,7 @@ fn run_from(
     let t_setup = Instant::now();
     let mut buf = Buffers::for_plan(plan_within_memory(&scene)?);
     let bytes = buf.plan.bytes();
-    let mut sim = Sim::new(scene, &mut buf.f64s, &mut buf.u32s)
+    let mut sim = Sim::with_plan(scene, buf.plan, &mut buf.f64s, &mut buf.u32s)
         .map_err(|e: BuildError| format!("set-up failed: {e}"))?;
     let setup_wall = t_setup.elapsed().as_secs_f64();
     let mut tracker = BandTracker::new(&sim, opts.track);

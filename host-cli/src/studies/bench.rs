@@ -90,8 +90,8 @@ fn build_and_run_with(
     let scene = Scene::new_checked(spec).map_err(|e| format!("bench case: {e}"))?;
     let mut b = Buffers::for_scene(&scene);
     let bytes = b.plan.bytes() as f64;
-    let mut sim =
-        Sim::new(scene, &mut b.f64s, &mut b.u32s).map_err(|e| format!("bench set-up: {e}"))?;
+    let mut sim = Sim::with_plan(scene, b.plan, &mut b.f64s, &mut b.u32s)
+        .map_err(|e| format!("bench set-up: {e}"))?;
     sim.set_quiescent_skip(skip);
     let ex = Team::new(threads);
     let t0 = Instant::now();
@@ -497,8 +497,8 @@ pub fn stepping_pair(
         s.time_stepping = ts;
         let scene = Scene::new_checked(s).map_err(|e| format!("bench case: {e}"))?;
         let mut b = Buffers::for_scene(&scene);
-        let mut sim =
-            Sim::new(scene, &mut b.f64s, &mut b.u32s).map_err(|e| format!("bench set-up: {e}"))?;
+        let mut sim = Sim::with_plan(scene, b.plan, &mut b.f64s, &mut b.u32s)
+            .map_err(|e| format!("bench set-up: {e}"))?;
         let ex = Team::new(threads);
         let t0 = Instant::now();
         let (mut n, mut updates) = (0u64, 0u64);
