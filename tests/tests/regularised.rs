@@ -395,6 +395,41 @@ fn the_tied_band_does_the_steels_work_at_the_velocity_it_was_tied_at() {
     assert!(tied40 > 1.5 * reference40, "{tied40:e} vs {reference40:e}");
 }
 
+/// The over-nonlocal band's ties at the three lengths of the sensitivity study
+/// (docs/validation.md, "The transition's sensitivity to ℓ"): with m = 2 the critical strains
+/// scaled by k = 0.42, 0.34 and 0.36 at ℓ = 0.5, 1 and 2 mm make the 2D layer (h = ℓ/4, the
+/// set-up above) do the resolved 1D band's work, within the 10 % of the test above (413-414
+/// against 432 kJ/m² measured); and the paper's constants (k = 1) do more than 1.3× it at
+/// every length (1.53× at 0.5 mm, 3.75× at 2 mm), so each tie is a cut its length needs, not
+/// a no-op. About 10 s.
+#[test]
+fn the_over_nonlocal_ties_do_the_steels_work_at_each_length() {
+    use shearband_tests::{layer1d, layer2d};
+    let mut s = layer1d::Setup::new(1e4, 4e-6, true);
+    s.thickness = 8e-3;
+    s.bump = 20.0;
+    s.bump_width = 0.5e-3;
+    let steel = layer1d::run(s).gamma;
+    for (ell, k) in [(0.5e-3, 0.42), (1e-3, 0.34), (2e-3, 0.36)] {
+        let layer = |k: f64| {
+            let mut s = layer2d::Setup::new(1e4, ell / 4.0, ell);
+            s.mat.nonlocal_m = 2.0;
+            s.mat.eps1 *= k;
+            s.mat.eps2 *= k;
+            layer2d::run(s).work
+        };
+        let (tied, paper) = (layer(k), layer(1.0));
+        eprintln!(
+            "l = {ell:e} m, m = 2: tied (k = {k}) {tied:e}, k = 1 {paper:e}, steel {steel:e} J/m^2"
+        );
+        assert!(
+            (tied / steel - 1.0).abs() < 0.10,
+            "l = {ell:e}: {tied:e} vs {steel:e}"
+        );
+        assert!(paper > 1.3 * steel, "l = {ell:e}: {paper:e} vs {steel:e}");
+    }
+}
+
 /// The cleavage events of each step of `spec` over `steps` steps: (step, position), and the
 /// events dropped from a full log.
 fn cleavages_dropped(spec: SceneSpec, steps: u64) -> (Vec<(u64, [f64; 3])>, u64) {
