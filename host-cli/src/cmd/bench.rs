@@ -159,10 +159,10 @@ fn tables(
     if let Some(dir) = svg_dir {
         work_precision_svgs(dir, &rows, &damped, &label)?;
     }
-    roofline_table(&rows);
     skip_table(repeat)?;
     material_table();
-    zrr_table(threads, repeat)
+    zrr_table(threads, repeat)?;
+    roofline_table(&rows, repeat)
 }
 
 /// The machine line (CPU model and logical cores).
@@ -307,32 +307,53 @@ fn work_precision_svgs(
     Ok(())
 }
 
-/// The roofline of the one-thread plane-wave rows: measured ceilings against counted
-/// flops and bytes.
-fn roofline_table(rows: &[WaveRow]) {
+/// The roofline of the one-thread plane-wave rows and of the zrr plate at 0.5 mm: measured
+/// ceilings (the scalar and the vector arithmetic rate) against counted flops and bytes.
+fn roofline_table(rows: &[WaveRow], repeat: usize) -> Result<(), String> {
     say!("\nroofline (one thread): measured ceilings and the step's counted flops and bytes");
-    let (bw, fl) = bench::machine_ceilings();
+    let c = bench::machine_ceilings();
     say!(
-        "triad bandwidth {:.2} GB/s, multiply-add rate {:.2} Gflop/s (8 independent chains, scalar code)",
-        bw / 1e9,
-        fl / 1e9
+        "triad bandwidth {:.2} GB/s; multiply-add rate {:.2} Gflop/s scalar (8 independent chains, as this code is compiled), {:.2} Gflop/s in {}-lane vectors",
+        c.bandwidth / 1e9,
+        c.scalar / 1e9,
+        c.vector / 1e9,
+        c.lanes
     );
-    say!("| case | neighbours/point | flops/particle-step | bytes/particle-step | flop/byte | memory-bound M/s | compute-bound M/s | measured M/s | of the roofline % | bound |");
+    say!("| case | neighbours/point | flops/particle-step | bytes/particle-step | flop/byte | memory-bound M/s | compute-bound M/s scalar / vector | measured M/s | of the scalar roofline % | bound (scalar / vector) |");
     say!("|---|---|---|---|---|---|---|---|---|---|");
-    for r in rows.iter().filter(|r| r.threads == 1) {
-        let nbar = bench::mean_neighbours("plane-wave", r.dim, r.dx);
-        let (f, b) = bench::step_cost(r.dim as usize, nbar);
-        let (mem, cpu) = (bw / b / 1e6, fl / f / 1e6);
-        let meas = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
+    let row = |label: String, nbar: f64, dim: usize, meas: f64| {
+        let (f, b) = bench::step_cost(dim, nbar);
+        let mem = c.bandwidth / b / 1e6;
+        let (cpu, vec) = (c.scalar / f / 1e6, c.vector / f / 1e6);
+        let bound = |x: f64| if mem < x { "memory" } else { "arithmetic" };
         say!(
-            "| plane wave {}D {} mm | {nbar:.1} | {f:.0} | {b:.0} | {:.2} | {mem:.2} | {cpu:.2} | {meas:.2} | {:.0} | {} |",
-            r.dim,
-            r.dx * 1e3,
+            "| {label} | {nbar:.1} | {f:.0} | {b:.0} | {:.2} | {mem:.2} | {cpu:.2} / {vec:.2} | {meas:.2} | {:.0} | {} / {} |",
             f / b,
             100.0 * meas / mem.min(cpu),
-            if mem < cpu { "memory" } else { "arithmetic" }
+            bound(cpu),
+            bound(vec)
+        );
+    };
+    for r in rows.iter().filter(|r| r.threads == 1) {
+        let nbar = bench::mean_neighbours("plane-wave", r.dim, r.dx);
+        let meas = r.particles as f64 * r.steps as f64 / r.wall / 1e6;
+        row(
+            format!("plane wave {}D {} mm", r.dim, r.dx * 1e3),
+            nbar,
+            r.dim as usize,
+            meas,
         );
     }
+    // (every point updated every step: the skip off; its points counted as elastic ones,
+    // so where the plastic zone has grown the arithmetic ceiling is lower than the row says)
+    let (p, n, w) = bench::zrr_full_work(0.5e-3, 600, repeat)?;
+    row(
+        "zrr 2D 0.5 mm, 600 steps, skip off".into(),
+        bench::mean_neighbours("zrr", 2, 0.5e-3),
+        2,
+        p as f64 * n as f64 / w / 1e6,
+    );
+    Ok(())
 }
 
 /// What skipping quiescent points saves early in a run.

@@ -325,6 +325,29 @@ pub fn zrr_throughput(
     Ok((parts, n, wall, gathered))
 }
 
+/// `(particles, steps, shortest wall s)` of `repeat` one-thread runs of the zrr plate at
+/// `dx` for `steps` steps with the quiescent skip off, so that every point does a whole
+/// point stage every step: the roofline's zrr row.
+pub fn zrr_full_work(dx: f64, steps: u64, repeat: usize) -> Result<(usize, u64, f64), String> {
+    let spec = preset(
+        "zrr",
+        PresetOptions {
+            spacing: Some(dx),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut best: Option<(usize, u64, f64)> = None;
+    for _ in 0..repeat {
+        let ((wall, n, parts, ..), _) = build_and_run_with(spec.clone(), 1, Some(steps), false)?;
+        best = Some(match best {
+            Some(b) if b.2 <= wall => b,
+            _ => (parts, n, wall),
+        });
+    }
+    best.ok_or_else(|| "zrr roofline: --repeat must be at least 1".to_string())
+}
+
 /// Nanoseconds per quadrature-point update on each path: elastic, one rate-tangent step,
 /// sub-stepped and implicit (`implicit_above = 4`) at 1e5 and 1e6 /s, band fluid, eroded.
 pub fn material_paths() -> [(&'static str, f64); 8] {
@@ -384,11 +407,24 @@ pub fn material_paths() -> [(&'static str, f64); 8] {
     ]
 }
 
-/// Measured machine ceilings for the roofline: sustained memory bandwidth (B/s, a triad
-/// `a = b + s·c` over arrays far larger than the caches, one thread) and arithmetic rate
-/// (flop/s, eight independent multiply-add chains, as the compiler emits for this code: no
-/// `mul_add`, no target-specific flags).
-pub fn machine_ceilings() -> (f64, f64) {
+/// Measured machine ceilings for the roofline (one thread).
+#[derive(Clone, Copy, Debug)]
+pub struct Ceilings {
+    /// Sustained memory bandwidth (B/s): a triad `a = b + s·c` over arrays far larger than
+    /// the caches.
+    pub bandwidth: f64,
+    /// Arithmetic rate of scalar code (flop/s): eight independent multiply-add chains, as
+    /// the compiler emits for this code (no `mul_add`, no target-specific flags).
+    pub scalar: f64,
+    /// The same chains `lanes` f64 wide, in the widest vectors the CPU has (flop/s).
+    pub vector: f64,
+    /// Those vectors' f64 lanes: 8 with AVX-512F, 4 with AVX, 2 with SSE2 (every x86-64);
+    /// 1 elsewhere (then `vector` is `scalar`).
+    pub lanes: usize,
+}
+
+/// [`Ceilings`], measured now (best of three each).
+pub fn machine_ceilings() -> Ceilings {
     let n = 1usize << 24; // 3 × 128 MiB
     let b = vec![1.0f64; n];
     let c = vec![2.0f64; n];
@@ -405,23 +441,67 @@ pub fn machine_ceilings() -> (f64, f64) {
         // 2 reads + 1 write (+ 1 write-allocate read, counted as the hardware moves it)
         best_bw = best_bw.max(4.0 * 8.0 * n as f64 / dt);
     }
-    let iters = 50_000_000u64;
-    let mut best_fl = 0.0f64;
-    for _ in 0..3 {
-        let mut x = [1.0f64, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7];
-        let m = std::hint::black_box(0.999_999_9);
-        let k = std::hint::black_box(1e-9);
-        let t0 = Instant::now();
-        for _ in 0..iters {
-            for v in x.iter_mut() {
+    let best = |f: &dyn Fn() -> f64| (0..3).map(|_| f()).fold(0.0f64, f64::max);
+    let scalar = best(&chains::<1>);
+    let (vector, lanes) = vector_chains(&best).unwrap_or((scalar, 1));
+    Ceilings {
+        bandwidth: best_bw,
+        scalar,
+        vector,
+        lanes,
+    }
+}
+
+/// Eight independent chains `x = x·m + k`, each `N` lanes wide: their flop rate.
+#[inline(always)]
+fn chains<const N: usize>() -> f64 {
+    let iters = 50_000_000u64 / N as u64;
+    let mut x = [[0.0f64; N]; 8];
+    for (c, row) in x.iter_mut().enumerate() {
+        for (l, v) in row.iter_mut().enumerate() {
+            *v = 1.0 + 0.1 * c as f64 + 0.01 * l as f64;
+        }
+    }
+    let m = std::hint::black_box(0.999_999_9);
+    let k = std::hint::black_box(1e-9);
+    let t0 = Instant::now();
+    for _ in 0..iters {
+        for row in x.iter_mut() {
+            for v in row.iter_mut() {
                 *v = *v * m + k;
             }
         }
-        std::hint::black_box(&x);
-        let dt = t0.elapsed().as_secs_f64();
-        best_fl = best_fl.max(2.0 * 8.0 * iters as f64 / dt);
     }
-    (best_bw, best_fl)
+    std::hint::black_box(&x);
+    2.0 * 8.0 * N as f64 * iters as f64 / t0.elapsed().as_secs_f64()
+}
+
+/// [`chains`] in the widest vectors this x86-64 CPU has, and their lanes.
+#[cfg(target_arch = "x86_64")]
+fn vector_chains(best: &dyn Fn(&dyn Fn() -> f64) -> f64) -> Option<(f64, usize)> {
+    #[target_feature(enable = "avx512f")]
+    fn w8() -> f64 {
+        chains::<8>()
+    }
+    #[target_feature(enable = "avx")]
+    fn w4() -> f64 {
+        chains::<4>()
+    }
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F (detected above)
+        Some((best(&|| unsafe { w8() }), 8))
+    } else if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX (detected above)
+        Some((best(&|| unsafe { w4() }), 4))
+    } else {
+        Some((best(&chains::<2>), 2))
+    }
+}
+
+/// No vector ceiling is measured off x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+fn vector_chains(_: &dyn Fn(&dyn Fn() -> f64) -> f64) -> Option<(f64, usize)> {
+    None
 }
 
 /// Flops and bytes one particle-step must execute and move, counted from the step's loops
