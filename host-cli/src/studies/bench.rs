@@ -273,15 +273,7 @@ pub fn plane_wave(
     let mut rows = Vec::new();
     for &(dim, dx) in dxs {
         for &t in threads {
-            let mut spec = preset(
-                "plane-wave",
-                PresetOptions {
-                    spacing: Some(dx),
-                    dim,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
+            let mut spec = preset_at("plane-wave", dim, dx);
             variant.apply(&mut spec);
             let (wall, steps, particles, bpp, e, gathered) = build_and_run(spec, t, None, repeat)?;
             rows.push(WaveRow {
@@ -313,14 +305,7 @@ pub fn zrr_throughput(
     steps: u64,
     threads: usize,
 ) -> Result<(usize, u64, f64, f64), String> {
-    let spec = preset(
-        "zrr",
-        PresetOptions {
-            spacing: Some(dx),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let spec = preset_at("zrr", 2, dx);
     let (wall, n, parts, _, _, gathered) = build_and_run(spec, threads, Some(steps), 1)?;
     Ok((parts, n, wall, gathered))
 }
@@ -329,23 +314,17 @@ pub fn zrr_throughput(
 /// `dx` for `steps` steps with the quiescent skip off, so that every point does a whole
 /// point stage every step: the roofline's zrr row.
 pub fn zrr_full_work(dx: f64, steps: u64, repeat: usize) -> Result<(usize, u64, f64), String> {
-    let spec = preset(
-        "zrr",
-        PresetOptions {
-            spacing: Some(dx),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let mut best: Option<(usize, u64, f64)> = None;
-    for _ in 0..repeat {
-        let ((wall, n, parts, ..), _) = build_and_run_with(spec.clone(), 1, Some(steps), false)?;
-        best = Some(match best {
-            Some(b) if b.2 <= wall => b,
-            _ => (parts, n, wall),
-        });
+    let spec = preset_at("zrr", 2, dx);
+    // (every repetition takes the same steps over the same particles)
+    let ((mut wall, n, parts, ..), _) = build_and_run_with(spec.clone(), 1, Some(steps), false)?;
+    for _ in 1..repeat {
+        wall = wall.min(
+            build_and_run_with(spec.clone(), 1, Some(steps), false)?
+                .0
+                 .0,
+        );
     }
-    best.ok_or_else(|| "zrr roofline: --repeat must be at least 1".to_string())
+    Ok((parts, n, wall))
 }
 
 /// Nanoseconds per quadrature-point update on each path: elastic, one rate-tangent step,
@@ -521,17 +500,19 @@ pub fn step_cost(dim: usize, nbar: f64) -> (f64, f64) {
     (flops, bytes)
 }
 
+/// Preset `name` in `dim` dimensions at spacing `dx`, its other options the defaults.
+fn preset_at(name: &str, dim: u8, dx: f64) -> SceneSpec {
+    let o = PresetOptions {
+        dim,
+        spacing: Some(dx),
+        ..Default::default()
+    };
+    preset(name, o).expect("a built-in preset at a bench spacing")
+}
+
 /// Average neighbours per Gauss point of a preset (from its storage plan).
 pub fn mean_neighbours(name: &str, dim: u8, dx: f64) -> f64 {
-    let spec = preset(
-        name,
-        PresetOptions {
-            dim,
-            spacing: Some(dx),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let spec = preset_at(name, dim, dx);
     let plan = shearband_core::Plan::new(&Scene::new_checked(spec).unwrap());
     plan.pairs as f64 / plan.qpoints as f64
 }
