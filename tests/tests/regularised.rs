@@ -367,58 +367,58 @@ fn the_regularised_solid_band_has_a_width_the_spacing_does_not_set() {
 /// asserted above 1.5×), which is why the tie is stated as one at 80 m/s. About 2 s.
 #[test]
 fn the_tied_band_does_the_steels_work_at_the_velocity_it_was_tied_at() {
-    use shearband_tests::{layer1d, layer2d};
-    let ell = 1e-3;
-    let layer = |k: f64, height: f64| {
-        let mut s = layer2d::Setup::new(1e4, ell / 4.0, ell);
-        s.mat.eps1 *= k;
-        s.mat.eps2 *= k;
-        s.height = height;
-        layer2d::run(s).work
-    };
-    let steel = |height: f64| {
-        let mut s = layer1d::Setup::new(1e4, 4e-6, true);
-        s.thickness = height;
-        s.bump = 20.0;
-        s.bump_width = 0.5e-3;
-        layer1d::run(s).gamma
-    };
-    let (tied, paper, reference) = (layer(0.38, 8e-3), layer(1.0, 8e-3), steel(8e-3));
+    let layer = |k: f64, height: f64| layer_work(1e-3, 1.0, k, height);
+    let (tied, paper, reference) = (layer(0.38, 8e-3), layer(1.0, 8e-3), steel_work(8e-3));
     eprintln!("V = 80 m/s: tied {tied:e}, paper's constants {paper:e}, steel {reference:e} J/m^2");
     assert!(
         (tied / reference - 1.0).abs() < 0.10,
         "{tied:e} vs {reference:e}"
     );
     assert!(paper > 1.5 * reference, "{paper:e} vs {reference:e}");
-    let (tied40, reference40) = (layer(0.38, 4e-3), steel(4e-3));
+    let (tied40, reference40) = (layer(0.38, 4e-3), steel_work(4e-3));
     eprintln!("V = 40 m/s: tied {tied40:e}, steel {reference40:e} J/m^2");
     assert!(tied40 > 1.5 * reference40, "{tied40:e} vs {reference40:e}");
 }
 
-/// The over-nonlocal band's ties at the three lengths of the sensitivity study
-/// (docs/validation.md, "The transition's sensitivity to ℓ"): with m = 2 the critical strains
-/// scaled by k = 0.42, 0.34 and 0.36 at ℓ = 0.5, 1 and 2 mm make the 2D layer (h = ℓ/4, the
-/// set-up above) do the resolved 1D band's work, within the 10 % of the test above (413-414
-/// against 432 kJ/m² measured); and the paper's constants (k = 1) do more than 1.3× it at
-/// every length (1.53× at 0.5 mm, 3.75× at 2 mm), so each tie is a cut its length needs, not
-/// a no-op. About 10 s.
-#[test]
-fn the_over_nonlocal_ties_do_the_steels_work_at_each_length() {
-    use shearband_tests::{layer1d, layer2d};
-    let mut s = layer1d::Setup::new(1e4, 4e-6, true);
-    s.thickness = 8e-3;
+/// Work per unit band area to collapse of the 2D layer at 1e4 /s (`shearband_tests::layer2d`),
+/// band length `ell` at h = ℓ/4, over-nonlocal factor `m`, the critical strains times `k`,
+/// height `height` (so V = 1e4 /s × height).
+fn layer_work(ell: f64, m: f64, k: f64, height: f64) -> f64 {
+    let mut s = shearband_tests::layer2d::Setup::new(1e4, ell / 4.0, ell);
+    s.mat.nonlocal_m = m;
+    s.mat.eps1 *= k;
+    s.mat.eps2 *= k;
+    s.height = height;
+    shearband_tests::layer2d::run(s).work
+}
+
+/// The resolved 1D band's work at the same set-up (`shearband_tests::layer1d`, 4 µm at the
+/// band, conduction on, the layer's 20 K bump of 0.5 mm).
+fn steel_work(height: f64) -> f64 {
+    let mut s = shearband_tests::layer1d::Setup::new(1e4, 4e-6, true);
+    s.thickness = height;
     s.bump = 20.0;
     s.bump_width = 0.5e-3;
-    let steel = layer1d::run(s).gamma;
-    for (ell, k) in [(0.5e-3, 0.42), (1e-3, 0.34), (2e-3, 0.36)] {
-        let layer = |k: f64| {
-            let mut s = layer2d::Setup::new(1e4, ell / 4.0, ell);
-            s.mat.nonlocal_m = 2.0;
-            s.mat.eps1 *= k;
-            s.mat.eps2 *= k;
-            layer2d::run(s).work
-        };
-        let (tied, paper) = (layer(k), layer(1.0));
+    shearband_tests::layer1d::run(s).gamma
+}
+
+/// The over-nonlocal band's ties at the three lengths of the sensitivity study
+/// (docs/validation.md, "The transition's sensitivity to ℓ"): with m = 2 the critical strains
+/// scaled by k = 0.42, 0.34 (the named model's, `presets::REGULARISED`) and 0.36 at ℓ = 0.5,
+/// 1 and 2 mm make the 2D layer (h = ℓ/4, the set-up above) do the resolved 1D band's work,
+/// within the 10 % of the test above (413-414 against 432 kJ/m² measured); and the paper's
+/// constants (k = 1) do more than 1.3× it at every length (1.53× at 0.5 mm, 3.75× at 2 mm),
+/// so each tie is a cut its length needs, not a no-op. About 10 s.
+#[test]
+fn the_over_nonlocal_ties_do_the_steels_work_at_each_length() {
+    let named = shearband_core::presets::REGULARISED;
+    let k1 = named.eps1 / Material::c300().eps1;
+    let steel = steel_work(8e-3);
+    for (ell, k) in [(0.5e-3, 0.42), (named.band_length, k1), (2e-3, 0.36)] {
+        let (tied, paper) = (
+            layer_work(ell, named.nonlocal_m, k, 8e-3),
+            layer_work(ell, named.nonlocal_m, 1.0, 8e-3),
+        );
         eprintln!(
             "l = {ell:e} m, m = 2: tied (k = {k}) {tied:e}, k = 1 {paper:e}, steel {steel:e} J/m^2"
         );
