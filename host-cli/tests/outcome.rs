@@ -130,6 +130,14 @@ const LIGAMENT_MM: f64 = 50.0;
 #[test]
 fn reduced_zrr_at_35_m_s_mode_switches() {
     let (d, s) = reduced_zrr("outcome-ms", "35", "100us");
+    assert_mode_switch(&s);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The bounds of a decided mode switch (docs/model.md#outcomes), not a run's own numbers: the
+/// band started after the first wave reached the notch tip, ran below c_s and stopped well
+/// inside the ligament, and a crack at its tip grew off its line.
+fn assert_mode_switch(s: &serde_json::Value) {
     assert_eq!(s["outcome"], "mode-switch", "{s}");
     assert_eq!(s["stop"], "decided", "decided before the end time: {s}");
     let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} in {s}"));
@@ -163,6 +171,46 @@ fn reduced_zrr_at_35_m_s_mode_switches() {
         "crack at {angle} deg"
     );
     assert!(f("crack_reach_mm") > 0.5, "{s}");
+}
+
+/// The end of the clamp's hold (the zrr preset's `hold_until_us`, docs/model.md#loadings):
+/// from then the impact segment is held still and sends a tensile wave into the plate.
+const CLAMP_AT_US: f64 = 47.0;
+/// Dilatational wave speed c_d of the C-300 constants (docs/model.md#wave-speeds).
+const C_D_MM_PER_US: f64 = 5.864;
+
+/// The regularised band at half its length (ℓ = 0.5 mm, each constant by the rule that gave
+/// the 1 mm ones: docs/model.md, "The regularised model, named"), 35 m/s on the 1 mm plate
+/// with the band-path strip refined 8× (0.125 mm, ℓ/h = 4): the cheapest mode switch the
+/// regularised model has found (docs/validation.md, "The transition's sensitivity to ℓ"; at
+/// ℓ = 1 mm none comes above 0.0625 mm). Beside the bounds of any mode switch, its crack is the
+/// clamp's: it cannot start before the front of the clamp's tensile wave reaches the tip's x.
+#[test]
+fn reduced_regularised_zrr_at_half_length_and_35_m_s_mode_switches() {
+    let (d, s) = zrr_with(
+        "outcome-reg-ms",
+        "35",
+        "100us",
+        &[
+            "--refine",
+            "8",
+            "--regularised",
+            "--band-length",
+            "0.5mm",
+            "--critical-strains",
+            "0.0168,0.126",
+            "--sigma-cr-nl",
+            "2.4074GPa",
+        ],
+    );
+    assert_mode_switch(&s);
+    let start = s["deciding_crack_us"].as_f64().unwrap();
+    let x = s["deciding_crack_at_mm"][0].as_f64().unwrap();
+    let front = CLAMP_AT_US + x / C_D_MM_PER_US;
+    assert!(
+        start > front,
+        "crack at {start} µs before the clamp's front reaches x = {x} mm at {front} µs"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -173,9 +221,12 @@ fn reduced_zrr_at_35_m_s_mode_switches() {
 /// candidate model"). The bounds are the physical ones of [`reduced_zrr_at_37_m_s_penetrates`].
 /// About 2.7 min on one core.
 ///
-/// The regularised model has no reduced mode switch to test beside it: at 0.25 and 0.125 mm
-/// its 100 mm plate decides nothing but penetrations (37 and 45 m/s with the clamp, and 33 m/s
-/// at 0.125 mm); the other cells stay undecided at 120 µs (docs/validation.md).
+/// At its own length (ℓ = 1 mm) the regularised model has no reduced mode switch to test
+/// beside it: at 0.25 and 0.125 mm its 100 mm plate decides nothing but penetrations (40 and
+/// 45 m/s with the clamp at 0.25 mm, 33, 37 and 45 m/s at 0.125 mm); the other cells stay
+/// undecided at 120 µs (docs/validation.md). Its one mode switch is at 0.0625 mm (37 m/s,
+/// hours of two cores); the cheapest the model has is at half the length
+/// ([`reduced_regularised_zrr_at_half_length_and_35_m_s_mode_switches`]).
 #[test]
 fn reduced_regularised_zrr_at_37_m_s_penetrates() {
     regularised_penetrates("4", "outcome-reg");
