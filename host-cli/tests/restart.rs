@@ -372,7 +372,7 @@ fn an_interrupted_sweep_resumes_without_running_ended_runs_again() {
                 "--end",
                 "50us",
                 "--velocities",
-                "30,50",
+                "30,50,70",
                 "--jobs",
                 "1",
                 "--out-dir",
@@ -395,7 +395,7 @@ fn an_interrupted_sweep_resumes_without_running_ended_runs_again() {
             "--end",
             "50us",
             "--velocities",
-            "30,50",
+            "30,50,70",
             "--jobs",
             "1",
             "--out-dir",
@@ -425,12 +425,18 @@ fn an_interrupted_sweep_resumes_without_running_ended_runs_again() {
         return;
     }
     assert_eq!(status.code(), Some(130));
+    // the run queued behind the interrupted one was not set up and checkpointed at its
+    // first step: the resumed sweep runs it from the start
+    assert!(
+        !d.join("v70").exists(),
+        "v70 was started after the interrupt"
+    );
     let first = std::fs::read(d.join("v30/summary.json")).unwrap();
     let o = sweep(&d, &["--resume"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     // the ended run was not run again: its summary, wall time included, is the same file
     assert!(std::fs::read(d.join("v30/summary.json")).unwrap() == first);
-    for v in ["v30", "v50"] {
+    for v in ["v30", "v50", "v70"] {
         assert_eq!(summary(&reference.join(v)), summary(&d.join(v)), "{v}");
         assert!(
             std::fs::read(reference.join(v).join("history.csv")).unwrap()

@@ -94,10 +94,7 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     for f in files {
         say!("  {}", f.display());
     }
-    if rows
-        .iter()
-        .any(|r| r.summary.stop == shearband_cli::records::Stop::Interrupted)
-    {
+    if interrupted_sweep(&rows) {
         eprintln!(
             "interrupted: the same command with --resume continues the sweep (runs that ended are not run again)"
         );
@@ -173,9 +170,7 @@ fn grid(
         if let Some((a, b)) = transition {
             say!("  transition between {a:.2} and {b:.2} m/s");
         }
-        interrupted |= rs
-            .iter()
-            .any(|r| r.summary.stop == shearband_cli::records::Stop::Interrupted);
+        interrupted |= interrupted_sweep(&rs);
         points.extend(oc.iter().map(|&(v, o)| shearband_cli::plot::MapPoint {
             loading: label.clone(),
             height,
@@ -201,4 +196,13 @@ fn grid(
         return Ok(Exit::Interrupted);
     }
     Ok(Exit::Done)
+}
+
+/// Whether the sweep was cut short: a run stopped by the interrupt, or the interrupt came
+/// before some runs started (they are left out of `rows`; `--resume` runs them).
+fn interrupted_sweep(rows: &[sweep::SweepRow]) -> bool {
+    shearband_cli::run::INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed)
+        || rows
+            .iter()
+            .any(|r| r.summary.stop == shearband_cli::records::Stop::Interrupted)
 }

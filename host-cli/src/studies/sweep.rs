@@ -74,8 +74,17 @@ fn checked(s: &str, v: Vec<f64>) -> Result<Vec<f64>, String> {
 /// Run velocity `v` into `dir/v<v>`. With `resume`, a run of the same case already there is
 /// not run again: one that ended is read back from its final checkpoint (built, restored,
 /// not stepped), one that was interrupted continues from its checkpoint; any other is run
-/// from the start.
-fn one(case: &str, spec: &SceneSpec, v: f64, dir: &Path, resume: bool) -> Result<SweepRow, String> {
+/// from the start. Once the sweep is interrupted ([`crate::run::INTERRUPTED`]) no run is
+/// started or resumed any more: `None` (setting up each queued run only to checkpoint it at
+/// its first step cost a set-up and a checkpoint apiece, hundreds of MB at the finest
+/// spacings); `sweep --resume` runs them later.
+fn one(
+    case: &str,
+    spec: &SceneSpec,
+    v: f64,
+    dir: &Path,
+    resume: bool,
+) -> Result<Option<SweepRow>, String> {
     let mut s = spec.clone();
     s.set_impact_velocity(v);
     let case_toml = CaseFile::from(&s).to_toml();
@@ -112,34 +121,42 @@ fn one(case: &str, spec: &SceneSpec, v: f64, dir: &Path, resume: bool) -> Result
     let ck = checkpoint::read(&run_dir.join(checkpoint::FILE))
         .ok()
         .filter(|ck| resume && ck.ident.case_hash == checkpoint::fnv(case_toml.as_bytes()));
+    let stopped = || crate::run::INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed);
     if let Some(ck) = ck {
         if ck.looped.ended.is_some() {
             let summary = crate::run::ended_summary(case, s, &opts, &ck)?;
-            return Ok(SweepRow {
+            return Ok(Some(SweepRow {
                 velocity: v,
                 series: ck.outputs.series.clone(),
                 summary,
-            });
+            }));
+        }
+        if stopped() {
+            return Ok(None);
         }
         let mut open =
             |sim: &shearband_core::Sim<'_>| Outputs::resume(ospec.clone(), &ck.outputs, case, sim);
         let (summary, out) = crate::run::resume(case, s, &opts, &ck, &mut open)?;
-        return Ok(SweepRow {
+        return Ok(Some(SweepRow {
             velocity: v,
             series: out.series().to_vec(),
             summary,
-        });
+        }));
+    }
+    if stopped() {
+        return Ok(None);
     }
     let mut out = Outputs::new(ospec).map_err(|e| e.to_string())?;
     let summary = run(case, s, &opts, &mut out)?;
-    Ok(SweepRow {
+    Ok(Some(SweepRow {
         velocity: v,
         series: out.series().to_vec(),
         summary,
-    })
+    }))
 }
 
-/// Run every velocity with `jobs` runs at a time, in the given order of the results.
+/// Run every velocity with `jobs` runs at a time, in the given order of the results (the runs
+/// not started after an interrupt left out: see [`one`]).
 pub fn sweep(
     case: &str,
     spec: &SceneSpec,
@@ -154,7 +171,8 @@ pub fn sweep(
         velocities
             .par_iter()
             .map(|&v| one(case, spec, v, dir, resume))
-            .collect()
+            .collect::<Result<Vec<_>, String>>()
+            .map(|rows| rows.into_iter().flatten().collect())
     })
 }
 
@@ -172,13 +190,15 @@ pub fn sweep_cells(
     let work: Vec<(usize, f64)> = (0..cells.len())
         .flat_map(|c| velocities.iter().map(move |&v| (c, v)))
         .collect();
-    let rows: Vec<(usize, SweepRow)> = p.install(|| {
+    let rows: Vec<Option<(usize, SweepRow)>> = p.install(|| {
         work.par_iter()
-            .map(|&(c, v)| one(case, &cells[c].1, v, &cells[c].0, resume).map(|r| (c, r)))
+            .map(|&(c, v)| {
+                one(case, &cells[c].1, v, &cells[c].0, resume).map(|r| r.map(|r| (c, r)))
+            })
             .collect::<Result<_, String>>()
     })?;
     let mut out: Vec<Vec<SweepRow>> = cells.iter().map(|_| Vec::new()).collect();
-    for (c, r) in rows {
+    for (c, r) in rows.into_iter().flatten() {
         out[c].push(r);
     }
     Ok(out)
@@ -266,7 +286,9 @@ pub fn find_transition(
     let mut extra = Vec::new();
     for _ in 0..steps {
         let mid = 0.5 * (lo + hi);
-        let r = one(case, spec, mid, dir, resume)?;
+        let Some(r) = one(case, spec, mid, dir, resume)? else {
+            break;
+        };
         match r.summary.band.outcome {
             Outcome::Penetrates => hi = mid,
             Outcome::ModeSwitch | Outcome::Brittle => lo = mid,
