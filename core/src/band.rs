@@ -224,7 +224,8 @@ pub struct BandTracker {
     pub length: f64,
     /// Smoothed tip speed (m/s).
     pub speed: f64,
-    /// Highest smoothed speed so far (m/s).
+    /// Highest smoothed speed so far (m/s) while the tip was short of the penetration line by
+    /// more than [`TrackParams::near`].
     pub peak_speed: f64,
     /// Time the band first appeared at the notch (s).
     pub initiation: Option<f64>,
@@ -704,7 +705,10 @@ impl BandTracker {
             }
         }
         self.speed = speed;
-        if speed > self.peak_speed {
+        // (the peak is a running tip's: the last `near` of ligament fails as a whole within an
+        // output step or two, and the length's slope over that is the collapse's, faster than
+        // any wave; docs/model.md#outcomes)
+        if speed > self.peak_speed && tip[0] < self.far_x - self.params.near {
             self.peak_speed = speed;
         }
         // pending cracks the band has run past go first, so that a cell seeded below cannot

@@ -253,12 +253,18 @@ fn regularised_penetrates(refine: &str, tag: &str) {
     // as a whole, all within one output interval (at 0.25 mm: 3.6 mm between 103 and 104 µs,
     // every point by its band test), and the length's slope over that is the collapse's, not
     // a tip's speed (3986 m/s there; docs/validation.md, "A fully softened point turns
-    // fluid"). So the speed is bounded while the tip is short of it.
+    // fluid"). So the speed is bounded while the tip is short of it, read from the history;
+    // the summary's peak leaves that collapse out too (docs/model.md#outcomes).
     let near_mm = shearband_core::TrackParams::default().near * 1e3;
     let v = running_tip_peak_speed(&d, 100.0 - near_mm);
     assert!(
         v > 500.0 && v < C_S,
         "peak band speed {v} m/s short of the edge"
+    );
+    let peak = f("peak_band_speed_m_s");
+    assert!(
+        peak > 500.0 && peak < C_S,
+        "summary's peak band speed {peak} m/s"
     );
     let _ = std::fs::remove_dir_all(&d);
 }

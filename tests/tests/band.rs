@@ -607,3 +607,25 @@ fn the_penetration_reach_is_a_length() {
         assert_eq!(tr.decided_at, Some(61.0 * us));
     }
 }
+
+/// The peak band speed is a running tip's: the last `near` (3 mm) of ligament failing at once
+/// (a jump of the tip to the far edge within one output step) is not counted, though the
+/// tip's speed at that step reads it (docs/model.md#outcomes).
+#[test]
+fn the_far_edges_collapse_is_not_the_peak_band_speed() {
+    let us = 1e-6;
+    let mut tr = tracker(0.25e-3);
+    // 1 km/s from 15 µs: 1 mm a microsecond, the tip at x = 95 mm at 60 µs (4 mm short of
+    // the penetration line at 99 mm)
+    for k in 16..=60 {
+        let t = k as f64 * us;
+        let l = (k - 15) as f64 * 1e-3;
+        tr.advance(t, 10 * k as u32, l, [50e-3 + l, 49e-3]);
+    }
+    assert!((tr.peak_speed - 1000.0).abs() < 1e-6, "{}", tr.peak_speed);
+    // then the rest at once: 4.5 mm in one microsecond
+    tr.advance(61.0 * us, 700, 49.5e-3, [99.5e-3, 49e-3]);
+    assert_eq!(tr.outcome, Outcome::Penetrates);
+    assert!(tr.speed > 2500.0, "the step's own speed {}", tr.speed);
+    assert!((tr.peak_speed - 1000.0).abs() < 1e-6, "{}", tr.peak_speed);
+}
