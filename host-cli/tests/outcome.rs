@@ -254,7 +254,9 @@ fn regularised_penetrates(refine: &str, tag: &str) {
     // every point by its band test), and the length's slope over that is the collapse's, not
     // a tip's speed (3986 m/s there; docs/validation.md, "A fully softened point turns
     // fluid"). So the speed is bounded while the tip is short of it, read from the history;
-    // the summary's peak leaves that collapse out too (docs/model.md#outcomes).
+    // the summary's peak leaves that collapse out too, with a cut `edge` tighter (the samples
+    // within `near` of the penetration line, itself `edge` short of the far edge:
+    // docs/model.md#outcomes).
     let near_mm = shearband_core::TrackParams::default().near * 1e3;
     let v = running_tip_peak_speed(&d, 100.0 - near_mm);
     assert!(

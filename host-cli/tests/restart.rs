@@ -426,11 +426,14 @@ fn an_interrupted_sweep_resumes_without_running_ended_runs_again() {
     }
     assert_eq!(status.code(), Some(130));
     // the run queued behind the interrupted one was not set up and checkpointed at its
-    // first step: the resumed sweep runs it from the start
-    assert!(
-        !d.join("v70").exists(),
-        "v70 was started after the interrupt"
-    );
+    // first step: the resumed sweep runs it from the start (if v50 had ended before the
+    // signal, v70 had started before it too: nothing to check)
+    if summary(&d.join("v50"))["stop"] == "interrupted" {
+        assert!(
+            !d.join("v70").exists(),
+            "v70 was started after the interrupt"
+        );
+    }
     let first = std::fs::read(d.join("v30/summary.json")).unwrap();
     let o = sweep(&d, &["--resume"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));

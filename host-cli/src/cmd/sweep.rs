@@ -64,13 +64,15 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     let mut rows =
         sweep::sweep(&name, &spec, &vs, jobs, &dir, args.resume).map_err(Fail::output)?;
     let mut transition = None;
-    if let Some(n) = args.find_transition {
+    let skipped = not_started(&vs, &rows);
+    if let Some(n) = args.find_transition.filter(|_| skipped.is_empty()) {
         let (t, extra) = sweep::find_transition(&name, &spec, &rows, n, &dir, args.resume)
             .map_err(Fail::output)?;
         transition = t;
         rows.extend(extra);
     }
     rows.sort_by(|a, b| a.velocity.total_cmp(&b.velocity));
+    say_not_started("", &skipped);
     say_raw!("{}", sweep::table_csv(&rows).replace(',', "\t"));
     let oc = sweep::outcomes(&rows);
     for c in sweep::changes(&oc) {
@@ -153,14 +155,18 @@ fn grid(
     let mut interrupted = false;
     for ((cdir, spec), (mut rs, (label, height))) in cells.iter().zip(rows.into_iter().zip(keys)) {
         let mut transition = None;
-        if let Some(n) = args.find_transition {
+        let skipped = not_started(vs, &rs);
+        if let Some(n) = args.find_transition.filter(|_| skipped.is_empty()) {
             let (t, extra) = sweep::find_transition(name, spec, &rs, n, cdir, args.resume)
                 .map_err(Fail::output)?;
             transition = t;
             rs.extend(extra);
         }
         rs.sort_by(|a, b| a.velocity.total_cmp(&b.velocity));
-        sweep::write(cdir, &rs, transition).map_err(|e| Fail::output(e.to_string()))?;
+        say_not_started(&format!("{label}, height {} mm: ", height * 1e3), &skipped);
+        if !rs.is_empty() {
+            sweep::write(cdir, &rs, transition).map_err(|e| Fail::output(e.to_string()))?;
+        }
         let oc = sweep::outcomes(&rs);
         let line: Vec<String> = oc
             .iter()
@@ -205,4 +211,25 @@ fn interrupted_sweep(rows: &[sweep::SweepRow]) -> bool {
         || rows
             .iter()
             .any(|r| r.summary.stop == shearband_cli::records::Stop::Interrupted)
+}
+
+/// The velocities of `vs` with no row: the runs an interrupt left unstarted (see
+/// `sweep::sweep`). The tables and figures of an interrupted sweep leave them out, and its
+/// bisection is not started.
+fn not_started(vs: &[f64], rows: &[sweep::SweepRow]) -> Vec<f64> {
+    vs.iter()
+        .copied()
+        .filter(|v| !rows.iter().any(|r| r.velocity == *v))
+        .collect()
+}
+
+/// Say which velocities were not started (none: nothing).
+fn say_not_started(cell: &str, skipped: &[f64]) {
+    if !skipped.is_empty() {
+        let list: Vec<String> = skipped.iter().map(|v| v.to_string()).collect();
+        eprintln!(
+            "{cell}not started (interrupted), left out of the tables: {} m/s",
+            list.join(", ")
+        );
+    }
 }
