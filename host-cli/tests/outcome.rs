@@ -26,6 +26,17 @@ fn reduced_zrr(tag: &str, velocity: &str, end: &str) -> (PathBuf, serde_json::Va
 
 /// [`reduced_zrr`] with the options `extra` in place of the 4× strip.
 fn zrr_with(tag: &str, velocity: &str, end: &str, extra: &[&str]) -> (PathBuf, serde_json::Value) {
+    zrr_on(tag, velocity, end, "1", extra)
+}
+
+/// [`zrr_with`] on `threads` threads (the same bits for any count).
+fn zrr_on(
+    tag: &str,
+    velocity: &str,
+    end: &str,
+    threads: &str,
+    extra: &[&str],
+) -> (PathBuf, serde_json::Value) {
     let d = std::env::temp_dir().join(format!("shearband-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
@@ -41,7 +52,7 @@ fn zrr_with(tag: &str, velocity: &str, end: &str, extra: &[&str]) -> (PathBuf, s
             end,
             "--stop-when-decided",
             "--threads",
-            "1",
+            threads,
             "-q",
             "--no-mcap",
             "--no-plots",
@@ -187,22 +198,7 @@ const C_D_MM_PER_US: f64 = 5.864;
 /// clamp's: it cannot start before the front of the clamp's tensile wave reaches the tip's x.
 #[test]
 fn reduced_regularised_zrr_at_half_length_and_35_m_s_mode_switches() {
-    let (d, s) = zrr_with(
-        "outcome-reg-ms",
-        "35",
-        "100us",
-        &[
-            "--refine",
-            "8",
-            "--regularised",
-            "--band-length",
-            "0.5mm",
-            "--critical-strains",
-            "0.0168,0.126",
-            "--sigma-cr-nl",
-            "2.4074GPa",
-        ],
-    );
+    let (d, s) = zrr_with("outcome-reg-ms", "35", "100us", &half_length("8"));
     assert_mode_switch(&s);
     let start = s["deciding_crack_us"].as_f64().unwrap();
     let x = s["deciding_crack_at_mm"][0].as_f64().unwrap();
@@ -211,6 +207,36 @@ fn reduced_regularised_zrr_at_half_length_and_35_m_s_mode_switches() {
         start > front,
         "crack at {start} µs before the clamp's front reaches x = {x} mm at {front} µs"
     );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The regularised model at half its length on the strip refined `refine`× (see
+/// [`reduced_regularised_zrr_at_half_length_and_35_m_s_mode_switches`]).
+fn half_length(refine: &str) -> [&str; 9] {
+    [
+        "--refine",
+        refine,
+        "--regularised",
+        "--band-length",
+        "0.5mm",
+        "--critical-strains",
+        "0.0168,0.126",
+        "--sigma-cr-nl",
+        "2.4074GPa",
+    ]
+}
+
+/// The finer twin of [`reduced_regularised_zrr_at_half_length_and_35_m_s_mode_switches`]:
+/// the same cell at 0.0625 mm (ℓ/h = 8, 252 564 particles) **penetrates** (87.0 µs): its band
+/// runs farther before it pauses, and runs past the crack at its paused tip
+/// (docs/validation.md, "ℓ/2 at 0.0625 mm"). The experiment's outcome at 35 m/s, and the
+/// bounds of [`reduced_zrr_at_37_m_s_penetrates`]. About 77 min on two threads:
+/// `cargo test --release -p shearband-cli --test outcome -- --ignored half_length`.
+#[test]
+#[ignore = "about 77 min on two threads"]
+fn reduced_regularised_zrr_at_half_length_and_35_m_s_penetrates_at_0_0625_mm() {
+    let (d, s) = zrr_on("outcome-reg-ms16", "35", "120us", "2", &half_length("16"));
+    assert_penetrates(&d, &s);
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -243,6 +269,12 @@ fn reduced_regularised_zrr_at_37_m_s_penetrates_at_0_125_mm() {
 
 fn regularised_penetrates(refine: &str, tag: &str) {
     let (d, s) = zrr_with(tag, "37", "140us", &["--refine", refine, "--regularised"]);
+    assert_penetrates(&d, &s);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The bounds of a regularised run that penetrates (run directory `d`, summary `s`).
+fn assert_penetrates(d: &std::path::Path, s: &serde_json::Value) {
     assert_eq!(s["outcome"], "penetrates", "{s}");
     assert_eq!(s["stop"], "decided", "decided before the end time: {s}");
     let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} in {s}"));
@@ -258,7 +290,7 @@ fn regularised_penetrates(refine: &str, tag: &str) {
     // within `near` of the penetration line, itself `edge` short of the far edge:
     // docs/model.md#outcomes).
     let near_mm = shearband_core::TrackParams::default().near * 1e3;
-    let v = running_tip_peak_speed(&d, 100.0 - near_mm);
+    let v = running_tip_peak_speed(d, 100.0 - near_mm);
     assert!(
         v > 500.0 && v < C_S,
         "peak band speed {v} m/s short of the edge"
@@ -268,7 +300,6 @@ fn regularised_penetrates(refine: &str, tag: &str) {
         peak > 500.0 && peak < C_S,
         "summary's peak band speed {peak} m/s"
     );
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// The largest tracked tip speed in `history.csv` of run `d` while the tip is at
