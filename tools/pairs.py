@@ -28,12 +28,21 @@ over the finer final reach.
 
 prints each run's fluid reach (as above) at the given times (us), one row a run, and the
 differences between successive rows (the runs given coarse to fine).
+
+    python3 tools/pairs.py --running T0,T1 "LABEL=DIR" ...
+
+prints how fast each run's band runs between T0 and T1 (us), one row a run: the tracked band
+length at both times and the mean speed between them, the fluid reach at both times, the width
+of the fluid zone at T1 (the area of the Gauss points that turned fluid by T1 over the fluid
+reach; each point's area is a quarter of the cell of the finest `[[refine]]` region of
+case.toml that holds it, 2D with 2x2 points a cell), and the peak temperature at both times.
 """
 import csv
 import json
 import math
 import os
 import sys
+import tomllib
 
 SHORT = {"penetrates": "P", "mode-switch": "MS", "brittle": "B", "undecided": "U"}
 
@@ -120,6 +129,60 @@ def reach_table(times, args):
     return 0
 
 
+def local_spacing(case, x, y):
+    """The particle spacing (mm) at (x, y) mm: that of the finest refined region holding it."""
+    h = case["spacing_mm"]
+    best = h
+    scale = h
+    for r in case.get("refine", []):
+        # Regions nest and each factor divides the spacing of the regions before it.
+        scale /= r["factor"]
+        if "centre_mm" in r:
+            cx, cy = r["centre_mm"][:2]
+            inside = math.hypot(x - cx, y - cy) <= r["radius_mm"]
+        else:
+            inside = r["lo_mm"][0] <= x <= r["hi_mm"][0] and r["lo_mm"][1] <= y <= r["hi_mm"][1]
+        if inside:
+            best = min(best, scale)
+    return best
+
+
+def running_table(times, args):
+    t0, t1 = (float(t) for t in times.split(","))
+    print(
+        "| run | band at T0 / T1 | mean speed | fluid reach at T0 / T1 | fluid width at T1 "
+        "| peak T at T0 / T1 |"
+    )
+    print("|---|---|---|---|---|---|")
+    for a in args:
+        label, d = a.split("=", 1)
+        with open(os.path.join(d, "case.toml"), "rb") as f:
+            case = tomllib.load(f)
+        with open(os.path.join(d, "history.csv")) as f:
+            rows = list(csv.DictReader(f))
+        if float(rows[-1]["time_us"]) < t1:
+            print(f"| {label} | ends at {float(rows[-1]['time_us']):.1f} µs, before T1 | | | | |")
+            continue
+        h = [(float(r["time_us"]), float(r["band_length_mm"])) for r in rows]
+        peak = [(float(r["time_us"]), float(r["peak_temperature_K"])) for r in rows]
+        l0, l1 = at(h, t0), at(h, t1)
+        area = 0.0
+        with open(os.path.join(d, "events.csv")) as f:
+            for r in csv.DictReader(f):
+                if r["kind"] in ("band", "softened") and float(r["time_us"]) <= t1:
+                    s = local_spacing(case, float(r["x_mm"]), float(r["y_mm"]))
+                    area += s * s / 4.0
+        on = fluid_onsets(d)
+        r0, r1 = reach(on, t0), reach(on, t1)
+        width = area / r1 if r1 > 0 else float("nan")
+        speed = (l1 - l0) / (t1 - t0) * 1e3  # mm/us -> m/s
+        print(
+            f"| {label} | {l0:.2f} / {l1:.2f} mm | {speed:.0f} m/s | {r0:.2f} / {r1:.2f} mm "
+            f"| {width:.3f} mm | {at(peak, t0):.0f} / {at(peak, t1):.0f} K |"
+        )
+    return 0
+
+
 def outcome(s):
     o = SHORT.get(s["outcome"], s["outcome"])
     if o == "U":
@@ -133,6 +196,8 @@ def main(args):
         return 2
     if args[0] == "--fluid":
         return fluid_table(args[1:])
+    if args[0] == "--running":
+        return running_table(args[1], args[2:])
     if args[0] == "--reach":
         return reach_table(args[1], args[2:])
     print("| case | coarse | fine | RMS / fine final | agree | softened onsets |")
