@@ -34,15 +34,16 @@ differences between successive rows (the runs given coarse to fine).
 prints how fast each run's band runs between T0 and T1 (us), one row a run: the tracked band
 length at both times and the mean speed between them, the fluid reach at both times, the width
 of the fluid zone at T1 (the area of the Gauss points that turned fluid by T1 over the fluid
-reach; each point's area is a quarter of the cell of the finest `[[refine]]` region of
-case.toml that holds it, 2D with 2x2 points a cell), and the peak temperature at both times.
+reach, and the same beyond 3 mm of the notch tip, whose root turns a wider patch fluid; each
+point's area is a quarter of its cell, the cell's level read from the point's place on the
+levels' lattices of case.toml; 2D runs only), and the peak temperature at both times. The notch
+tip is the end of case.toml's first slot.
 """
 import csv
 import json
 import math
 import os
 import sys
-import tomllib
 
 SHORT = {"penetrates": "P", "mode-switch": "MS", "brittle": "B", "undecided": "U"}
 
@@ -129,35 +130,54 @@ def reach_table(times, args):
     return 0
 
 
-def local_spacing(case, x, y):
-    """The particle spacing (mm) at (x, y) mm: that of the finest refined region holding it."""
+def level_spacings(case):
+    """Every refinement level's particle spacing (mm), finest first. Each `[[refine]]` factor
+    divides the spacing of the level before it (the levels nest, the notch-tip disc included)."""
     h = case["spacing_mm"]
-    best = h
-    scale = h
+    out = [h]
     for r in case.get("refine", []):
-        # Regions nest and each factor divides the spacing of the regions before it.
-        scale /= r["factor"]
-        if "centre_mm" in r:
-            cx, cy = r["centre_mm"][:2]
-            inside = math.hypot(x - cx, y - cy) <= r["radius_mm"]
-        else:
-            inside = r["lo_mm"][0] <= x <= r["hi_mm"][0] and r["lo_mm"][1] <= y <= r["hi_mm"][1]
-        if inside:
-            best = min(best, scale)
-    return best
+        h /= r["factor"]
+        out.append(h)
+    return sorted(set(out))
 
 
-def running_table(times, args):
+def gauss_spacing(case, x, y, tol=3e-4):
+    """The spacing (mm) of the cell that holds the 2x2 Gauss point at (x, y) mm (reference
+    position). A Gauss point sits at 0.5 -/+ 1/(2 sqrt 3) of its cell on each axis, which singles
+    out its level's lattice (with factors of 2 no coarser level's points fall on a finer one's);
+    None if no level's lattice holds it to `tol` mm."""
+    g = 0.5 / math.sqrt(3.0)
+    ox, oy = case.get("origin_mm", [0.0, 0.0])[:2]
+    for h in level_spacings(case):
+        ok = True
+        for v in ((x - ox) / h, (y - oy) / h):
+            f = v - math.floor(v)
+            if min(abs(f - (0.5 - g)), abs(f - (0.5 + g))) * h > tol:
+                ok = False
+                break
+        if ok:
+            return h
+    return None
+
+
+def running_table(times, args, near=3.0):
+    import tomllib  # Python 3.11+; only this mode needs it
+
     t0, t1 = (float(t) for t in times.split(","))
     print(
-        "| run | band at T0 / T1 | mean speed | fluid reach at T0 / T1 | fluid width at T1 "
-        "| peak T at T0 / T1 |"
+        "| run | band at T0 / T1 | mean speed | fluid reach at T0 / T1 "
+        f"| fluid width at T1 (all / beyond {near:g} mm) | peak T at T0 / T1 |"
     )
     print("|---|---|---|---|---|---|")
     for a in args:
         label, d = a.split("=", 1)
         with open(os.path.join(d, "case.toml"), "rb") as f:
             case = tomllib.load(f)
+        if case.get("dim", 2) != 2:
+            print(f"| {label} | a {case['dim']}D run: this mode measures 2D runs only | | | | |")
+            continue
+        slots = case.get("slots", [])
+        tip = tuple(slots[0]["b_mm"][:2]) if slots else (50.0, 50.0)
         with open(os.path.join(d, "history.csv")) as f:
             rows = list(csv.DictReader(f))
         if float(rows[-1]["time_us"]) < t1:
@@ -166,22 +186,30 @@ def running_table(times, args):
         h = [(float(r["time_us"]), float(r["band_length_mm"])) for r in rows]
         peak = [(float(r["time_us"]), float(r["peak_temperature_K"])) for r in rows]
         l0, l1 = at(h, t0), at(h, t1)
-        area = 0.0
+        area = far = 0.0
+        unplaced = 0
         with open(os.path.join(d, "events.csv")) as f:
             for r in csv.DictReader(f):
                 if r["kind"] in ("band", "softened") and float(r["time_us"]) <= t1:
-                    s = local_spacing(case, float(r["x_mm"]), float(r["y_mm"]))
+                    x, y = float(r["x_mm"]), float(r["y_mm"])
+                    s = gauss_spacing(case, x, y)
+                    if s is None:
+                        unplaced += 1
+                        continue
                     area += s * s / 4.0
-        on = fluid_onsets(d)
+                    if math.hypot(x - tip[0], y - tip[1]) > near:
+                        far += s * s / 4.0
+        on = fluid_onsets(d, tip)
         r0, r1 = reach(on, t0), reach(on, t1)
         width = area / r1 if r1 > 0 else float("nan")
+        wfar = far / (r1 - near) if r1 > near else float("nan")
         speed = (l1 - l0) / (t1 - t0) * 1e3  # mm/us -> m/s
+        note = f" ({unplaced} onsets on no level's lattice)" if unplaced else ""
         print(
             f"| {label} | {l0:.2f} / {l1:.2f} mm | {speed:.0f} m/s | {r0:.2f} / {r1:.2f} mm "
-            f"| {width:.3f} mm | {at(peak, t0):.0f} / {at(peak, t1):.0f} K |"
+            f"| {width:.3f} / {wfar:.3f} mm{note} | {at(peak, t0):.0f} / {at(peak, t1):.0f} K |"
         )
     return 0
-
 
 def outcome(s):
     o = SHORT.get(s["outcome"], s["outcome"])
@@ -197,6 +225,9 @@ def main(args):
     if args[0] == "--fluid":
         return fluid_table(args[1:])
     if args[0] == "--running":
+        if len(args) < 3 or "," not in args[1]:
+            print(__doc__)
+            return 2
         return running_table(args[1], args[2:])
     if args[0] == "--reach":
         return reach_table(args[1], args[2:])
