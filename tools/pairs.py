@@ -48,10 +48,11 @@ import sys
 SHORT = {"penetrates": "P", "mode-switch": "MS", "brittle": "B", "undecided": "U"}
 
 
-def history(d):
+def history(d, key="band_length_mm"):
+    """(time us, `key`) of every row of run d's history.csv."""
     with open(os.path.join(d, "history.csv")) as f:
         rows = list(csv.DictReader(f))
-    return [(float(r["time_us"]), float(r["band_length_mm"])) for r in rows]
+    return [(float(r["time_us"]), float(r[key])) for r in rows]
 
 
 def at(h, t):
@@ -178,28 +179,32 @@ def running_table(times, args, near=3.0):
             continue
         slots = case.get("slots", [])
         tip = tuple(slots[0]["b_mm"][:2]) if slots else (50.0, 50.0)
-        with open(os.path.join(d, "history.csv")) as f:
-            rows = list(csv.DictReader(f))
-        if float(rows[-1]["time_us"]) < t1:
-            print(f"| {label} | ends at {float(rows[-1]['time_us']):.1f} µs, before T1 | | | | |")
+        h = history(d)
+        if h[-1][0] < t1:
+            print(f"| {label} | ends at {h[-1][0]:.1f} µs, before T1 | | | | |")
             continue
-        h = [(float(r["time_us"]), float(r["band_length_mm"])) for r in rows]
-        peak = [(float(r["time_us"]), float(r["peak_temperature_K"])) for r in rows]
+        peak = history(d, "peak_temperature_K")
         l0, l1 = at(h, t0), at(h, t1)
         area = far = 0.0
         unplaced = 0
+        on = []
         with open(os.path.join(d, "events.csv")) as f:
             for r in csv.DictReader(f):
-                if r["kind"] in ("band", "softened") and float(r["time_us"]) <= t1:
-                    x, y = float(r["x_mm"]), float(r["y_mm"])
-                    s = gauss_spacing(case, x, y)
-                    if s is None:
-                        unplaced += 1
-                        continue
-                    area += s * s / 4.0
-                    if math.hypot(x - tip[0], y - tip[1]) > near:
-                        far += s * s / 4.0
-        on = fluid_onsets(d, tip)
+                if r["kind"] not in ("band", "softened"):
+                    continue
+                t, x, y = float(r["time_us"]), float(r["x_mm"]), float(r["y_mm"])
+                dist = math.hypot(x - tip[0], y - tip[1])
+                on.append((t, dist))
+                if t > t1:
+                    continue
+                s = gauss_spacing(case, x, y)
+                if s is None:
+                    unplaced += 1
+                    continue
+                area += s * s / 4.0
+                if dist > near:
+                    far += s * s / 4.0
+        on.sort()
         r0, r1 = reach(on, t0), reach(on, t1)
         width = area / r1 if r1 > 0 else float("nan")
         wfar = far / (r1 - near) if r1 > near else float("nan")
@@ -210,6 +215,7 @@ def running_table(times, args, near=3.0):
             f"| {width:.3f} / {wfar:.3f} mm{note} | {at(peak, t0):.0f} / {at(peak, t1):.0f} K |"
         )
     return 0
+
 
 def outcome(s):
     o = SHORT.get(s["outcome"], s["outcome"])
