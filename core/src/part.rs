@@ -252,8 +252,8 @@ pub(crate) fn mark(scene: &Scene, sh: &Share, gid: &mut [u32], flags: &mut [u32]
 /// (over the cells within `ℓ`) and, with cleavage with a length, whether a cell of that list
 /// passes (its averages: `ℓ` further), so the part needs the sums of every cell two lists
 /// away; those it does not compute, their owners send it each step (the host's cell halo).
-/// The lists are within distance `ell` of the cell centres ([`Scene::for_cells_within`]),
-/// a superset of the visible ones.
+/// The lists are within distance `ell` of the cells' averaging centres (their centres
+/// without an averaging cell, [`Scene::averaging_centre`]), a superset of the visible ones.
 pub(crate) fn mark_nonlocal(scene: &Scene, flags: &mut [u32], ell: f64) {
     for pass in [CELL, NL_NEAR] {
         let bit = if pass == CELL { NL_NEAR } else { NL_FAR };
@@ -263,7 +263,7 @@ pub(crate) fn mark_nonlocal(scene: &Scene, flags: &mut [u32], ell: f64) {
             if flags[s as usize] & pass == 0 {
                 continue;
             }
-            scene.for_cells_within_of(&scene.cell_centre(s), ell, |bi, t, ct| {
+            scene.for_averaging_within_of(&scene.averaging_centre(s), ell, |bi, t, ct, _| {
                 if flags[t as usize] & NL_KEPT == 0 && scene.has_gauss_at(bi, &ct) {
                     flags[t as usize] |= bit;
                 }

@@ -89,15 +89,15 @@ pub(crate) fn nonlocal_counts_of(scene: &Scene, kept: impl Fn(u32) -> bool) -> (
             continue;
         }
         cells += 1;
-        let c = scene.cell_centre(s);
+        let c = scene.averaging_centre(s);
         // The relation is symmetric (the distance, the Gauss-point and kept tests are the
         // cells' own, `nonlocal_blocked` is taken in site order), so each pair (s, t > s)
         // counts for both lists and the other half is not tested.
-        scene.for_cells_within_of(&c, ell, |bi, t, ct| {
+        scene.for_averaging_within_of(&c, ell, |bi, t, ct, at| {
             if t >= s
                 && kept(t)
                 && scene.has_gauss_at(bi, &ct)
-                && !nonlocal_blocked(scene, s, &c, t, &ct)
+                && !nonlocal_blocked(scene, s, &c, t, &at)
             {
                 pairs += if t == s { 1 } else { 2 };
             }

@@ -20,7 +20,7 @@ use shearband_core::Projectile;
 
 /// Every public field of [`Material`], in declaration order. The page must state each one
 /// (`Material::<field>`); [`material_field`] reads each one.
-const MATERIAL_FIELDS: [&str; 32] = [
+const MATERIAL_FIELDS: [&str; 33] = [
     "model",
     "young",
     "poisson",
@@ -51,6 +51,7 @@ const MATERIAL_FIELDS: [&str; 32] = [
     "fluid_ratio_cap",
     "band_width",
     "band_length",
+    "band_cell",
     "nonlocal_m",
     "sigma_cr_nl",
 ];
@@ -187,6 +188,7 @@ fn material_field(m: &Material, f: &str) -> Option<Value> {
         "fluid_ratio_cap" => num(m.fluid_ratio_cap),
         "band_width" => num(m.band_width),
         "band_length" => num(m.band_length),
+        "band_cell" => num(m.band_cell),
         "nonlocal_m" => num(m.nonlocal_m),
         "sigma_cr_nl" => num(m.sigma_cr_nl),
         _ => None,

@@ -104,7 +104,14 @@ fn crosses(p: [f64; 2], q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> bool {
 /// rounding: 1e-12 relative (about 5000 ulps of a sum of a few hundred terms).
 #[test]
 fn averages_are_the_weighted_means_of_the_visible_intact_material() {
-    let spec = regularised_zrr();
+    check_averages(regularised_zrr());
+}
+
+/// `spec` run past its first band fluid: every checked point's averages are the weighted
+/// means of the definition over the cells at the averaging centres within `ℓ` of its own
+/// cell's (`Scene::averaging_centre`: the cell centre without an averaging cell), not
+/// across the notch.
+fn check_averages(spec: SceneSpec) {
     let slots = spec.slots.clone();
     let scene = Scene::new_checked(spec).unwrap();
     let mut b = Buffers::for_scene(&scene);
@@ -147,7 +154,7 @@ fn averages_are_the_weighted_means_of_the_visible_intact_material() {
     }
     let centre: Vec<[f64; 3]> = first
         .iter()
-        .map(|&q| sim.scene().cell_centre(cells[q]))
+        .map(|&q| sim.scene().averaging_centre(cells[q]))
         .collect();
     let hot: Vec<usize> = (0..nq)
         .filter(|&q| sim.temperature()[q] > m.t0 + 5.0)
@@ -220,6 +227,128 @@ fn averages_are_the_weighted_means_of_the_visible_intact_material() {
         across > 0,
         "no pair was hidden by the notch: the case does not test it"
     );
+}
+
+/// [`regularised_zrr`] (band path at 0.5 mm, the level above at 1 mm) with its averages on
+/// cells of 1 mm (`Material::band_cell`).
+fn boxed_zrr() -> SceneSpec {
+    let mut spec = regularised_zrr();
+    spec.material.band_cell = 1e-3;
+    spec
+}
+
+/// With an averaging cell `H` equal to the next coarser level's cell size, each finer cell
+/// averages at the centre of the coarser lattice's cell that holds it (the block's corner lies
+/// on that lattice, so its boxes are the coarser cells), the cells of one box read the same
+/// averages to the bit, and those averages are the weighted means of the definition over the
+/// box centres (the averages of a grid of the coarser cells, whatever the particles' spacing).
+#[test]
+fn an_averaging_cell_puts_the_finer_cells_on_the_coarser_grid() {
+    let spec = boxed_zrr();
+    let scene = Scene::new_checked(spec.clone()).unwrap();
+    let blocks = scene.blocks().to_vec();
+    let (fine, parent) = (&blocks[2], &blocks[1]);
+    assert_eq!(
+        (fine.h[0], parent.h[0]),
+        (0.5e-3, 1e-3),
+        "the levels the test reads"
+    );
+    let mut at: std::collections::BTreeMap<[u64; 2], Vec<u32>> = Default::default();
+    let mut fine_cells = 0;
+    for s in 0..scene.sites() {
+        if !scene.has_gauss(s) {
+            continue;
+        }
+        let (bi, _) = scene.locate(s);
+        let (c, a) = (scene.cell_centre(s), scene.averaging_centre(s));
+        if bi != 2 {
+            assert_eq!(a, c, "a cell at least 1 mm wide averages at its own centre");
+            continue;
+        }
+        fine_cells += 1;
+        for d in 0..2 {
+            let k = ((c[d] - parent.origin[d]) / parent.h[d]).floor();
+            let want = parent.origin[d] + (k + 0.5) * parent.h[d];
+            assert!(
+                (a[d] - want).abs() <= 1e-12,
+                "cell {s} at {c:?}: averaging centre {a:?}, its parent's {want} on axis {d}"
+            );
+        }
+        at.entry([a[0].to_bits(), a[1].to_bits()])
+            .or_default()
+            .push(s);
+    }
+    // four fine cells a box, but where the notch cuts a box
+    assert!(fine_cells > 3000 && at.len() * 4 >= fine_cells && at.len() * 4 < fine_cells + 200);
+    assert!(at.values().all(|v| v.len() <= 4));
+    let mut b = Buffers::for_scene(&scene);
+    let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
+    for _ in 0..STEPS {
+        sim.step().unwrap();
+    }
+    sim.refresh_nonlocal();
+    let cells = sim.qp_cells().to_vec();
+    let mut first_of = std::collections::BTreeMap::new();
+    for (q, &c) in cells.iter().enumerate() {
+        first_of.entry(c).or_insert(q);
+    }
+    let bits = |q: usize| {
+        let v = sim.nonlocal_average(q).unwrap();
+        [v.temp.to_bits(), v.ebar.to_bits(), v.rate.to_bits()]
+    };
+    let mut heated = 0;
+    for sites in at.values() {
+        let qs: Vec<usize> = sites.iter().map(|s| first_of[s]).collect();
+        assert!(
+            qs.iter().all(|&q| bits(q) == bits(qs[0])),
+            "the cells {sites:?} of one box read different averages"
+        );
+        heated += (sim.nonlocal_average(qs[0]).unwrap().temp > sim.material().t0) as usize;
+    }
+    assert!(
+        heated > 10,
+        "only {heated} boxes have heated: the test reads nothing"
+    );
+    drop(sim);
+    check_averages(spec);
+}
+
+/// The averaging cell keeps the bits on every executor, on a split run's parts and across a
+/// restart, and changes the run (the averages act on the coarser cells).
+#[test]
+fn an_averaging_cell_keeps_every_digest_property() {
+    let spec = boxed_zrr();
+    let d0 = same_bits_on_every_executor(&spec);
+    assert_ne!(run(regularised_zrr(), STEPS, None::<&Team>), d0);
+    assert_eq!(digest_through_restart(&spec, STEPS / 2), d0);
+    assert_eq!(split_digest(&spec, STEPS, 2, true), d0, "2 parts");
+}
+
+/// An averaging cell wider than `ℓ`, without `ℓ`, not positive and finite, or not a whole
+/// multiple of a finer cell size is refused, naming `band_cell`.
+#[test]
+fn bad_averaging_cells_are_refused() {
+    for (l, hb) in [
+        (1e-3, 2e-3),
+        (0.0, 1e-4),
+        (1e-3, -1e-4),
+        (1e-3, f64::NAN),
+        (1e-3, f64::INFINITY),
+    ] {
+        let mut m = Material::c300();
+        (m.band_length, m.band_cell) = (l, hb);
+        assert_eq!(m.validate(), Err("band_cell"), "ℓ {l}, H {hb}");
+    }
+    let mut spec = regularised_zrr();
+    spec.material.band_cell = 0.75e-3;
+    assert!(matches!(
+        Scene::new_checked(spec),
+        Err(shearband_core::SpecError::Material("band_cell"))
+    ));
+    // (2 mm is twice the 1 mm level's cells and four times the 0.5 mm level's)
+    let mut spec = regularised_zrr();
+    spec.material.band_cell = 2e-3;
+    assert!(Scene::new_checked(spec).is_ok());
 }
 
 /// Thread counts, a work-stealing pool and the serial executor give the same bits, and the

@@ -142,6 +142,16 @@ pub struct Material {
     /// [`Material::sigma_cr_nl`] gives it the same length. Allowed: 0 or
     /// [`BAND_LENGTH_RANGE`]; not together with [`Material::band_width`].
     pub band_length: f64,
+    /// `H`, the regularised band's averaging cell (m); 0 (the default): every background cell
+    /// averages on its own. With `H > 0` a background cell smaller than `H` along an in-plane
+    /// axis is placed, for the averages, at the centre of its box of side `H` on its block's
+    /// lattice (from the block's corner), so all the cells of a box pool their points and
+    /// read the same averages: the averaged field is resolved at `H` however fine the
+    /// particles are. A diagnostic that separates the averages' resolution from the
+    /// particles' (docs/validation.md, "The averages' cells or the particles"). Allowed: 0, or
+    /// up to [`Material::band_length`] (and `ℓ > 0`); the scene asks each finer cell size to
+    /// divide it.
+    pub band_cell: f64,
     /// `m`, the over-nonlocal factor of the regularised band: a point reads
     /// `(1 − m) x + m x̃` for each averaged variable `x` (its own value `x`, the average `x̃`).
     /// 1 (the default) is the plain nonlocal average; `m > 1` is the over-nonlocal form, which
@@ -216,6 +226,7 @@ impl Material {
             fluid_ratio_cap: 0.5,
             band_width: 0.0,
             band_length: 0.0,
+            band_cell: 0.0,
             nonlocal_m: 1.0,
             sigma_cr_nl: 0.0,
         }
@@ -243,6 +254,9 @@ impl Material {
             "band_width" => "must be 0 (the paper's local criterion) or 1 µm to 10 mm",
             "band_length" => {
                 "must be 0 (the paper's local model) or 10 µm to 10 mm, and 0 when band_width is set"
+            }
+            "band_cell" => {
+                "must be 0 (each background cell averages on its own) or positive, at most band_length (which must be set), and a whole multiple of every finer in-plane cell size"
             }
             "nonlocal_m" => "must be 1 to 4",
             "sigma_cr_nl" => {
@@ -272,6 +286,13 @@ impl Material {
             || (self.band_length > 0.0 && self.band_width > 0.0)
         {
             return Err("band_length");
+        }
+        if !(self.band_cell == 0.0
+            || (self.band_cell > 0.0
+                && self.band_length > 0.0
+                && self.band_cell <= self.band_length))
+        {
+            return Err("band_cell");
         }
         if !(1.0..=4.0).contains(&self.nonlocal_m) {
             return Err("nonlocal_m");

@@ -72,6 +72,90 @@ impl Scene {
         x
     }
 
+    /// Where the cell of site `s` sits in the regularised band's averages: its centre, or
+    /// with an averaging cell `H` ([`Material::band_cell`]) the centre of its box of side `H`
+    /// on each in-plane axis along which the cell is smaller than `H`
+    /// ([`Scene::averaging_centre_at`]).
+    ///
+    /// [`Material::band_cell`]: crate::Material::band_cell
+    #[inline]
+    pub fn averaging_centre(&self, s: u32) -> [f64; 3] {
+        let (bi, ijk) = self.locate(s);
+        self.averaging_centre_at(bi, &self.centre_at(bi, ijk))
+    }
+
+    /// [`Scene::averaging_centre`] of the cell of block `bi` with centre `c`: along an axis
+    /// where the block's cells are smaller than `H`, `o + (⌊(c − o)/H⌋ + ½) H` from the block's
+    /// corner `o`. `c − o = (k + ½) h` with `H/h` a whole number `f` (the scene checks it), so
+    /// the quotient lies at least `1/(2f)` from a whole number and the floor is exact. With
+    /// `H = 0` (or a cell at least `H` wide) it is `c`, to the bit.
+    #[inline]
+    pub(crate) fn averaging_centre_at(&self, bi: usize, c: &[f64; 3]) -> [f64; 3] {
+        let hb = self.spec.material.band_cell;
+        let mut a = *c;
+        if hb > 0.0 {
+            let b = &self.blocks[bi];
+            for d in 0..self.dim().min(2) {
+                if b.h[d] < hb * (1.0 - 1e-9) {
+                    let k = libm::floor((c[d] - b.origin[d]) / hb);
+                    a[d] = b.origin[d] + (k + 0.5) * hb;
+                }
+            }
+        }
+        a
+    }
+
+    /// Calls `f(block, site, centre, averaging centre)` for every cell whose averaging centre
+    /// ([`Scene::averaging_centre`]) lies strictly within `r` of `a`, in the order of
+    /// [`Scene::for_cells_within_of`]. Without an averaging cell it is that search (the
+    /// averaging centre is the centre); with one, that search over `r + 2H` (a centre lies
+    /// within `H/√2` of its averaging centre), kept to the averaging distance.
+    pub(crate) fn for_averaging_within_of(
+        &self,
+        a: &[f64; 3],
+        r: f64,
+        mut f: impl FnMut(usize, u32, [f64; 3], [f64; 3]),
+    ) {
+        let hb = self.spec.material.band_cell;
+        if hb == 0.0 {
+            return self.for_cells_within_of(a, r, |bi, t, ct| f(bi, t, ct, ct));
+        }
+        let dim = self.dim();
+        self.for_cells_within_of(a, r + 2.0 * hb, |bi, t, ct| {
+            let at = self.averaging_centre_at(bi, &ct);
+            let mut r2 = 0.0;
+            for d in 0..dim {
+                r2 += (at[d] - a[d]) * (at[d] - a[d]);
+            }
+            if r2 < r * r {
+                f(bi, t, ct, at);
+            }
+        });
+    }
+
+    /// With an averaging cell `H` ([`Material::band_cell`]): every block whose cells are
+    /// smaller than `H` along an in-plane axis has `H` a whole multiple (at least 2) of its
+    /// cell size there, so a box of side `H` holds whole cells.
+    ///
+    /// [`Material::band_cell`]: crate::Material::band_cell
+    pub(super) fn check_band_cell(&self) -> Result<(), super::SpecError> {
+        let hb = self.spec.material.band_cell;
+        if hb == 0.0 {
+            return Ok(());
+        }
+        for b in self.blocks.iter() {
+            for d in 0..self.dim().min(2) {
+                if b.h[d] < hb * (1.0 - 1e-9) {
+                    let f = hb / b.h[d];
+                    if libm::fabs(f - libm::round(f)) > 1e-6 * f {
+                        return Err(super::SpecError::Material("band_cell"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Cell size of site `s`.
     #[inline]
     pub fn cell_size(&self, s: u32) -> [f64; 3] {

@@ -325,6 +325,7 @@ impl Scene {
             return Err(SpecError::Steps(steps, dt));
         }
         scene.check_projectile()?;
+        scene.check_band_cell()?;
         Ok(scene)
     }
 

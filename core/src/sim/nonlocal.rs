@@ -372,7 +372,7 @@ impl Sim<'_> {
             }
             map[s as usize] = nc as u32;
             self.nl_q0[nc] = q as u32;
-            let c = self.scene.cell_centre(s);
+            let c = self.scene.averaging_centre(s);
             self.nl_centre[3 * nc..3 * nc + 3].copy_from_slice(&c);
             if !whole {
                 self.nl_site[nc] = s;
@@ -405,9 +405,9 @@ impl Sim<'_> {
             } else {
                 self.nl_site[i]
             };
-            scene.for_cells_within(&c, ell, |t, ct| {
+            scene.for_averaging_within_of(&c, ell, |_, t, _, at| {
                 let j = map[t as usize];
-                if j != u32::MAX && !crate::plan::nonlocal_blocked(scene, si, &c, t, &ct) {
+                if j != u32::MAX && !crate::plan::nonlocal_blocked(scene, si, &c, t, &at) {
                     if off < idx.len() {
                         idx[off] = j;
                         off += 1;

@@ -378,6 +378,10 @@ material_file! {
     /// m (the regularised band's length ℓ; 0: the paper's local model, not written).
     #[serde(skip_serializing_if = "is_off")]
     band_length: f64,
+    /// m (the regularised band's averaging cell; 0: each background cell its own, not
+    /// written).
+    #[serde(skip_serializing_if = "is_off")]
+    band_cell: f64,
     /// – (the over-nonlocal factor of the regularised band; 1, not written: the plain
     /// average).
     #[serde(skip_serializing_if = "is_unit")]

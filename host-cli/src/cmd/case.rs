@@ -118,6 +118,14 @@ pub struct CaseArgs {
     /// with fewer warns). 10 µm to 10 mm; not with --band-width.
     #[arg(long)]
     band_length: Option<String>,
+    /// The regularised band's averaging cell, e.g. 0.125mm (default 0: each background cell
+    /// averages on its own). Cells finer than this pool their points in boxes of this side
+    /// and read the box's averages, so the averaged field is resolved at this size however
+    /// fine the particles: a diagnostic that separates the averages' resolution from the
+    /// particles' (docs/model.md, "The regularised band"). At most the band length; every
+    /// finer cell size must divide it.
+    #[arg(long)]
+    band_cell: Option<String>,
     /// The regularised band's over-nonlocal factor m, 1 to 4 (default 1: the plain
     /// average): a point reads (1 − m) x + m x̃ of each averaged variable.
     #[arg(long)]
@@ -172,6 +180,7 @@ struct Quantities {
     projectile_diameter: Option<f64>,
     band_width: Option<f64>,
     band_length: Option<f64>,
+    band_cell: Option<f64>,
     sigma_cr_nl: Option<f64>,
 }
 
@@ -219,6 +228,7 @@ fn quantities(c: &CaseArgs) -> Result<Quantities, Fail> {
         projectile_diameter: num(&c.projectile_diameter, Unit::Length, "projectile-diameter")?,
         band_width: num(&c.band_width, Unit::Length, "band-width")?,
         band_length: num(&c.band_length, Unit::Length, "band-length")?,
+        band_cell: num(&c.band_cell, Unit::Length, "band-cell")?,
         sigma_cr_nl: num(&c.sigma_cr_nl, Unit::Stress, "sigma-cr-nl")?,
     };
     if let Some(l) = q.band_length {
@@ -438,6 +448,16 @@ fn apply(c: &CaseArgs, q: &Quantities, spec: &mut SceneSpec) -> Result<(), Fail>
     }
     if let Some(m) = c.nonlocal_m {
         spec.material.nonlocal_m = m;
+    }
+    if let Some(hb) = q.band_cell {
+        spec.material.band_cell = hb;
+        if spec.material.validate() == Err("band_cell") {
+            return Err(Fail::input(format!(
+                "--band-cell {}: {}",
+                c.band_cell.as_deref().unwrap_or_default(),
+                shearband_core::Material::rule("band_cell")
+            )));
+        }
     }
     if let Some(s) = q.sigma_cr_nl {
         if !(s.is_finite() && s >= 0.0) {

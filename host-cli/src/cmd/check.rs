@@ -47,8 +47,12 @@ pub fn exec(args: Args) -> Result<Exit, Fail> {
     );
     if plan.nl_cells > 0 {
         say!(
-            "regularised band: length {} mm, {:.1} cells on the band path; {} averaging cells, {} pairs ({:.1} per cell, {:.1} MiB of the storage)",
+            "regularised band: length {} mm{}, {:.1} cells on the band path; {} averaging cells, {} pairs ({:.1} per cell, {:.1} MiB of the storage)",
             scene.spec().material.band_length * 1e3,
+            match scene.spec().material.band_cell {
+                0.0 => String::new(),
+                hb => format!(" averaged on cells of {} mm", hb * 1e3),
+            },
             shearband_cli::records::length_over_h(&scene),
             plan.nl_cells,
             plan.nl_pairs,

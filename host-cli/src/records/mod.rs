@@ -195,14 +195,21 @@ pub struct DistInfo {
 }
 
 /// `ℓ / h` of the scene's regularised band: its length over the finest in-plane cell size
-/// (the band path's); 0 without the regularised band.
+/// (the band path's), or over the averaging cell where that is coarser (the size the averages
+/// are resolved at, `Material::band_cell`); 0 without the regularised band.
 pub fn length_over_h(scene: &shearband_core::Scene) -> f64 {
     let l = scene.spec().material.band_length;
     if l > 0.0 {
-        l / scene.h_min_plane()
+        l / averaging_size(scene)
     } else {
         0.0
     }
+}
+
+/// The cell size the regularised band's averages are resolved at on the band path: the
+/// finest in-plane cell size, or the averaging cell if that is coarser.
+fn averaging_size(scene: &shearband_core::Scene) -> f64 {
+    scene.h_min_plane().max(scene.spec().material.band_cell)
 }
 
 /// The warning a run with the regularised band under-resolved on its band path prints
@@ -214,7 +221,7 @@ pub fn length_warning(scene: &shearband_core::Scene) -> Option<String> {
             "the band length {} mm is {:.2} cells of {} mm on the band path, under the 4 it needs: the band's width is then still the grid's (refine, or lengthen it)",
             scene.spec().material.band_length * 1e3,
             r,
-            scene.h_min_plane() * 1e3
+            averaging_size(scene) * 1e3
         )
     })
 }
