@@ -63,8 +63,9 @@ pub const NL_CELL_F64: usize = 15;
 
 /// The cells and pairs of the regularised band's averages (`(0, 0)` when the material's
 /// `band_length` is 0, or the material is elastic): every cell with a Gauss point, paired with every such cell (itself
-/// included) whose centre lies closer than `ℓ` and is visible from its own (the segment
-/// between the centres crosses no cut). The set-up (`sim/nonlocal.rs`) builds the same lists.
+/// included) whose averaging centre ([`Scene::averaging_centre`]: the centre without an
+/// averaging cell) lies closer than `ℓ` to its own and is visible from it (the segment between
+/// the averaging centres crosses no cut). The set-up (`sim/nonlocal.rs`) builds the same lists.
 pub fn nonlocal_counts(scene: &Scene) -> (u32, u64) {
     nonlocal_counts_of(scene, |_| true)
 }
@@ -106,7 +107,8 @@ pub(crate) fn nonlocal_counts_of(scene: &Scene, kept: impl Fn(u32) -> bool) -> (
     (cells, pairs)
 }
 
-/// Whether a cut hides cell `t` (centre `ct`) from cell `s` (centre `c`) in the averages:
+/// Whether a cut hides cell `t` (averaging centre `ct`) from cell `s` (averaging centre `c`)
+/// in the averages:
 /// [`Scene::blocked`] of the segment taken from the lower site to the higher, so that the
 /// relation is symmetric to the bit (the lists are, which the set-up's skip relies on).
 pub fn nonlocal_blocked(scene: &Scene, s: u32, c: &[f64; 3], t: u32, ct: &[f64; 3]) -> bool {

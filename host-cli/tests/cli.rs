@@ -488,6 +488,11 @@ fn bad_input_is_a_clear_error() {
             good.replace("[material]\n", "[material]\nsigma_cr_nl = 3e9\n"),
             "material.sigma_cr_nl",
         ),
+        (
+            "averaging-cell-without-length",
+            good.replace("[material]\n", "[material]\nband_cell = 1e-3\n"),
+            "material.band_cell",
+        ),
     ];
     for (name, text, want) in cases {
         assert_ne!(text, good, "{name}: the edit did not apply");
@@ -550,6 +555,32 @@ fn bad_input_is_a_clear_error() {
         (
             vec!["check", "smoke", "--sigma-cr-nl", "3GPa"],
             "give one (--band-length",
+        ),
+        (
+            vec![
+                "check",
+                "smoke",
+                "--band-length",
+                "1mm",
+                "--band-cell",
+                "2mm",
+            ],
+            "--band-cell",
+        ),
+        (
+            vec![
+                "check",
+                "zrr",
+                "--spacing",
+                "2mm",
+                "--refine",
+                "4",
+                "--band-length",
+                "2mm",
+                "--band-cell",
+                "0.75mm",
+            ],
+            "material.band_cell",
         ),
         (
             vec!["check", "smoke", "--critical-strains", "0.04"],

@@ -266,6 +266,7 @@ fn an_averaging_cell_puts_the_finer_cells_on_the_coarser_grid() {
             continue;
         }
         fine_cells += 1;
+        // (to 1e-12 m: rounding is of order 1e-17 m here, a wrong box 0.25 mm off)
         for d in 0..2 {
             let k = ((c[d] - parent.origin[d]) / parent.h[d]).floor();
             let want = parent.origin[d] + (k + 0.5) * parent.h[d];
@@ -278,9 +279,11 @@ fn an_averaging_cell_puts_the_finer_cells_on_the_coarser_grid() {
             .or_default()
             .push(s);
     }
-    // four fine cells a box, but where the notch cuts a box
-    assert!(fine_cells > 3000 && at.len() * 4 >= fine_cells && at.len() * 4 < fine_cells + 200);
-    assert!(at.values().all(|v| v.len() <= 4));
+    // four fine cells a box (the level spans whole 1 mm cells, and the notch's line runs along
+    // their edges)
+    assert!(fine_cells > 3000, "{fine_cells} fine cells");
+    assert!(at.values().all(|v| v.len() == 4));
+    assert_eq!(at.len() * 4, fine_cells);
     let mut b = Buffers::for_scene(&scene);
     let mut sim = Sim::new(scene, &mut b.f64s, &mut b.u32s).unwrap();
     for _ in 0..STEPS {

@@ -135,7 +135,10 @@ impl Scene {
 
     /// With an averaging cell `H` ([`Material::band_cell`]): every block whose cells are
     /// smaller than `H` along an in-plane axis has `H` a whole multiple (at least 2) of its
-    /// cell size there, so a box of side `H` holds whole cells.
+    /// cell size there, so a box of side `H` holds whole cells. The boxes are each block's
+    /// own, from its corner: where a block's extent is not a multiple of `H` its last boxes
+    /// are partial, and the boxes of two blocks need not line up (they do when `H` is the
+    /// parent level's cell size, whose lattice a level's corner lies on).
     ///
     /// [`Material::band_cell`]: crate::Material::band_cell
     pub(super) fn check_band_cell(&self) -> Result<(), super::SpecError> {
@@ -146,8 +149,10 @@ impl Scene {
         for b in self.blocks.iter() {
             for d in 0..self.dim().min(2) {
                 if b.h[d] < hb * (1.0 - 1e-9) {
+                    // (a cell within 1e-9 of H is H wide: it averages at its centre; one
+                    // narrower must fit whole at least twice)
                     let f = hb / b.h[d];
-                    if libm::fabs(f - libm::round(f)) > 1e-6 * f {
+                    if libm::round(f) < 2.0 || libm::fabs(f - libm::round(f)) > 1e-6 * f {
                         return Err(super::SpecError::Material("band_cell"));
                     }
                 }
@@ -401,8 +406,8 @@ impl Scene {
 
     /// Calls `f(site, centre)` for every cell (of any block, not replaced by a finer block)
     /// whose centre lies strictly within distance `r` of `x`, block by block and within a
-    /// block in (k, j, i) order. The nonlocal averages' search (`crate::sim`'s
-    /// `nonlocal.rs`); it does not test for Gauss points or visibility.
+    /// block in (k, j, i) order. It does not test for Gauss points or visibility (the
+    /// averages' search, [`Scene::for_averaging_within_of`], is built on it).
     pub fn for_cells_within(&self, x: &[f64; 3], r: f64, mut f: impl FnMut(u32, [f64; 3])) {
         self.for_cells_within_of(x, r, |_, t, c| f(t, c));
     }

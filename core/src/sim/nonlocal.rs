@@ -7,11 +7,13 @@
 //! x̃_i = Σ_j K(r_ij) S_j / Σ_j K(r_ij) W_j,   K(r) = (1 − r²/ℓ²)²  (r < ℓ),
 //! ```
 //!
-//! over the background cells `j` whose centres lie within `ℓ` of cell `i`'s and are visible
-//! from it (the segment between the centres crosses no cut: the notch's two faces do not
-//! average across it), `i` included. Every Gauss point of cell `i` reads cell `i`'s
-//! averages: the averaged field is resolved at the cell size, which is why a run needs
-//! `ℓ ≥ 4 h` on the band path. What enters:
+//! over the background cells `j` whose averaging centres lie within `ℓ` of cell `i`'s and are
+//! visible from it (the segment between them crosses no cut: the notch's two faces do not
+//! average across it), `i` included. A cell's averaging centre is its centre, or with an
+//! averaging cell `H` ([`Material::band_cell`]) the centre of its box of side `H`
+//! ([`Scene::averaging_centre`]). Every Gauss point of cell `i` reads cell `i`'s averages:
+//! the averaged field is resolved at the cell size (or `H`, if coarser), which is why a run
+//! needs `ℓ ≥ 4 h` on the band path. What enters:
 //!
 //! * the temperature over the material present (intact and band fluid; an eroded point is
 //!   no material), as its rise clipped at full softening,
@@ -44,6 +46,8 @@
 //! [`Material::band_length`]: crate::Material::band_length
 //! [`Material::sigma_cr_nl`]: crate::Material::sigma_cr_nl
 //! [`Material::softening_limit`]: crate::Material::softening_limit
+//! [`Material::band_cell`]: crate::Material::band_cell
+//! [`Scene::averaging_centre`]: crate::Scene::averaging_centre
 //! [`material::update_nonlocal`]: crate::material::update_nonlocal
 
 use super::Sim;
