@@ -149,8 +149,9 @@ pub struct Material {
     /// read the same averages: the averaged field is resolved at `H` however fine the
     /// particles are (a box that a cut crosses pools the points of its two sides, as a cell
     /// would: choose `H` so that the boxes' edges follow the cuts; the boxes are each block's
-    /// own, partial where a block's extent is not a multiple of `H`). A diagnostic that separates the averages' resolution from the
-    /// particles' (docs/validation.md, "The averages' cells or the particles"). Allowed: 0, or
+    /// own, partial where a block's extent is not a multiple of `H`). A diagnostic that
+    /// separates the averages' resolution from the particles' (docs/validation.md, "The
+    /// averages' cells or the particles"). Allowed: 0, or
     /// up to [`Material::band_length`] (and `ℓ > 0`); the scene asks each finer cell size to
     /// divide it.
     pub band_cell: f64,

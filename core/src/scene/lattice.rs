@@ -74,8 +74,7 @@ impl Scene {
 
     /// Where the cell of site `s` sits in the regularised band's averages: its centre, or
     /// with an averaging cell `H` ([`Material::band_cell`]) the centre of its box of side `H`
-    /// on each in-plane axis along which the cell is smaller than `H`
-    /// ([`Scene::averaging_centre_at`]).
+    /// on each in-plane axis along which the cell is smaller than `H`, from its block's corner.
     ///
     /// [`Material::band_cell`]: crate::Material::band_cell
     #[inline]
@@ -96,7 +95,7 @@ impl Scene {
         if hb > 0.0 {
             let b = &self.blocks[bi];
             for d in 0..self.dim().min(2) {
-                if b.h[d] < hb * (1.0 - 1e-9) {
+                if boxed(b.h[d], hb) {
                     let k = libm::floor((c[d] - b.origin[d]) / hb);
                     a[d] = b.origin[d] + (k + 0.5) * hb;
                 }
@@ -148,9 +147,8 @@ impl Scene {
         }
         for b in self.blocks.iter() {
             for d in 0..self.dim().min(2) {
-                if b.h[d] < hb * (1.0 - 1e-9) {
-                    // (a cell within 1e-9 of H is H wide: it averages at its centre; one
-                    // narrower must fit whole at least twice)
+                // (one narrower than H must fit whole at least twice)
+                if boxed(b.h[d], hb) {
                     let f = hb / b.h[d];
                     if libm::round(f) < 2.0 || libm::fabs(f - libm::round(f)) > 1e-6 * f {
                         return Err(super::SpecError::Material("band_cell"));
@@ -407,7 +405,7 @@ impl Scene {
     /// Calls `f(site, centre)` for every cell (of any block, not replaced by a finer block)
     /// whose centre lies strictly within distance `r` of `x`, block by block and within a
     /// block in (k, j, i) order. It does not test for Gauss points or visibility (the
-    /// averages' search, [`Scene::for_averaging_within_of`], is built on it).
+    /// averages' search, `Scene::for_averaging_within_of`, is built on it).
     pub fn for_cells_within(&self, x: &[f64; 3], r: f64, mut f: impl FnMut(u32, [f64; 3])) {
         self.for_cells_within_of(x, r, |_, t, c| f(t, c));
     }
@@ -502,4 +500,12 @@ pub fn hash_unit(seed: u32, s: u32, d: u32) -> f64 {
     h = h.wrapping_mul(0x94D0_49BB_1331_11EB);
     h ^= h >> 31;
     (h >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Whether a cell of size `h` lies in boxes of the averaging cell `hb` > 0 along an axis (it
+/// is narrower than `hb`; one within 1e-9 of `hb` is `hb` wide and averages at its centre): the
+/// one test [`Scene::averaging_centre_at`] and the scene's check of `hb` share.
+#[inline]
+fn boxed(h: f64, hb: f64) -> bool {
+    h < hb * (1.0 - 1e-9)
 }
